@@ -1,0 +1,8 @@
+//! cavisph: axisymmetric and planar SPH for cavitation erosion.
+//!
+//! One particle system carries the liquid (Tait, weakly compressible with the real sound speed)
+//! and, in later modules, the elastic–plastic solid. See README.md for the code map.
+
+pub mod physics;
+pub mod output;
+pub mod reference;

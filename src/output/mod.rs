@@ -1,0 +1,1 @@
+//! Writers: VTU/PVD particle snapshots, CSV time series, summary JSON, PNG plots.

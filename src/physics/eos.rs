@@ -1,0 +1,128 @@
+//! Equations of state.
+//!
+//! Tait (Cole 1948; Monaghan 1994 "Simulating free surface flows with SPH", J. Comput. Phys.
+//! 110, eq. 3.3): p = B [(rho/rho0)^gamma - 1], B = rho0 c0^2 / gamma, with the physical sound
+//! speed of water (materials.md). No background pressure: p = 0 at rho = rho0.
+
+use serde::{Deserialize, Serialize};
+
+/// Tait equation of state for a weakly compressible liquid (SI units).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tait {
+    /// Reference density rho0, kg/m^3.
+    pub rho0: f64,
+    /// Sound speed at rho0, m/s.
+    pub c0: f64,
+    /// Tait exponent gamma (dimensionless).
+    pub gamma: f64,
+}
+
+impl Default for Tait {
+    /// Water: rho0 = 1000 kg/m^3, c0 = 1500 m/s, gamma = 7 (materials.md).
+    fn default() -> Self {
+        Tait { rho0: 1000.0, c0: 1500.0, gamma: 7.0 }
+    }
+}
+
+impl Tait {
+    /// Stiffness B = rho0 c0^2 / gamma, Pa.
+    #[inline]
+    pub fn b(&self) -> f64 {
+        self.rho0 * self.c0 * self.c0 / self.gamma
+    }
+
+    /// Pressure p(rho) = B [(rho/rho0)^gamma - 1], Pa (Monaghan 1994, eq. 3.3).
+    #[inline]
+    pub fn pressure(&self, rho: f64) -> f64 {
+        self.b() * ((rho / self.rho0).powf(self.gamma) - 1.0)
+    }
+
+    /// Density for a pressure, rho(p) = rho0 (1 + p/B)^(1/gamma), kg/m^3 (inverse of Tait).
+    #[inline]
+    pub fn density(&self, p: f64) -> f64 {
+        self.rho0 * (1.0 + p / self.b()).powf(1.0 / self.gamma)
+    }
+
+    /// Sound speed c(rho) = c0 (rho/rho0)^((gamma-1)/2), m/s (c^2 = dp/drho).
+    #[inline]
+    pub fn sound_speed(&self, rho: f64) -> f64 {
+        self.c0 * (rho / self.rho0).powf(0.5 * (self.gamma - 1.0))
+    }
+
+    /// Sound speed at pressure p, m/s.
+    #[inline]
+    pub fn sound_speed_at_pressure(&self, p: f64) -> f64 {
+        self.sound_speed(self.density(p))
+    }
+
+    /// Riemann variable F(p) = int c drho / rho = 2 (c(p) - c0)/(gamma - 1), m/s.
+    /// A simple wave carries u -/+ F constant along the C+/C- characteristics.
+    #[inline]
+    pub fn riemann_f(&self, p: f64) -> f64 {
+        2.0 * (self.sound_speed_at_pressure(p) - self.c0) / (self.gamma - 1.0)
+    }
+
+    /// Pressure for a Riemann variable F: c = c0 + (gamma-1) F / 2, rho = rho0 (c/c0)^(2/(gamma-1)).
+    #[inline]
+    pub fn pressure_from_riemann_f(&self, f: f64) -> f64 {
+        let c = (self.c0 + 0.5 * (self.gamma - 1.0) * f).max(0.0);
+        self.pressure(self.rho0 * (c / self.c0).powf(2.0 / (self.gamma - 1.0)))
+    }
+
+    /// Specific enthalpy h(p) = int_0^p dp'/rho(p') relative to p = 0, J/kg
+    /// (Tait: h = c0^2/(gamma-1) [(rho/rho0)^(gamma-1) - 1]).
+    #[inline]
+    pub fn enthalpy(&self, p: f64) -> f64 {
+        let x = self.density(p) / self.rho0;
+        self.c0 * self.c0 / (self.gamma - 1.0) * (x.powf(self.gamma - 1.0) - 1.0)
+    }
+
+    /// Rankine–Hugoniot shock from rest at p = 0 to pressure dp (mass and momentum jump
+    /// conditions): returns (rho1, piston speed u_p, shock speed U_s), SI.
+    /// u_p = sqrt(dp (1/rho0 - 1/rho1)), U_s = dp / (rho0 u_p).
+    pub fn hugoniot(&self, dp: f64) -> (f64, f64, f64) {
+        let rho1 = self.density(dp);
+        let up = (dp * (1.0 / self.rho0 - 1.0 / rho1)).sqrt();
+        (rho1, up, dp / (self.rho0 * up))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tait_round_trip_and_speed() {
+        let t = Tait::default();
+        for &p in &[-10e6, 0.0, 1e6, 60e6, 1e9] {
+            let rel = (t.pressure(t.density(p)) - p).abs() / p.abs().max(1.0);
+            assert!(rel < 1e-12, "p = {p}: {rel}");
+        }
+        // c^2 = dp/drho by central difference
+        let rho = 1020.0;
+        let d = 1e-4;
+        let c2 = (t.pressure(rho + d) - t.pressure(rho - d)) / (2.0 * d);
+        assert!((c2.sqrt() / t.sound_speed(rho) - 1.0).abs() < 1e-8);
+        // Riemann variable inverse
+        let f = t.riemann_f(60e6);
+        assert!((t.pressure_from_riemann_f(f) / 60e6 - 1.0).abs() < 1e-10);
+    }
+
+    #[test]
+    fn hugoniot_matches_physics_notes_table() {
+        // physics-notes 4.1: c0 = 1500, gamma = 7: 60 MPa -> rho1 1024.75, u_p 38.07, U_s 1576.1
+        let (rho1, up, us) = Tait::default().hugoniot(60e6);
+        assert!((rho1 - 1024.75).abs() < 0.01);
+        assert!((up - 38.07).abs() < 0.01);
+        assert!((us - 1576.1).abs() < 0.1);
+        let (_, up50, _) = Tait::default().hugoniot(50e6);
+        assert!((up50 - 31.97).abs() < 0.01);
+    }
+
+    #[test]
+    fn simple_wave_velocity_60mpa() {
+        // The wavemaker: an incoming simple wave of 60 MPa has inward speed 38.07 m/s.
+        let t = Tait::default();
+        assert!((t.riemann_f(60e6) - 38.07).abs() < 0.05, "{}", t.riemann_f(60e6));
+    }
+}

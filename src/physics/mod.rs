@@ -1,0 +1,2 @@
+//! The SPH equations, one concept per file.
+pub mod eos;
