@@ -6,3 +6,7 @@
 pub mod physics;
 pub mod output;
 pub mod reference;
+pub mod geometry;
+pub mod kernel;
+pub mod neighbours;
+pub mod particles;

@@ -1,0 +1,153 @@
+//! Planar 2-D (x, y) or axisymmetric (r, z) geometry: the ONLY module that knows about r,
+//! ring masses, hoop terms and the axis.
+//!
+//! Axisymmetric SPH here follows the eta = 2 pi r rho idea of García-Senz et al. (2009, MNRAS
+//! 392, 346): particles live in the meridian half-plane r >= 0 and carry their true 3-D ring
+//! mass m; the 2-D "area" of a particle is V = m / eta = m / (2 pi r rho). The axis is treated
+//! with mirror ghosts at (-r, z) (AxisSPHYNX, physics-notes §2.2c): the ghost keeps V, rho and
+//! p, mirrors v_r, and carries the SIGNED radius -r in the radius weight w of the pair terms
+//! (the odd extension of eta = 2 pi rho r). In planar geometry w = 1 and no hoop terms exist.
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// The geometry of a case (case key `geometry`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Geometry {
+    /// Planar 2-D (x, y), quantities per unit depth (1 m).
+    Planar,
+    /// Axisymmetric (r, z), r = x component >= 0, quantities per full ring (2 pi).
+    #[default]
+    Axisymmetric,
+}
+
+impl Geometry {
+    /// True for the axisymmetric geometry.
+    #[inline]
+    pub fn is_axisymmetric(self) -> bool {
+        matches!(self, Geometry::Axisymmetric)
+    }
+
+    /// Mass of a particle of area `area` (m^2) at position x with density rho:
+    /// axisymmetric ring mass 2 pi r rho area (kg); planar rho area (kg per m of depth).
+    #[inline]
+    pub fn particle_mass(self, x: DVec2, rho: f64, area: f64) -> f64 {
+        match self {
+            Geometry::Planar => rho * area,
+            Geometry::Axisymmetric => 2.0 * PI * x.x * rho * area,
+        }
+    }
+
+    /// Area V = m / eta of a particle in the computational plane, m^2
+    /// (eta = 2 pi r rho, García-Senz et al. 2009 eq. 6; planar eta = rho).
+    #[inline]
+    pub fn particle_area(self, x: DVec2, rho: f64, mass: f64) -> f64 {
+        match self {
+            Geometry::Planar => mass / rho,
+            Geometry::Axisymmetric => mass / (2.0 * PI * x.x * rho),
+        }
+    }
+
+    /// True 3-D volume of a particle, m^3 (ring volume m / rho; planar: area per m of depth).
+    #[inline]
+    pub fn particle_volume(self, rho: f64, mass: f64) -> f64 {
+        mass / rho
+    }
+
+    /// Radius weight w of the symmetric pair terms: the signed radial coordinate x.x
+    /// (negative for axis ghosts) in axisymmetric geometry, 1 in planar geometry.
+    /// The pair stress term is (1/(rho_a w_a)) sum_b V_b (w_a sigma_a + w_b sigma_b) . grad W,
+    /// the SPH form of (1/(rho r)) div(r sigma) (physics-notes §3.2-ii, written with areas).
+    #[inline]
+    pub fn radius_weight(self, x: DVec2) -> f64 {
+        match self {
+            Geometry::Planar => 1.0,
+            Geometry::Axisymmetric => x.x,
+        }
+    }
+
+    /// Weight of a dissipative (viscous, diffusive) flux between a and b relative to a:
+    /// (|w_a| + |w_b|) / (2 |w_a|) in axisymmetric geometry (flux through the mean ring),
+    /// 1 in planar geometry. Symmetric in the ring sense, so z-momentum is conserved.
+    #[inline]
+    pub fn flux_weight(self, xa: DVec2, xb: DVec2) -> f64 {
+        match self {
+            Geometry::Planar => 1.0,
+            Geometry::Axisymmetric => 0.5 * (xa.x.abs() + xb.x.abs()) / xa.x.abs(),
+        }
+    }
+
+    /// Hoop acceleration of a pure pressure state, + p_a / (rho_a r_a) e_r, m/s^2
+    /// (García-Senz et al. 2009 eq. 20, written with the 3-D density). It cancels the r-part of the weighted pair sum
+    /// for a uniform pressure: (1/(rho r)) d(r p)/dr - p/(rho r) = (1/rho) dp/dr.
+    #[inline]
+    pub fn hoop_pressure_acceleration(self, x: DVec2, p: f64, rho: f64) -> DVec2 {
+        match self {
+            Geometry::Planar => DVec2::ZERO,
+            Geometry::Axisymmetric => DVec2::new(p / (rho * x.x), 0.0),
+        }
+    }
+
+    /// Hoop part of the velocity divergence, v_r / r (1/s); zero in planar geometry.
+    /// drho/dt = -rho (div_2D v + v_r / r) (physics-notes §2.6).
+    #[inline]
+    pub fn hoop_divergence(self, x: DVec2, v: DVec2) -> f64 {
+        match self {
+            Geometry::Planar => 0.0,
+            Geometry::Axisymmetric => v.x / x.x,
+        }
+    }
+
+    /// Whether a particle at x needs a mirror ghost across the axis (within `support` of r = 0).
+    #[inline]
+    pub fn needs_axis_ghost(self, x: DVec2, support: f64) -> bool {
+        self.is_axisymmetric() && x.x < support
+    }
+
+    /// Mirror of a position across the axis, (r, z) -> (-r, z).
+    #[inline]
+    pub fn mirror_position(x: DVec2) -> DVec2 {
+        DVec2::new(-x.x, x.y)
+    }
+
+    /// Mirror of a vector (velocity, gradient) across the axis, (a_r, a_z) -> (-a_r, a_z).
+    #[inline]
+    pub fn mirror_vector(v: DVec2) -> DVec2 {
+        DVec2::new(-v.x, v.y)
+    }
+
+    /// Keeps a particle in r >= 0: one that crossed the axis during a drift is reflected
+    /// (r -> -r, v_r -> -v_r; physics-notes §2.8). Returns true when it reflected.
+    #[inline]
+    pub fn reflect_at_axis(self, x: &mut DVec2, v: &mut DVec2) -> bool {
+        if self.is_axisymmetric() && x.x < 0.0 {
+            x.x = -x.x;
+            v.x = -v.x;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Volume of a sphere of radius R in this geometry's 3-D sense: 4/3 pi R^3 (axisymmetric,
+    /// a sphere centred on the axis) or the area pi R^2 per m of depth (planar cylinder).
+    #[inline]
+    pub fn ball_volume(self, radius: f64) -> f64 {
+        match self {
+            Geometry::Planar => PI * radius * radius,
+            Geometry::Axisymmetric => 4.0 / 3.0 * PI * radius.powi(3),
+        }
+    }
+
+    /// Equivalent radius of a void of volume V: (3 V / 4 pi)^(1/3) axisymmetric, sqrt(V/pi) planar.
+    #[inline]
+    pub fn equivalent_radius(self, volume: f64) -> f64 {
+        let v = volume.max(0.0);
+        match self {
+            Geometry::Planar => (v / PI).sqrt(),
+            Geometry::Axisymmetric => (3.0 * v / (4.0 * PI)).cbrt(),
+        }
+    }
+}

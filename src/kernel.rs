@@ -1,0 +1,142 @@
+//! Smoothing kernels, exactly normalised in 2-D (the (x, y) or (r, z) plane).
+//!
+//! Both kernels have support radius 2h. The gradient is returned as a scalar factor F with
+//! grad_a W(x_a - x_b) = F(|x_ab|) x_ab, so a pair computes it once and every term reads it.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Kernel choice (case key `numerics.kernel`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Kernel {
+    /// Wendland C2 (Wendland 1995; 2-D normalisation 7/(4 pi h^2), Dehnen & Aly 2012, table 1):
+    /// W = 7/(4 pi h^2) (1 - q/2)^4 (1 + 2q), q = r/h < 2.
+    #[default]
+    WendlandC2,
+    /// Cubic B-spline M4 (Monaghan & Lattanzio 1985; 2-D normalisation 10/(7 pi h^2)).
+    CubicSpline,
+}
+
+impl Kernel {
+    /// Support radius (kernel vanishes for r >= support), m.
+    #[inline]
+    pub fn support(&self, h: f64) -> f64 {
+        2.0 * h
+    }
+
+    /// Kernel value W(r, h), 1/m^2.
+    #[inline]
+    pub fn w(&self, r: f64, h: f64) -> f64 {
+        let q = r / h;
+        match self {
+            Kernel::WendlandC2 => {
+                if q >= 2.0 {
+                    return 0.0;
+                }
+                let s = 1.0 - 0.5 * q;
+                let s2 = s * s;
+                7.0 / (4.0 * PI * h * h) * s2 * s2 * (1.0 + 2.0 * q)
+            }
+            Kernel::CubicSpline => {
+                let norm = 10.0 / (7.0 * PI * h * h);
+                if q < 1.0 {
+                    norm * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
+                } else if q < 2.0 {
+                    let s = 2.0 - q;
+                    norm * 0.25 * s * s * s
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// Gradient factor F(r, h) = (dW/dr)/r, 1/m^4, so that grad_a W_ab = F x_ab.
+    /// Finite at r = 0 for both kernels.
+    #[inline]
+    pub fn grad_factor(&self, r: f64, h: f64) -> f64 {
+        let q = r / h;
+        match self {
+            Kernel::WendlandC2 => {
+                if q >= 2.0 {
+                    return 0.0;
+                }
+                // dW/dq = 7/(4 pi h^2) * (-5 q (1 - q/2)^3); divide by h and by r = q h.
+                let s = 1.0 - 0.5 * q;
+                -35.0 / (4.0 * PI * h * h * h * h) * s * s * s
+            }
+            Kernel::CubicSpline => {
+                let norm = 10.0 / (7.0 * PI * h * h);
+                if q < 1.0 {
+                    norm * (-3.0 + 2.25 * q) / (h * h)
+                } else if q < 2.0 {
+                    let s = 2.0 - q;
+                    -norm * 0.75 * s * s / (q * h * h)
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// On a square lattice of spacing dx the sum of W dx^2 approximates the integral (= 1) and
+    /// sum (x_b - x_a) (x) grad_a W dx^2 approximates +I: to 1 % for h >= 1.6 dx, and to 2 % at
+    /// h = 1.3 dx, where the lattice factor is 1.01 (physics-notes §2.4).
+    #[test]
+    fn lattice_normalisation_and_gradient() {
+        for kernel in [Kernel::WendlandC2, Kernel::CubicSpline] {
+            for &hdx in &[1.3, 1.6, 2.0] {
+                let dx = 1.0;
+                let h = hdx * dx;
+                let n = 8;
+                let (mut s, mut mxx, mut mxy, mut gx) = (0.0, 0.0, 0.0, 0.0);
+                // offset the evaluation point to break lattice symmetry
+                let (x0, y0) = (0.31, -0.17);
+                for i in -n..=n {
+                    for j in -n..=n {
+                        let (dxv, dyv) = (x0 - i as f64, y0 - j as f64);
+                        let r = (dxv * dxv + dyv * dyv).sqrt();
+                        s += kernel.w(r, h);
+                        let f = kernel.grad_factor(r, h);
+                        mxx += -dxv * f * dxv; // (x_b - x_a) grad_x W
+                        mxy += -dxv * f * dyv;
+                        gx += f * dxv;
+                    }
+                }
+                assert!((s - 1.0).abs() < 0.01, "{kernel:?} h={hdx}: sum W = {s}");
+                let tol = if hdx < 1.5 { 0.02 } else { 0.01 };
+                assert!((mxx - 1.0).abs() < tol, "{kernel:?} {hdx}: {mxx}");
+                assert!(mxy.abs() < 0.01 && gx.abs() < 0.01);
+            }
+        }
+    }
+
+    /// The continuous 2-D integral of W is exactly 1 and F matches a finite difference of W.
+    #[test]
+    fn exact_normalisation_and_derivative() {
+        for kernel in [Kernel::WendlandC2, Kernel::CubicSpline] {
+            let h = 1.7;
+            let n = 200_000;
+            let dr = 2.0 * h / n as f64;
+            let integral: f64 = (0..n)
+                .map(|i| {
+                    let r = (i as f64 + 0.5) * dr;
+                    2.0 * PI * r * kernel.w(r, h) * dr
+                })
+                .sum();
+            assert!((integral - 1.0).abs() < 1e-9, "{kernel:?}: {integral}");
+            for &r in &[0.3, 1.1, 1.9, 2.7, 3.3] {
+                let e = 1e-6;
+                let fd = (kernel.w(r + e, h) - kernel.w(r - e, h)) / (2.0 * e) / r;
+                let f = kernel.grad_factor(r, h);
+                assert!((fd - f).abs() <= 1e-6 * f.abs().max(1e-3), "{kernel:?} r={r}: {fd} vs {f}");
+            }
+        }
+    }
+}

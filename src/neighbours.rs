@@ -1,0 +1,176 @@
+//! Cell-linked list (Hockney & Eastwood 1988; Monaghan & Lattanzio 1985), rebuilt every step.
+//!
+//! Cells are squares of side >= the kernel support, so the neighbours of a particle lie in the
+//! 3 x 3 block of cells around it. The grid has a one-cell margin, and the three cells of a
+//! row are consecutive in the cell order, so one row is one contiguous range of `order`.
+//! Building is a stable counting sort (sequential, deterministic); queries are read-only and
+//! are called from parallel gather loops.
+
+use glam::DVec2;
+
+/// A uniform grid of cells over a bounding box.
+#[derive(Clone, Debug, Default)]
+pub struct CellGrid {
+    origin: DVec2,
+    inv_cell: f64,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    /// start[c]..start[c+1] indexes `order` for cell c (length nx*ny + 1).
+    start: Vec<u32>,
+    /// Particle indices sorted by cell (stable: increasing index inside a cell).
+    order: Vec<u32>,
+    /// Cell index of each particle of the last build.
+    cell_of: Vec<u32>,
+}
+
+impl CellGrid {
+    /// Sets the grid to cover [lo, hi] with square cells of side >= `cell` and a one-cell margin.
+    pub fn set_bounds(&mut self, lo: DVec2, hi: DVec2, cell: f64) {
+        assert!(cell > 0.0 && cell.is_finite());
+        let ext = (hi - lo).max(DVec2::splat(cell));
+        self.cell = cell;
+        self.inv_cell = 1.0 / cell;
+        self.origin = lo - DVec2::splat(cell);
+        self.nx = (ext.x * self.inv_cell).ceil() as usize + 3;
+        self.ny = (ext.y * self.inv_cell).ceil() as usize + 3;
+    }
+
+    /// Number of cells.
+    #[inline]
+    pub fn n_cells(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Cell index of a position (clamped into the grid).
+    #[inline]
+    pub fn cell_index(&self, x: DVec2) -> usize {
+        let (ix, iy) = self.cell_coords(x);
+        iy * self.nx + ix
+    }
+
+    #[inline]
+    fn cell_coords(&self, x: DVec2) -> (usize, usize) {
+        let f = (x - self.origin) * self.inv_cell;
+        let ix = (f.x.max(0.0) as usize).clamp(1, self.nx - 2);
+        let iy = (f.y.max(0.0) as usize).clamp(1, self.ny - 2);
+        (ix, iy)
+    }
+
+    /// Builds the list for positions `x` (all of them) by a stable counting sort.
+    pub fn build(&mut self, x: &[DVec2]) {
+        let nc = self.n_cells();
+        self.start.clear();
+        self.start.resize(nc + 1, 0);
+        self.cell_of.clear();
+        for &xi in x {
+            let c = self.cell_index(xi);
+            self.cell_of.push(c as u32);
+            self.start[c + 1] += 1;
+        }
+        for c in 0..nc {
+            self.start[c + 1] += self.start[c];
+        }
+        self.order.clear();
+        self.order.resize(x.len(), 0);
+        // fill with a running cursor per cell, reusing `start` shifted by one
+        let mut cursor: Vec<u32> = Vec::new();
+        std::mem::swap(&mut cursor, &mut self.order);
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let slot = &mut self.start[c as usize];
+            cursor[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        // restore starts: start[c] now holds the end of cell c == start of c+1
+        for c in (1..=nc).rev() {
+            self.start[c] = self.start[c - 1];
+        }
+        self.start[0] = 0;
+        self.order = cursor;
+    }
+
+    /// Permutation that sorts positions by cell (stable), written into `perm`.
+    /// Uses the same counting sort as `build`, which it leaves built for `x`.
+    pub fn sort_permutation(&mut self, x: &[DVec2], perm: &mut Vec<u32>) {
+        self.build(x);
+        perm.clear();
+        perm.extend_from_slice(&self.order);
+    }
+
+    /// Calls `f(j)` for every particle j in the 3 x 3 cells around x (a superset of the
+    /// neighbours within one cell side), in a fixed order.
+    #[inline]
+    pub fn for_each_candidate(&self, x: DVec2, mut f: impl FnMut(usize)) {
+        let (ix, iy) = self.cell_coords(x);
+        for jy in iy - 1..=iy + 1 {
+            let c0 = jy * self.nx + ix - 1;
+            let (a, b) = (self.start[c0] as usize, self.start[c0 + 3] as usize);
+            for &j in &self.order[a..b] {
+                f(j as usize);
+            }
+        }
+    }
+
+    /// Particle indices in cell order (valid after `build`).
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic pseudo-random numbers (SplitMix64) for tests.
+    fn rng(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = *seed;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn neighbours_equal_brute_force_on_random_sets() {
+        let mut seed = 7u64;
+        for trial in 0..5 {
+            let n = 500 + 300 * trial;
+            let w = 1.0 + trial as f64;
+            let x: Vec<DVec2> = (0..n)
+                .map(|_| DVec2::new(rng(&mut seed) * w - 0.3, rng(&mut seed) * 0.7 * w))
+                .collect();
+            let radius = 0.05 + 0.02 * trial as f64;
+            let mut g = CellGrid::default();
+            let lo = x.iter().fold(DVec2::splat(f64::MAX), |a, &b| a.min(b));
+            let hi = x.iter().fold(DVec2::splat(f64::MIN), |a, &b| a.max(b));
+            g.set_bounds(lo, hi, radius);
+            g.build(&x);
+            for i in 0..n {
+                let mut found = Vec::new();
+                g.for_each_candidate(x[i], |j| {
+                    if x[i].distance(x[j]) < radius {
+                        found.push(j)
+                    }
+                });
+                found.sort();
+                let brute: Vec<usize> = (0..n).filter(|&j| x[i].distance(x[j]) < radius).collect();
+                assert_eq!(found, brute, "trial {trial} particle {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn sort_permutation_is_a_permutation_grouped_by_cell() {
+        let mut seed = 3u64;
+        let x: Vec<DVec2> = (0..1000).map(|_| DVec2::new(rng(&mut seed), rng(&mut seed))).collect();
+        let mut g = CellGrid::default();
+        g.set_bounds(DVec2::ZERO, DVec2::ONE, 0.1);
+        let mut perm = Vec::new();
+        g.sort_permutation(&x, &mut perm);
+        let mut seen = perm.clone();
+        seen.sort();
+        assert!(seen.iter().enumerate().all(|(i, &p)| p as usize == i));
+        let cells: Vec<usize> = perm.iter().map(|&p| g.cell_index(x[p as usize])).collect();
+        assert!(cells.windows(2).all(|w| w[0] <= w[1]));
+    }
+}

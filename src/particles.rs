@@ -1,0 +1,187 @@
+//! Structure-of-arrays particle storage.
+//!
+//! Owned particles come first (indices 0..n_owned); halo copies (axis mirror ghosts and
+//! periodic images) are appended after them for each force evaluation and dropped afterwards.
+//! The particle kind selects the constitutive law and the boundary behaviour, never a
+//! different code path for the pair loop.
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// What a particle is. Boundary kinds take part in the pair sums of their neighbours but are
+/// not moved by forces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u8)]
+pub enum Kind {
+    /// Weakly compressible liquid (Tait).
+    Fluid = 0,
+    /// Fixed rigid wall (dummy particles with extrapolated pressure, Adami et al. 2012).
+    Wall = 1,
+    /// Non-reflecting wavemaker shell (incoming characteristic prescribed).
+    Wavemaker = 2,
+    /// Moving rigid wall with a prescribed velocity (planar velocity piston).
+    Piston = 3,
+}
+
+impl Kind {
+    /// True for particles whose motion follows from the SPH forces.
+    #[inline]
+    pub fn is_dynamic(self) -> bool {
+        matches!(self, Kind::Fluid)
+    }
+    /// True for boundary particles (pressure set from the liquid or from a boundary law).
+    #[inline]
+    pub fn is_boundary(self) -> bool {
+        !self.is_dynamic()
+    }
+    /// Integer code written to output files.
+    #[inline]
+    pub fn code(self) -> i32 {
+        self as u8 as i32
+    }
+}
+
+/// How a halo entry was made from its source particle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HaloMap {
+    /// Mirror across the axis r = 0.
+    AxisMirror,
+    /// Periodic image shifted by the given vector.
+    Shift(DVec2),
+}
+
+impl HaloMap {
+    /// Maps a position of the source to the halo position.
+    #[inline]
+    pub fn position(self, x: DVec2) -> DVec2 {
+        match self {
+            HaloMap::AxisMirror => DVec2::new(-x.x, x.y),
+            HaloMap::Shift(s) => x + s,
+        }
+    }
+    /// Maps a vector (velocity, gradient) of the source.
+    #[inline]
+    pub fn vector(self, v: DVec2) -> DVec2 {
+        match self {
+            HaloMap::AxisMirror => DVec2::new(-v.x, v.y),
+            HaloMap::Shift(_) => v,
+        }
+    }
+    /// Composition: first `self`, then `other`.
+    pub fn then(self, other: HaloMap) -> HaloMap {
+        match (self, other) {
+            (HaloMap::Shift(a), HaloMap::Shift(b)) => HaloMap::Shift(a + b),
+            _ => self, // mirrors are never composed (no periodicity in r for axisymmetric cases)
+        }
+    }
+}
+
+/// Particle state, structure of arrays. All vectors have length `len()` (owned + halo).
+#[derive(Clone, Debug, Default)]
+pub struct Particles {
+    /// Number of owned particles (the rest is halo).
+    pub n_owned: usize,
+    /// Position, m (x, y) or (r, z).
+    pub x: Vec<DVec2>,
+    /// Velocity at the current integer time level (or half level inside a step), m/s.
+    pub v: Vec<DVec2>,
+    /// 3-D density, kg/m^3.
+    pub rho: Vec<f64>,
+    /// Mass (axisymmetric: true ring mass; planar: per m of depth), kg.
+    pub mass: Vec<f64>,
+    /// Particle kind.
+    pub kind: Vec<Kind>,
+    /// Stable identifier (index at creation), kept through sorting and output.
+    pub id: Vec<u32>,
+    /// Boundary particles: fixed area V (m^2) in the plane; unused for fluid.
+    pub area0: Vec<f64>,
+    /// Halo only: index of the owned source and the map applied (empty for owned).
+    pub halo_src: Vec<(u32, HaloMap)>,
+}
+
+impl Particles {
+    /// Total number of entries (owned + halo).
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    /// True when there are no particles.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Appends an owned particle (only before the first step: halo must be empty).
+    pub fn push(&mut self, x: DVec2, v: DVec2, rho: f64, mass: f64, kind: Kind, area0: f64) {
+        assert_eq!(self.n_owned, self.len(), "push owned particles before building a halo");
+        self.id.push(self.len() as u32);
+        self.x.push(x);
+        self.v.push(v);
+        self.rho.push(rho);
+        self.mass.push(mass);
+        self.kind.push(kind);
+        self.area0.push(area0);
+        self.n_owned += 1;
+    }
+
+    /// Drops every halo entry (keeps the capacity: no allocation in the step loop).
+    pub fn clear_halo(&mut self) {
+        let n = self.n_owned;
+        self.x.truncate(n);
+        self.v.truncate(n);
+        self.rho.truncate(n);
+        self.mass.truncate(n);
+        self.kind.truncate(n);
+        self.id.truncate(n);
+        self.area0.truncate(n);
+        self.halo_src.clear();
+    }
+
+    /// Appends a halo copy of owned particle `src` under `map`.
+    pub fn push_halo(&mut self, src: usize, map: HaloMap) {
+        let x = map.position(self.x[src]);
+        let v = map.vector(self.v[src]);
+        self.x.push(x);
+        self.v.push(v);
+        self.rho.push(self.rho[src]);
+        self.mass.push(self.mass[src]);
+        self.kind.push(self.kind[src]);
+        self.id.push(self.id[src]);
+        self.area0.push(self.area0[src]);
+        self.halo_src.push((src as u32, map));
+    }
+
+    /// Reorders the owned particles by `perm` (new index i takes old index perm[i]), using
+    /// `scratch` buffers so that nothing is allocated after the first call.
+    pub fn permute_owned(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
+        debug_assert!(self.halo_src.is_empty());
+        permute(&mut self.x, perm, &mut scratch.v2);
+        permute(&mut self.v, perm, &mut scratch.v2);
+        permute(&mut self.rho, perm, &mut scratch.f);
+        permute(&mut self.mass, perm, &mut scratch.f);
+        permute(&mut self.area0, perm, &mut scratch.f);
+        permute(&mut self.kind, perm, &mut scratch.k);
+        permute(&mut self.id, perm, &mut scratch.u);
+    }
+}
+
+/// Reusable buffers for permutations.
+#[derive(Default, Debug, Clone)]
+pub struct PermuteScratch {
+    /// 2-vectors.
+    pub v2: Vec<DVec2>,
+    /// Scalars.
+    pub f: Vec<f64>,
+    /// Kinds.
+    pub k: Vec<Kind>,
+    /// Integers.
+    pub u: Vec<u32>,
+}
+
+/// Applies `perm` to the first perm.len() entries of `data` through `buf`.
+pub fn permute<T: Copy>(data: &mut [T], perm: &[u32], buf: &mut Vec<T>) {
+    buf.clear();
+    buf.extend(perm.iter().map(|&p| data[p as usize]));
+    data[..perm.len()].copy_from_slice(buf);
+}
