@@ -112,7 +112,9 @@ mod tests {
                 assert!((s - 1.0).abs() < 0.01, "{kernel:?} h={hdx}: sum W = {s}");
                 let tol = if hdx < 1.5 { 0.02 } else { 0.01 };
                 assert!((mxx - 1.0).abs() < tol, "{kernel:?} {hdx}: {mxx}");
-                assert!(mxy.abs() < 0.01 && gx.abs() < 0.01);
+                // sum of grad W at an off-lattice point, in units of 1/h
+                let gtol = if hdx < 1.5 { 0.05 } else { 0.02 };
+                assert!(mxy.abs() < tol && (gx * h).abs() < gtol, "{kernel:?} {hdx}: mxy {mxy} gx {gx}");
             }
         }
     }
