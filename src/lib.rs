@@ -10,3 +10,6 @@ pub mod geometry;
 pub mod kernel;
 pub mod neighbours;
 pub mod particles;
+pub mod boundary;
+pub mod simulation;
+pub mod scene;

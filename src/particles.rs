@@ -42,37 +42,38 @@ impl Kind {
     }
 }
 
-/// How a halo entry was made from its source particle.
+/// How a halo entry was made from its source particle: an optional mirror across the axis
+/// r = 0, then a periodic shift.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum HaloMap {
-    /// Mirror across the axis r = 0.
-    AxisMirror,
-    /// Periodic image shifted by the given vector.
-    Shift(DVec2),
+pub struct HaloMap {
+    /// Mirror across the axis, (r, z) -> (-r, z).
+    pub mirror: bool,
+    /// Periodic shift applied after the mirror, m.
+    pub shift: DVec2,
 }
 
 impl HaloMap {
     /// Maps a position of the source to the halo position.
     #[inline]
     pub fn position(self, x: DVec2) -> DVec2 {
-        match self {
-            HaloMap::AxisMirror => DVec2::new(-x.x, x.y),
-            HaloMap::Shift(s) => x + s,
-        }
+        self.vector(x) + self.shift
     }
     /// Maps a vector (velocity, gradient) of the source.
     #[inline]
     pub fn vector(self, v: DVec2) -> DVec2 {
-        match self {
-            HaloMap::AxisMirror => DVec2::new(-v.x, v.y),
-            HaloMap::Shift(_) => v,
+        if self.mirror {
+            DVec2::new(-v.x, v.y)
+        } else {
+            v
         }
     }
-    /// Composition: first `self`, then `other`.
-    pub fn then(self, other: HaloMap) -> HaloMap {
-        match (self, other) {
-            (HaloMap::Shift(a), HaloMap::Shift(b)) => HaloMap::Shift(a + b),
-            _ => self, // mirrors are never composed (no periodicity in r for axisymmetric cases)
+    /// Maps a symmetric tensor (xx, xy, yy) of the source: the mirror flips xy.
+    #[inline]
+    pub fn sym_tensor(self, t: [f64; 3]) -> [f64; 3] {
+        if self.mirror {
+            [t[0], -t[1], t[2]]
+        } else {
+            t
         }
     }
 }

@@ -16,7 +16,10 @@ pub fn with_path(err: io::Error, path: &Path) -> io::Error {
 pub fn temp_path_for(path: &Path, suffix: &str) -> PathBuf {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let name = path.file_name().map(|s| s.to_string_lossy()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|s| s.to_string_lossy())
+        .unwrap_or_default();
     let tmp = format!(".{name}.{}.{n}.tmp{suffix}", std::process::id());
     path.with_file_name(tmp)
 }
@@ -90,7 +93,12 @@ impl AtomicFile {
             .truncate(true)
             .open(&tmp)
             .map_err(|e| with_path(e, &path))?;
-        Ok(Self { inner: Some(BufWriter::new(file)), tmp, path, keep_on_drop })
+        Ok(Self {
+            inner: Some(BufWriter::new(file)),
+            tmp,
+            path,
+            keep_on_drop,
+        })
     }
 
     /// The final destination.
@@ -104,13 +112,18 @@ impl AtomicFile {
     }
 
     fn writer(&mut self) -> io::Result<&mut BufWriter<File>> {
-        self.inner.as_mut().ok_or_else(|| io::Error::other("AtomicFile already closed"))
+        self.inner
+            .as_mut()
+            .ok_or_else(|| io::Error::other("AtomicFile already closed"))
     }
 
     /// Flush, fsync and rename the temporary file onto the final name.
     pub fn commit(mut self) -> io::Result<()> {
         let res = (|| {
-            let w = self.inner.take().ok_or_else(|| io::Error::other("closed"))?;
+            let w = self
+                .inner
+                .take()
+                .ok_or_else(|| io::Error::other("closed"))?;
             let file = w.into_inner().map_err(|e| e.into_error())?;
             file.sync_all()?;
             drop(file);
@@ -137,7 +150,9 @@ impl Write for AtomicFile {
 
     fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
         let path = self.path.clone();
-        self.writer()?.write_all(buf).map_err(|e| with_path(e, &path))
+        self.writer()?
+            .write_all(buf)
+            .map_err(|e| with_path(e, &path))
     }
 
     fn flush(&mut self) -> io::Result<()> {
@@ -196,7 +211,10 @@ pub(crate) mod tests {
     fn errors_name_the_path() {
         let p = Path::new("/nonexistent-dir-cavisph/x.vtu");
         let e = write_atomic(p, b"x").unwrap_err();
-        assert!(e.to_string().contains("/nonexistent-dir-cavisph/x.vtu"), "{e}");
+        assert!(
+            e.to_string().contains("/nonexistent-dir-cavisph/x.vtu"),
+            "{e}"
+        );
         // /dev/full reports ENOSPC on write: check the error names the path.
         if let Ok(file) = OpenOptions::new().write(true).open("/dev/full") {
             let mut f = AtomicFile {
@@ -205,7 +223,10 @@ pub(crate) mod tests {
                 path: PathBuf::from("/out/full.vtu"),
                 keep_on_drop: true,
             };
-            let e = f.write_all(&[0u8; 1 << 16]).and_then(|_| f.flush()).unwrap_err();
+            let e = f
+                .write_all(&[0u8; 1 << 16])
+                .and_then(|_| f.flush())
+                .unwrap_err();
             assert!(e.to_string().contains("/out/full.vtu"), "{e}");
         }
     }

@@ -22,7 +22,10 @@ fn write_head(f: &mut AtomicFile, header: &[&str], comments: &[&str]) -> io::Res
         writeln!(f, "# {}", c.trim_start_matches('#').trim_start())?;
     }
     if let Some(bad) = header.iter().find(|h| h.contains([',', '\n', '\r'])) {
-        let msg = format!("{}: column name {bad:?} contains ',' or a newline", f.path().display());
+        let msg = format!(
+            "{}: column name {bad:?} contains ',' or a newline",
+            f.path().display()
+        );
         return Err(io::Error::new(io::ErrorKind::InvalidInput, msg));
     }
     writeln!(f, "{}", header.join(","))
@@ -30,7 +33,11 @@ fn write_head(f: &mut AtomicFile, header: &[&str], comments: &[&str]) -> io::Res
 
 fn write_row(f: &mut AtomicFile, ncols: usize, row: &[f64]) -> io::Result<()> {
     if row.len() != ncols {
-        let msg = format!("{}: row has {} values, header has {ncols}", f.path().display(), row.len());
+        let msg = format!(
+            "{}: row has {} values, header has {ncols}",
+            f.path().display(),
+            row.len()
+        );
         return Err(io::Error::new(io::ErrorKind::InvalidInput, msg));
     }
     let line: Vec<String> = row.iter().map(|&x| format_f64(x)).collect();
@@ -54,11 +61,21 @@ pub struct CsvSeries {
 impl CsvSeries {
     /// Start a series: `# comment` lines, then the header line from `header`.
     /// `flush_every` = 1 flushes every row (0 is treated as 1).
-    pub fn create(path: &Path, header: &[&str], comments: &[&str], flush_every: usize) -> io::Result<Self> {
+    pub fn create(
+        path: &Path,
+        header: &[&str],
+        comments: &[&str],
+        flush_every: usize,
+    ) -> io::Result<Self> {
         let mut file = AtomicFile::create_partial(path)?;
         write_head(&mut file, header, comments)?;
         file.flush()?;
-        Ok(Self { file, ncols: header.len(), flush_every: flush_every.max(1), pending: 0 })
+        Ok(Self {
+            file,
+            ncols: header.len(),
+            flush_every: flush_every.max(1),
+            pending: 0,
+        })
     }
 
     /// Append one row; it must have as many values as the header has columns.
@@ -89,7 +106,12 @@ impl CsvSeries {
 }
 
 /// Write a whole CSV file atomically: `# comment` lines, header, rows.
-pub fn write_csv(path: &Path, header: &[&str], comments: &[&str], rows: &[Vec<f64>]) -> io::Result<()> {
+pub fn write_csv(
+    path: &Path,
+    header: &[&str],
+    comments: &[&str],
+    rows: &[Vec<f64>],
+) -> io::Result<()> {
     let mut f = AtomicFile::create(path)?;
     write_head(&mut f, header, comments)?;
     for r in rows {
@@ -123,9 +145,15 @@ mod tests {
         let text = fs::read_to_string(&p).unwrap();
         let lines: Vec<_> = text.lines().collect();
         assert_eq!(&lines[..3], ["# energy", "# dt=1e-9", "t,E"]);
-        let back: Vec<f64> = lines[3..].iter().map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+        let back: Vec<f64> = lines[3..]
+            .iter()
+            .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+            .collect();
         for (a, b) in back.iter().zip(vals) {
-            assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "{a} {b}");
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "{a} {b}"
+            );
         }
         assert!(!d.join("e.csv.partial").exists());
 

@@ -23,7 +23,10 @@ pub struct Summary {
 impl Summary {
     /// Empty summary for case `name`.
     pub fn new(name: impl Into<String>) -> Self {
-        Self { name: name.into(), ..Self::default() }
+        Self {
+            name: name.into(),
+            ..Self::default()
+        }
     }
 
     /// Set a numeric metric; NaN and infinities are stored as `null`.
@@ -66,22 +69,34 @@ mod tests {
     fn summary_json() {
         let d = tmpdir("summary");
         let mut s = Summary::new("dam_break");
-        s.set("z_err", 0.25).set("a_nan", f64::NAN).set("inf", f64::INFINITY);
-        s.set_value("steps", 100).set_value("mode", "planar").note("ok");
+        s.set("z_err", 0.25)
+            .set("a_nan", f64::NAN)
+            .set("inf", f64::INFINITY);
+        s.set_value("steps", 100)
+            .set_value("mode", "planar")
+            .note("ok");
         let p = d.join("summary.json");
         s.write(&p).unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
         assert!(text.contains("\"passed\": null"));
-        let keys: Vec<_> = ["\"a_nan\": null", "\"inf\": null", "\"mode\"", "\"steps\": 100", "\"z_err\": 0.25"]
-            .iter()
-            .map(|k| text.find(k).unwrap())
-            .collect();
+        let keys: Vec<_> = [
+            "\"a_nan\": null",
+            "\"inf\": null",
+            "\"mode\"",
+            "\"steps\": 100",
+            "\"z_err\": 0.25",
+        ]
+        .iter()
+        .map(|k| text.find(k).unwrap())
+        .collect();
         assert!(keys.windows(2).all(|w| w[0] < w[1]), "{text}");
         let back: Summary = serde_json::from_str(&text).unwrap();
         assert_eq!(back, s);
         s.passed = Some(true);
         s.write(&p).unwrap();
-        assert!(std::fs::read_to_string(&p).unwrap().contains("\"passed\": true"));
+        assert!(std::fs::read_to_string(&p)
+            .unwrap()
+            .contains("\"passed\": true"));
         let _ = std::fs::remove_dir_all(&d);
     }
 }

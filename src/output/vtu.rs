@@ -60,8 +60,12 @@ impl FieldData<'_> {
                 .iter()
                 .flat_map(|t| [t[0], t[2], 0.0, t[2], t[1], 0.0, 0.0, 0.0, t[3]])
                 .for_each(f),
-            Self::Int32(v) => v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
-            Self::UInt64(v) => v.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+            Self::Int32(v) => v
+                .iter()
+                .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+            Self::UInt64(v) => v
+                .iter()
+                .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
         }
     }
 }
@@ -83,7 +87,10 @@ impl<'a> Field<'a> {
 }
 
 fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 fn invalid(msg: String) -> io::Error {
@@ -108,29 +115,56 @@ pub fn write_vtu(path: &Path, points: &[[f64; 2]], fields: &[Field]) -> io::Resu
     let mut xml = String::new();
     let mut offset = 0usize;
     let mut array = |xml: &mut String, attrs: String, data: Vec<u8>| {
-        let _ = writeln!(xml, r#"        <DataArray {attrs} format="appended" offset="{offset}"/>"#);
+        let _ = writeln!(
+            xml,
+            r#"        <DataArray {attrs} format="appended" offset="{offset}"/>"#
+        );
         offset += 8 + data.len();
         blocks.push(data);
     };
     xml.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n");
-    let _ = writeln!(xml, r#"    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#);
+    let _ = writeln!(
+        xml,
+        r#"    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#
+    );
     xml.push_str("      <PointData>\n");
     for f in fields {
         let (ty, nc) = f.data.vtk_type();
         let mut data = Vec::with_capacity(n * nc * 8);
         f.data.encode(&mut data);
         let name = xml_escape(f.name);
-        array(&mut xml, format!(r#"type="{ty}" Name="{name}" NumberOfComponents="{nc}""#), data);
+        array(
+            &mut xml,
+            format!(r#"type="{ty}" Name="{name}" NumberOfComponents="{nc}""#),
+            data,
+        );
     }
     xml.push_str("      </PointData>\n      <Points>\n");
     let mut data = Vec::with_capacity(n * 24);
     FieldData::Vector2(points).encode(&mut data);
-    array(&mut xml, r#"type="Float64" Name="Points" NumberOfComponents="3""#.into(), data);
+    array(
+        &mut xml,
+        r#"type="Float64" Name="Points" NumberOfComponents="3""#.into(),
+        data,
+    );
     xml.push_str("      </Points>\n      <Cells>\n");
-    let ints = |it: &mut dyn Iterator<Item = u64>| -> Vec<u8> { it.flat_map(u64::to_le_bytes).collect() };
-    array(&mut xml, r#"type="Int64" Name="connectivity""#.into(), ints(&mut (0..n as u64)));
-    array(&mut xml, r#"type="Int64" Name="offsets""#.into(), ints(&mut (1..=n as u64)));
-    array(&mut xml, r#"type="UInt8" Name="types""#.into(), vec![1u8; n]); // VTK_VERTEX
+    let ints =
+        |it: &mut dyn Iterator<Item = u64>| -> Vec<u8> { it.flat_map(u64::to_le_bytes).collect() };
+    array(
+        &mut xml,
+        r#"type="Int64" Name="connectivity""#.into(),
+        ints(&mut (0..n as u64)),
+    );
+    array(
+        &mut xml,
+        r#"type="Int64" Name="offsets""#.into(),
+        ints(&mut (1..=n as u64)),
+    );
+    array(
+        &mut xml,
+        r#"type="UInt8" Name="types""#.into(),
+        vec![1u8; n],
+    ); // VTK_VERTEX
     xml.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n   _");
 
     let mut file = AtomicFile::create(path)?;
@@ -155,7 +189,11 @@ pub struct PvdSeries {
 impl PvdSeries {
     /// A series whose index file is `dir/basename.pvd`.
     pub fn new(dir: impl Into<PathBuf>, basename: &str) -> Self {
-        Self { dir: dir.into(), basename: basename.to_string(), entries: Vec::new() }
+        Self {
+            dir: dir.into(),
+            basename: basename.to_string(),
+            entries: Vec::new(),
+        }
     }
 
     /// Path of the `.pvd` file.
@@ -181,13 +219,19 @@ impl PvdSeries {
     /// Append a dataset (`file_name` relative to the `.pvd` directory) and rewrite the file.
     pub fn add(&mut self, time: f64, file_name: &str) -> io::Result<()> {
         if !time.is_finite() {
-            return Err(invalid(format!("{}: non-finite time {time}", self.path().display())));
+            return Err(invalid(format!(
+                "{}: non-finite time {time}",
+                self.path().display()
+            )));
         }
         self.entries.push((time, file_name.to_string()));
         let mut s = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n");
         for (t, f) in &self.entries {
             let f = xml_escape(f);
-            let _ = writeln!(s, r#"    <DataSet timestep="{t:e}" group="" part="0" file="{f}"/>"#);
+            let _ = writeln!(
+                s,
+                r#"    <DataSet timestep="{t:e}" group="" part="0" file="{f}"/>"#
+            );
         }
         s.push_str("  </Collection>\n</VTKFile>\n");
         write_atomic(self.path(), s.as_bytes())
@@ -201,7 +245,10 @@ mod tests {
 
     fn attr<'a>(tag: &'a str, key: &str) -> &'a str {
         let pat = format!(" {key}=\"");
-        let i = tag.find(&pat).unwrap_or_else(|| panic!("no {key} in {tag}")) + pat.len();
+        let i = tag
+            .find(&pat)
+            .unwrap_or_else(|| panic!("no {key} in {tag}"))
+            + pat.len();
         &tag[i..i + tag[i..].find('"').unwrap()]
     }
 
@@ -229,7 +276,9 @@ mod tests {
     }
 
     fn f64s(b: &[u8]) -> Vec<u64> {
-        b.chunks(8).map(|c| u64::from_le_bytes(c.try_into().unwrap())).collect()
+        b.chunks(8)
+            .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
+            .collect()
     }
 
     #[test]
@@ -254,18 +303,41 @@ mod tests {
         assert!(bytes.ends_with(b"</VTKFile>\n"));
         let arr = parse(&bytes);
         let names: Vec<_> = arr.iter().map(|a| a.0.as_str()).collect();
-        assert_eq!(names, ["p&lt;&amp;&gt;", "v", "sigma", "mat", "id", "Points", "connectivity", "offsets", "types"]);
+        assert_eq!(
+            names,
+            [
+                "p&lt;&amp;&gt;",
+                "v",
+                "sigma",
+                "mat",
+                "id",
+                "Points",
+                "connectivity",
+                "offsets",
+                "types"
+            ]
+        );
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!((arr[0].1.as_str(), arr[0].2), ("Float64", 1));
         assert_eq!(f64s(&arr[0].3), bits(&pr));
         assert_eq!(arr[1].2, 3);
         assert_eq!(f64s(&arr[1].3), bits(&[1., 2., 0., 3., 4., 0., 5., 6., 0.]));
         assert_eq!(arr[2].2, 9);
-        assert_eq!(f64s(&arr[2].3)[..9], bits(&[1., 3., 0., 3., 2., 0., 0., 0., 4.]));
+        assert_eq!(
+            f64s(&arr[2].3)[..9],
+            bits(&[1., 3., 0., 3., 2., 0., 0., 0., 4.])
+        );
         assert_eq!(arr[3].1, "Int32");
-        let i32s: Vec<i32> = arr[3].3.chunks(4).map(|c| i32::from_le_bytes(c.try_into().unwrap())).collect();
+        let i32s: Vec<i32> = arr[3]
+            .3
+            .chunks(4)
+            .map(|c| i32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
         assert_eq!(i32s, mat);
-        assert_eq!((arr[4].1.as_str(), f64s(&arr[4].3)), ("UInt64", id.to_vec()));
+        assert_eq!(
+            (arr[4].1.as_str(), f64s(&arr[4].3)),
+            ("UInt64", id.to_vec())
+        );
         let flat: Vec<f64> = pts.iter().flat_map(|q| [q[0], q[1], 0.0]).collect();
         assert_eq!(f64s(&arr[5].3), bits(&flat));
         assert_eq!(f64s(&arr[6].3), [0, 1, 2]);
@@ -274,21 +346,35 @@ mod tests {
 
         // Length mismatch: InvalidInput naming the field, nothing written.
         let short = [1.0];
-        let e = write_vtu(&d.join("bad.vtu"), &pts, &[Field::new("rho", FieldData::Scalar(&short))])
-            .unwrap_err();
+        let e = write_vtu(
+            &d.join("bad.vtu"),
+            &pts,
+            &[Field::new("rho", FieldData::Scalar(&short))],
+        )
+        .unwrap_err();
         assert_eq!(e.kind(), io::ErrorKind::InvalidInput);
         assert!(e.to_string().contains("rho"));
         assert!(!d.join("bad.vtu").exists());
 
         // Optional cross-check with meshio when present (skipped silently otherwise).
-        let ok = std::process::Command::new("python3").args(["-c", "import meshio"]).output();
+        let ok = std::process::Command::new("python3")
+            .args(["-c", "import meshio"])
+            .output();
         if ok.map(|o| o.status.success()).unwrap_or(false) {
             let script = "import sys, meshio; m = meshio.read(sys.argv[1]); \
                 assert m.points.shape == (3, 3); assert m.points[0, 1] == -2.5; \
                 assert list(m.point_data['id']) == [0, 1, 2**64 - 1]; \
                 assert m.point_data['sigma'].reshape(3, 9)[0, 8] == 4.0";
-            let out = std::process::Command::new("python3").args(["-c", script]).arg(&p).output().unwrap();
-            assert!(out.status.success(), "meshio: {}", String::from_utf8_lossy(&out.stderr));
+            let out = std::process::Command::new("python3")
+                .args(["-c", script])
+                .arg(&p)
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "meshio: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
         }
 
         let mut pvd = PvdSeries::new(&d, "run");

@@ -1,2 +1,7 @@
-//! The SPH equations, one concept per file.
+//! The SPH equations, one concept per file; each function is the contribution of one pair
+//! (or one particle) with its source in the doc comment.
+pub mod continuity;
+pub mod diffusion;
 pub mod eos;
+pub mod momentum;
+pub mod viscosity;

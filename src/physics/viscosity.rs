@@ -1,0 +1,24 @@
+//! Monaghan artificial viscosity (Monaghan 1992, Annu. Rev. Astron. Astrophys. 30, eq. 4.1-4.2).
+//!
+//! Pi_ab = (-alpha c_bar mu_ab + beta mu_ab^2) / rho_bar for approaching pairs
+//! (v_ab . x_ab < 0), mu_ab = h v_ab . x_ab / (|x_ab|^2 + 0.01 h^2). Written as a viscous
+//! pressure q_ab = rho_bar^2 Pi_ab entering the pair term like p (volume form, see momentum.rs):
+//! dv_a/dt += -(1/rho_a) sum_b V_b q_ab f_ab grad W, f_ab the geometric flux weight.
+
+/// Viscous pressure q_ab = rho_bar (-alpha c_bar mu + beta mu^2), Pa; zero for receding pairs.
+#[inline(always)]
+pub fn monaghan_viscous_pressure(
+    vx: f64,
+    r2: f64,
+    h: f64,
+    c_bar: f64,
+    rho_bar: f64,
+    alpha: f64,
+    beta: f64,
+) -> f64 {
+    if vx >= 0.0 {
+        return 0.0;
+    }
+    let mu = h * vx / (r2 + 0.01 * h * h);
+    rho_bar * (-alpha * c_bar * mu + beta * mu * mu)
+}

@@ -1,0 +1,758 @@
+//! The time-step loop: neighbours -> pair interactions -> per-particle updates -> boundaries
+//! -> time step. One pair loop and one integrator serve every particle kind.
+//!
+//! Integrator: kick–drift–kick leapfrog (velocity Verlet) with one force evaluation per step;
+//! the evaluation at x_{n+1} uses velocities and densities predicted to t_{n+1} from the
+//! previous rates (Monaghan 2005, Rep. Prog. Phys. 68, §9; second order, time-reversible for
+//! the conservative part):
+//!
+//!   v_{n+1/2} = v_n + dt/2 a_n,    rho_{n+1/2} = rho_n + dt/2 D_n,   x_{n+1} = x_n + dt v_{n+1/2}
+//!   (a, D)_{n+1} = f(x_{n+1}, v_{n+1/2} + dt/2 a_n, rho_{n+1/2} + dt/2 D_n)
+//!   v_{n+1} = v_{n+1/2} + dt/2 a_{n+1},  rho_{n+1} = rho_{n+1/2} + dt/2 D_{n+1}
+//!
+//! Time step: dt = CFL h / max(c + |v|) and 0.25 sqrt(h / max|a|) (Monaghan 1992 §10).
+//! Every gather loop sums each particle's neighbours in a fixed order, so results are bitwise
+//! independent of the number of threads.
+
+use crate::boundary::piston::Piston;
+use crate::boundary::wall::WallSums;
+use crate::boundary::wavemaker::Wavemaker;
+use crate::geometry::Geometry;
+use crate::kernel::Kernel;
+use crate::neighbours::CellGrid;
+use crate::particles::{permute, HaloMap, Kind, Particles, PermuteScratch};
+use crate::physics::continuity::velocity_divergence_pair;
+use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_apply};
+use crate::physics::eos::Tait;
+use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
+use crate::physics::viscosity::monaghan_viscous_pressure;
+use glam::DVec2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Form of the pressure term (case key `numerics.momentum_form`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MomentumForm {
+    /// Symmetric, momentum-conserving (see physics::momentum).
+    #[default]
+    Symmetric,
+    /// Difference form: exact for uniform pressure, not conservative.
+    Difference,
+    /// GS09 ring-weighted symmetric form with explicit hoop term (experimental).
+    RingWeighted,
+}
+
+/// Numerical parameters (case table `[numerics]`). The same values are used at every
+/// resolution: no per-resolution tuning.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Numerics {
+    /// Smoothing kernel.
+    pub kernel: Kernel,
+    /// Smoothing length over particle spacing, h/dx (default 1.6, physics-notes §2.3).
+    pub h_over_dx: f64,
+    /// Acoustic Courant number on h: dt = cfl h / max(c + |v|) (default 0.25).
+    pub cfl: f64,
+    /// Monaghan artificial viscosity alpha (default 0.1).
+    pub alpha: f64,
+    /// Monaghan artificial viscosity beta (default 0).
+    pub beta: f64,
+    /// delta-SPH density diffusion coefficient (default 0.1; 0 turns it off).
+    pub delta: f64,
+    /// Pressure term form.
+    pub momentum_form: MomentumForm,
+    /// Apply the renormalised kernel gradient L_a grad W (Bonet & Lok 1999, CMAME 180, eq. 62)
+    /// to each particle's own stress in the symmetric pressure term (keeps it antisymmetric).
+    pub kernel_correction: bool,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics {
+            kernel: Kernel::WendlandC2,
+            h_over_dx: 1.6,
+            cfl: 0.25,
+            alpha: 0.1,
+            beta: 0.0,
+            delta: 0.1,
+            momentum_form: MomentumForm::Symmetric,
+            kernel_correction: false,
+        }
+    }
+}
+
+/// A run that cannot go on, with a diagnosis.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// NaN/Inf, an escaped particle or a collapsed time step.
+    #[error(
+        "run diverged at step {step}, t = {time:.6e} s: particle id {id} ({kind:?}) at \
+         ({x:.6e}, {y:.6e}) m has {quantity} = {value:e}"
+    )]
+    Diverged {
+        /// Step number.
+        step: u64,
+        /// Simulated time, s.
+        time: f64,
+        /// Particle id.
+        id: u32,
+        /// Particle kind.
+        kind: Kind,
+        /// Position x (or r), m.
+        x: f64,
+        /// Position y (or z), m.
+        y: f64,
+        /// What went wrong.
+        quantity: String,
+        /// The offending value.
+        value: f64,
+    },
+    /// The time step fell below the floor.
+    #[error("time step collapsed at step {step}, t = {time:.6e} s: dt = {dt:e} s < floor {floor:e} s (limited by {cause})")]
+    DtCollapse {
+        /// Step number.
+        step: u64,
+        /// Simulated time, s.
+        time: f64,
+        /// The step.
+        dt: f64,
+        /// The floor.
+        floor: f64,
+        /// What limited it.
+        cause: String,
+    },
+}
+
+/// Counters reported in summary.json.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Stats {
+    /// Number of (particle, evaluation) pairs whose pressure was clipped at p_min.
+    pub pressure_clippings: u64,
+    /// Number of axis crossings reflected back to r >= 0.
+    pub axis_reflections: u64,
+    /// Number of force evaluations.
+    pub force_evaluations: u64,
+}
+
+/// Everything the loop needs besides the particles.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    /// Planar or axisymmetric.
+    pub geometry: Geometry,
+    /// Particle spacing dx, m.
+    pub dx: f64,
+    /// The liquid.
+    pub tait: Tait,
+    /// Pressure floor of the liquid, Pa (clipped there; every clipping is counted).
+    pub p_min: f64,
+    /// Numerical parameters.
+    pub numerics: Numerics,
+    /// Body force per unit mass, m/s^2.
+    pub gravity: DVec2,
+    /// Periodic intervals in x and y.
+    pub periodic: [Option<(f64, f64)>; 2],
+    /// Wavemaker shell, if any.
+    pub wavemaker: Option<Wavemaker>,
+    /// Piston motion for `Kind::Piston` particles, if any.
+    pub piston: Option<Piston>,
+    /// Box outside which a particle is reported as escaped.
+    pub domain: (DVec2, DVec2),
+    /// Worker threads (1 = serial).
+    pub threads: usize,
+}
+
+/// The simulation state and its reusable buffers.
+pub struct Simulation {
+    /// Configuration.
+    pub setup: Setup,
+    /// Smoothing length, m.
+    pub h: f64,
+    /// Particles (owned + halo during an evaluation).
+    pub parts: Particles,
+    /// Simulated time, s.
+    pub t: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Time step to be used by the next step, s.
+    pub dt: f64,
+    /// Counters.
+    pub stats: Stats,
+    /// Liquid pressure at the last evaluation, Pa (owned + halo).
+    pub p: Vec<f64>,
+    /// Densities used at the last evaluation (owned + halo).
+    pub rho_eval: Vec<f64>,
+    v_eval: Vec<DVec2>,
+    c: Vec<f64>,
+    area: Vec<f64>,
+    lmat: Vec<[f64; 3]>,
+    grad_rho: Vec<DVec2>,
+    /// Acceleration of owned particles at the last evaluation, m/s^2.
+    pub acc: Vec<DVec2>,
+    /// Density rate of owned particles at the last evaluation, kg/m^3/s.
+    pub drho: Vec<f64>,
+    bnd: Vec<(f64, DVec2)>,
+    pass1: Vec<([f64; 3], DVec2)>,
+    grid: CellGrid,
+    perm: Vec<u32>,
+    scratch: PermuteScratch,
+    pool: Option<rayon::ThreadPool>,
+    dt_floor: f64,
+    dt_cause: &'static str,
+}
+
+impl Simulation {
+    /// Builds a simulation from owned particles and evaluates the initial rates.
+    pub fn new(setup: Setup, parts: Particles) -> Result<Self, SimError> {
+        let h = setup.numerics.h_over_dx * setup.dx;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(setup.threads.max(1))
+            .build()
+            .expect("thread pool");
+        let n = parts.n_owned;
+        let mut sim = Simulation {
+            h,
+            v_eval: parts.v.clone(),
+            rho_eval: parts.rho.clone(),
+            acc: vec![DVec2::ZERO; n],
+            drho: vec![0.0; n],
+            p: vec![0.0; n],
+            c: vec![setup.tait.c0; n],
+            area: vec![0.0; n],
+            lmat: vec![[1.0, 0.0, 1.0]; n],
+            grad_rho: vec![DVec2::ZERO; n],
+            bnd: vec![(0.0, DVec2::ZERO); n],
+            pass1: vec![([1.0, 0.0, 1.0], DVec2::ZERO); n],
+            parts,
+            setup,
+            t: 0.0,
+            step: 0,
+            dt: 0.0,
+            stats: Stats::default(),
+            grid: CellGrid::default(),
+            perm: Vec::new(),
+            scratch: PermuteScratch::default(),
+            pool: Some(pool),
+            dt_floor: 0.0,
+            dt_cause: "acoustic CFL",
+        };
+        // boundary particles start with the pressure of their initial density
+        for i in 0..n {
+            if sim.parts.kind[i].is_boundary() {
+                sim.p[i] = sim.setup.tait.pressure(sim.parts.rho[i]);
+            }
+        }
+        sim.with_pool(|s| s.evaluate());
+        sim.check_finite()?;
+        sim.dt = sim.stable_dt();
+        sim.dt_floor = 1e-4 * sim.dt;
+        Ok(sim)
+    }
+
+    fn with_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+        let pool = self.pool.take().expect("pool present");
+        let r = pool.install(|| f(self));
+        self.pool = Some(pool);
+        r
+    }
+
+    /// Kernel support radius 2h, m.
+    #[inline]
+    pub fn support(&self) -> f64 {
+        self.setup.numerics.kernel.support(self.h)
+    }
+
+    /// Advances one time step.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let dt = self.dt;
+        let t_mid = self.t + 0.5 * dt;
+        let geom = self.setup.geometry;
+        let n = self.parts.n_owned;
+        let piston_v = self.setup.piston.map(|p| p.velocity_at(t_mid));
+        // kick and drift
+        let mut reflections = 0u64;
+        for i in 0..n {
+            match self.parts.kind[i] {
+                Kind::Fluid => {
+                    self.parts.v[i] += 0.5 * dt * self.acc[i];
+                    self.parts.rho[i] += 0.5 * dt * self.drho[i];
+                }
+                Kind::Piston => self.parts.v[i] = piston_v.unwrap_or(DVec2::ZERO),
+                Kind::Wall => self.parts.v[i] = DVec2::ZERO,
+                Kind::Wavemaker => {}
+            }
+            let mut x = self.parts.x[i] + dt * self.parts.v[i];
+            let mut v = self.parts.v[i];
+            if geom.reflect_at_axis(&mut x, &mut v) {
+                reflections += 1;
+            }
+            self.parts.x[i] = self.wrap_periodic(x);
+            self.parts.v[i] = v;
+        }
+        self.stats.axis_reflections += reflections;
+        let u_face = self.wavemaker_mean_u();
+        if let Some(wm) = self.setup.wavemaker.as_mut() {
+            wm.face_radius += dt * u_face;
+        }
+        self.t += dt;
+        // predicted state for the evaluation
+        for i in 0..n {
+            if self.parts.kind[i].is_dynamic() {
+                self.v_eval[i] = self.parts.v[i] + 0.5 * dt * self.acc[i];
+                self.rho_eval[i] = self.parts.rho[i] + 0.5 * dt * self.drho[i];
+            } else if self.parts.kind[i] != Kind::Wavemaker {
+                self.v_eval[i] = self.parts.v[i];
+            }
+        }
+        self.with_pool(|s| s.evaluate());
+        // second kick
+        for i in 0..n {
+            if self.parts.kind[i].is_dynamic() {
+                self.parts.v[i] += 0.5 * dt * self.acc[i];
+                self.parts.rho[i] += 0.5 * dt * self.drho[i];
+            } else {
+                self.parts.v[i] = self.v_eval[i];
+                self.parts.rho[i] = self.rho_eval[i];
+            }
+        }
+        self.step += 1;
+        self.check_finite()?;
+        self.dt = self.stable_dt();
+        if self.dt < self.dt_floor {
+            return Err(SimError::DtCollapse {
+                step: self.step,
+                time: self.t,
+                dt: self.dt,
+                floor: self.dt_floor,
+                cause: self.dt_cause.to_string(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Mean radial velocity of the wavemaker shell particles, m/s.
+    fn wavemaker_mean_u(&self) -> f64 {
+        let Some(wm) = self.setup.wavemaker.as_ref() else { return 0.0 };
+        let (mut s, mut k) = (0.0, 0usize);
+        for i in 0..self.parts.n_owned {
+            if self.parts.kind[i] == Kind::Wavemaker {
+                s += self.parts.v[i].dot(wm.normal(self.parts.x[i]));
+                k += 1;
+            }
+        }
+        if k == 0 {
+            0.0
+        } else {
+            s / k as f64
+        }
+    }
+
+    fn wrap_periodic(&self, mut x: DVec2) -> DVec2 {
+        for (d, per) in self.setup.periodic.iter().enumerate() {
+            if let Some((lo, hi)) = *per {
+                let l = hi - lo;
+                if x[d] < lo {
+                    x[d] += l;
+                } else if x[d] >= hi {
+                    x[d] -= l;
+                }
+            }
+        }
+        x
+    }
+
+    /// Stable time step from the current state (acoustic CFL and force criterion).
+    fn stable_dt(&mut self) -> f64 {
+        let n = self.parts.n_owned;
+        let (sig, amax) = (0..n)
+            .filter(|&i| self.parts.kind[i].is_dynamic())
+            .map(|i| (self.c[i] + self.parts.v[i].length(), self.acc[i].length()))
+            .fold((0.0f64, 0.0f64), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+        let sig = sig.max(self.setup.tait.c0);
+        let dt_cfl = self.setup.numerics.cfl * self.h / sig;
+        let dt_f = if amax > 0.0 { 0.25 * (self.h / amax).sqrt() } else { f64::INFINITY };
+        if dt_f < dt_cfl {
+            self.dt_cause = "force criterion 0.25 sqrt(h/|a|)";
+            dt_f
+        } else {
+            self.dt_cause = "acoustic CFL";
+            dt_cfl
+        }
+    }
+
+    fn diverged(&self, i: usize, quantity: &str, value: f64) -> SimError {
+        SimError::Diverged {
+            step: self.step,
+            time: self.t,
+            id: self.parts.id[i],
+            kind: self.parts.kind[i],
+            x: self.parts.x[i].x,
+            y: self.parts.x[i].y,
+            quantity: quantity.to_string(),
+            value,
+        }
+    }
+
+    /// Stops the run on NaN/Inf or an escaped particle, naming the first offender.
+    fn check_finite(&self) -> Result<(), SimError> {
+        let (lo, hi) = self.setup.domain;
+        for i in 0..self.parts.n_owned {
+            let (x, v, rho) = (self.parts.x[i], self.parts.v[i], self.parts.rho[i]);
+            if !x.is_finite() {
+                return Err(self.diverged(i, "position", if x.x.is_finite() { x.y } else { x.x }));
+            }
+            if !v.is_finite() {
+                return Err(self.diverged(i, "velocity", if v.x.is_finite() { v.y } else { v.x }));
+            }
+            if !rho.is_finite() || rho <= 0.0 {
+                return Err(self.diverged(i, "density", rho));
+            }
+            if !(self.acc[i].is_finite() && self.drho[i].is_finite()) {
+                return Err(self.diverged(i, "acceleration", self.acc[i].length()));
+            }
+            if x.x < lo.x || x.y < lo.y || x.x > hi.x || x.y > hi.y {
+                let d = (x - x.clamp(lo, hi)).length();
+                return Err(self.diverged(i, "distance outside the domain (m)", d));
+            }
+        }
+        Ok(())
+    }
+
+    /// Sorts owned particles by cell and every owned-sized buffer with them.
+    fn sort_owned(&mut self) {
+        let n = self.parts.n_owned;
+        let s = self.support();
+        let (lo, hi) = bounds(&self.parts.x[..n]);
+        self.grid.set_bounds(lo - DVec2::splat(s), hi + DVec2::splat(s), s);
+        let mut perm = std::mem::take(&mut self.perm);
+        self.grid.sort_permutation(&self.parts.x[..n], &mut perm);
+        self.parts.permute_owned(&perm, &mut self.scratch);
+        permute(&mut self.v_eval, &perm, &mut self.scratch.v2);
+        permute(&mut self.acc, &perm, &mut self.scratch.v2);
+        permute(&mut self.rho_eval, &perm, &mut self.scratch.f);
+        permute(&mut self.drho, &perm, &mut self.scratch.f);
+        permute(&mut self.p, &perm, &mut self.scratch.f);
+        self.perm = perm;
+    }
+
+    /// Appends axis mirror ghosts and periodic images within one support of the boundaries.
+    fn build_halo(&mut self) {
+        let n = self.parts.n_owned;
+        let s = self.support();
+        let geom = self.setup.geometry;
+        for i in 0..n {
+            let x = self.parts.x[i];
+            let mirrors: &[bool] = if geom.needs_axis_ghost(x, s) { &[false, true] } else { &[false] };
+            let shifts = |d: usize| -> [Option<f64>; 2] {
+                match self.setup.periodic[d] {
+                    Some((lo, hi)) if x[d] < lo + s => [Some(0.0), Some(hi - lo)],
+                    Some((lo, hi)) if x[d] >= hi - s => [Some(0.0), Some(lo - hi)],
+                    _ => [Some(0.0), None],
+                }
+            };
+            let (sx, sy) = (shifts(0), shifts(1));
+            for &mirror in mirrors {
+                for ox in sx.iter().flatten() {
+                    for oy in sy.iter().flatten() {
+                        if !mirror && *ox == 0.0 && *oy == 0.0 {
+                            continue;
+                        }
+                        let map = HaloMap { mirror, shift: DVec2::new(*ox, *oy) };
+                        self.parts.push_halo(i, map);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Copies evaluation fields from owned sources to the halo.
+    fn refresh_halo(&mut self) {
+        let n = self.parts.n_owned;
+        let total = self.parts.len();
+        for buf in [&mut self.rho_eval, &mut self.p, &mut self.c, &mut self.area] {
+            buf.resize(total, 0.0);
+        }
+        self.v_eval.resize(total, DVec2::ZERO);
+        self.lmat.resize(total, [1.0, 0.0, 1.0]);
+        self.grad_rho.resize(total, DVec2::ZERO);
+        for k in n..total {
+            let (src, map) = self.parts.halo_src[k - n];
+            let src = src as usize;
+            self.rho_eval[k] = self.rho_eval[src];
+            self.p[k] = self.p[src];
+            self.c[k] = self.c[src];
+            self.area[k] = self.area[src];
+            self.v_eval[k] = map.vector(self.v_eval[src]);
+            self.lmat[k] = map.sym_tensor(self.lmat[src]);
+            self.grad_rho[k] = map.vector(self.grad_rho[src]);
+        }
+    }
+
+    /// One force evaluation at the current positions and predicted (v_eval, rho_eval).
+    fn evaluate(&mut self) {
+        self.parts.clear_halo();
+        let n = self.parts.n_owned;
+        self.v_eval.truncate(n);
+        self.rho_eval.truncate(n);
+        self.p.truncate(n);
+        self.sort_owned();
+        self.build_halo();
+        self.grid.build(&self.parts.x);
+        self.equation_of_state();
+        self.refresh_halo();
+        self.gradient_pass();
+        self.refresh_halo();
+        self.force_pass();
+        self.stats.force_evaluations += 1;
+    }
+
+    /// Pass 0: pressure, sound speed and area of each owned particle.
+    fn equation_of_state(&mut self) {
+        let n = self.parts.n_owned;
+        let tait = self.setup.tait;
+        let p_min = self.setup.p_min;
+        let geom = self.setup.geometry;
+        self.c.resize(n, 0.0);
+        self.area.resize(n, 0.0);
+        let parts = &self.parts;
+        let rho = &self.rho_eval;
+        let clipped: u64 = self.p[..n]
+            .par_iter_mut()
+            .zip(self.c[..n].par_iter_mut())
+            .zip(self.area[..n].par_iter_mut())
+            .enumerate()
+            .with_min_len(512)
+            .map(|(i, ((p, c), area))| {
+                let r = rho[i];
+                *c = tait.sound_speed(r);
+                if parts.kind[i].is_dynamic() {
+                    *area = geom.particle_area(parts.x[i], r, parts.mass[i]);
+                    let raw = tait.pressure(r);
+                    *p = raw.max(p_min);
+                    (raw < p_min) as u64
+                } else {
+                    *area = parts.area0[i];
+                    0
+                }
+            })
+            .sum();
+        self.stats.pressure_clippings += clipped;
+    }
+
+    /// Pass 1: renormalisation matrix and density gradient (delta-SPH), boundary pressures
+    /// (Adami walls, pistons) and the wavemaker shell state.
+    fn gradient_pass(&mut self) {
+        let n = self.parts.n_owned;
+        let h = self.h;
+        let kernel = self.setup.numerics.kernel;
+        let s2 = self.support().powi(2);
+        let support = self.support();
+        let tait = self.setup.tait;
+        let t = self.t;
+        let g = self.setup.gravity;
+        let piston_a = self.setup.piston.map(|p| p.acceleration_at(t)).unwrap_or(DVec2::ZERO);
+        let wm = self.setup.wavemaker;
+        let (x, kind, rho, p, v, area) =
+            (&self.parts.x, &self.parts.kind, &self.rho_eval, &self.p, &self.v_eval, &self.area);
+        let grid = &self.grid;
+        let want_grad = self.setup.numerics.delta > 0.0 || self.setup.numerics.kernel_correction;
+        self.pass1[..n]
+            .par_iter_mut()
+            .zip(self.bnd[..n].par_iter_mut())
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(a, (out, bnd))| {
+                let xa = x[a];
+                if want_grad {
+                    let mut m = [0.0; 3];
+                    let mut gr = DVec2::ZERO;
+                    let ra = rho[a];
+                    grid.for_each_candidate(xa, |b| {
+                        let xab = xa - x[b];
+                        let r2 = xab.length_squared();
+                        if r2 >= s2 || b == a {
+                            return;
+                        }
+                        let f = kernel.grad_factor(r2.sqrt(), h) * area[b];
+                        m[0] -= f * xab.x * xab.x;
+                        m[1] -= f * xab.x * xab.y;
+                        m[2] -= f * xab.y * xab.y;
+                        gr += xab * (f * (rho[b] - ra));
+                    });
+                    let l = renormalisation_matrix(m);
+                    *out = (l, sym_apply(l, gr));
+                }
+                match kind[a] {
+                    Kind::Fluid => {}
+                    Kind::Wall | Kind::Piston => {
+                        let mut sums = WallSums::default();
+                        grid.for_each_candidate(xa, |b| {
+                            if kind[b] != Kind::Fluid {
+                                return;
+                            }
+                            let xab = xa - x[b];
+                            let r2 = xab.length_squared();
+                            if r2 < s2 {
+                                sums.add(p[b], rho[b], xab, kernel.w(r2.sqrt(), h));
+                            }
+                        });
+                        let aw = if kind[a] == Kind::Piston { piston_a } else { DVec2::ZERO };
+                        *bnd = (sums.pressure(g - aw), v[a]);
+                    }
+                    Kind::Wavemaker => {
+                        let wm = wm.as_ref().expect("wavemaker particles need a [wavemaker]");
+                        let nrm = wm.normal(xa);
+                        let xs = wm.sample_point(xa, support);
+                        let (mut jp, mut sw) = (0.0, 0.0);
+                        grid.for_each_candidate(xs, |b| {
+                            if kind[b] != Kind::Fluid {
+                                return;
+                            }
+                            let r2 = (xs - x[b]).length_squared();
+                            if r2 < s2 {
+                                let w = kernel.w(r2.sqrt(), h) * area[b];
+                                jp += w * (v[b].dot(nrm) + tait.riemann_f(p[b]));
+                                sw += w;
+                            }
+                        });
+                        let jp = if sw > 0.0 { jp / sw } else { 0.0 };
+                        let (u, pw) = wm.shell_state(jp, wm.incoming_invariant(t, &tait), &tait);
+                        *bnd = (pw, nrm * u);
+                    }
+                }
+            });
+        let p_min = self.setup.p_min;
+        for a in 0..n {
+            if self.parts.kind[a].is_boundary() {
+                let (pb, vb) = self.bnd[a];
+                let pb = pb.max(p_min);
+                self.p[a] = pb;
+                self.rho_eval[a] = tait.density(pb);
+                self.c[a] = tait.sound_speed(self.rho_eval[a]);
+                self.v_eval[a] = vb;
+            }
+            (self.lmat[a], self.grad_rho[a]) = self.pass1[a];
+        }
+    }
+
+    /// Pass 2: accelerations and density rates of the dynamic particles.
+    fn force_pass(&mut self) {
+        let n = self.parts.n_owned;
+        let h = self.h;
+        let num = self.setup.numerics;
+        let kernel = num.kernel;
+        let s2 = self.support().powi(2);
+        let geom = self.setup.geometry;
+        let c0 = self.setup.tait.c0;
+        let g = self.setup.gravity;
+        let diff_coef = num.delta * h * c0;
+        let symmetric = num.momentum_form != MomentumForm::Difference;
+        let ring = num.momentum_form == MomentumForm::RingWeighted;
+        let corrected = num.kernel_correction;
+        let lmat = &self.lmat;
+        let (x, kind, rho, p, v, area, c, grad) = (
+            &self.parts.x,
+            &self.parts.kind,
+            &self.rho_eval,
+            &self.p,
+            &self.v_eval,
+            &self.area,
+            &self.c,
+            &self.grad_rho,
+        );
+        let grid = &self.grid;
+        self.acc[..n]
+            .par_iter_mut()
+            .zip(self.drho[..n].par_iter_mut())
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(a, (acc_a, drho_a))| {
+                if !kind[a].is_dynamic() {
+                    *acc_a = DVec2::ZERO;
+                    *drho_a = 0.0;
+                    return;
+                }
+                let (xa, va, ra, pa, ca, ga) = (x[a], v[a], rho[a], p[a], c[a], grad[a]);
+                let wa = geom.radius_weight(xa);
+                let inv_wa = 1.0 / wa;
+                let mut force = DVec2::ZERO; // sum of coefficient * grad W * V_b
+                let mut div = 0.0;
+                let mut diff = 0.0;
+                grid.for_each_candidate(xa, |b| {
+                    let xab = xa - x[b];
+                    let r2 = xab.length_squared();
+                    if r2 >= s2 || b == a {
+                        return;
+                    }
+                    let f = kernel.grad_factor(r2.sqrt(), h);
+                    let gw = xab * f;
+                    let vb = area[b];
+                    let vab = va - v[b];
+                    let coef = if symmetric {
+                        let wr = if ring { geom.radius_weight(x[b]) * inv_wa } else { 1.0 };
+                        symmetric_pressure_coefficient(pa, p[b], wr)
+                    } else {
+                        difference_pressure_coefficient(pa, p[b])
+                    };
+                    let fw = geom.flux_weight(xa, x[b]);
+                    let q = monaghan_viscous_pressure(
+                        vab.dot(xab),
+                        r2,
+                        h,
+                        0.5 * (ca + c[b]),
+                        0.5 * (ra + rho[b]),
+                        num.alpha,
+                        num.beta,
+                    );
+                    if corrected && symmetric {
+                        let wb = if ring { geom.radius_weight(x[b]) * inv_wa } else { 1.0 };
+                        force += sym_apply(lmat[a], gw) * (vb * pa)
+                            + sym_apply(lmat[b], gw) * (vb * p[b] * wb)
+                            + gw * (vb * q * fw);
+                    } else {
+                        force += gw * (vb * (coef + q * fw));
+                    }
+                    div += velocity_divergence_pair(vb, vab, gw);
+                    if kind[b] == Kind::Fluid {
+                        diff += vb * fw * f * antuono_psi_dot_x(ra, rho[b], ga, grad[b], xab);
+                    }
+                });
+                let mut acc = -force / ra + g;
+                if ring {
+                    acc += geom.hoop_pressure_acceleration(xa, pa, ra);
+                }
+                *acc_a = acc;
+                *drho_a = ra * (div - geom.hoop_divergence(xa, va)) + diff_coef * diff;
+            });
+    }
+
+    /// Shepard-interpolated liquid pressure at a point, Pa (None if no liquid within reach).
+    pub fn sample_pressure(&self, xs: DVec2) -> Option<f64> {
+        let (kernel, h, s2) = (self.setup.numerics.kernel, self.h, self.support().powi(2));
+        let (mut sp, mut sw) = (0.0, 0.0);
+        self.grid.for_each_candidate(xs, |b| {
+            if self.parts.kind[b] != Kind::Fluid {
+                return;
+            }
+            let r2 = (xs - self.parts.x[b]).length_squared();
+            if r2 < s2 {
+                let w = kernel.w(r2.sqrt(), h) * self.area[b];
+                sp += w * self.p[b];
+                sw += w;
+            }
+        });
+        (sw > 0.0).then(|| sp / sw)
+    }
+
+    /// Velocity used at the last evaluation (owned + halo), m/s.
+    pub fn eval_velocity(&self) -> &[DVec2] {
+        &self.v_eval
+    }
+}
+
+/// Bounding box of a set of positions.
+pub fn bounds(x: &[DVec2]) -> (DVec2, DVec2) {
+    x.iter().fold((DVec2::splat(f64::MAX), DVec2::splat(f64::MIN)), |(lo, hi), &p| {
+        (lo.min(p), hi.max(p))
+    })
+}
