@@ -13,3 +13,8 @@ pub mod particles;
 pub mod boundary;
 pub mod simulation;
 pub mod scene;
+pub mod case;
+pub mod observe;
+pub mod run;
+pub mod validate;
+pub mod bench;

@@ -1,1 +1,135 @@
-fn main() {}
+//! cavisph command line: parse arguments, call the library, map errors to exit codes
+//! (2 bad input, 3 diverged run, 4 output failure, 1 anything else).
+
+use anyhow::Result;
+use cavisph::case::Case;
+use cavisph::run::{RunError, RunOptions};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// The default case, built in so that `cavisph run` works from any directory.
+const DEFAULT_CASE: &str = include_str!("../cases/bubble_collapse.toml");
+
+#[derive(Parser)]
+#[command(name = "cavisph", version, about = "Axisymmetric SPH for cavitation erosion")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case file (default: the built-in cases/bubble_collapse.toml).
+    Run {
+        /// Case file (TOML).
+        case: Option<PathBuf>,
+        /// Output directory (default: out/<case name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Resolution name defined by the case (default: the case's default).
+        #[arg(long)]
+        resolution: Option<String>,
+        /// End time override, s.
+        #[arg(long)]
+        end_time: Option<f64>,
+    },
+    /// Built-in validations against references computed in the project.
+    Validate {
+        #[command(subcommand)]
+        which: Validation,
+    },
+    /// Benchmark full time steps and print one JSON line.
+    Bench {
+        /// bubble or dam-break.
+        #[arg(long, default_value = "bubble")]
+        case: String,
+        /// Resolution name.
+        #[arg(long)]
+        resolution: Option<String>,
+        /// Worker threads (default 1).
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Timed steps.
+        #[arg(long, default_value_t = 100)]
+        steps: u64,
+    },
+}
+
+#[derive(Subcommand)]
+enum Validation {
+    /// Clean vacuum-bubble collapse against the 1-D compressible solution, Gilmore, KM and RP.
+    RayleighPlesset {
+        /// coarse, medium or fine (or a comma-separated list, e.g. coarse,medium,fine).
+        #[arg(long, default_value = "coarse")]
+        resolution: String,
+        /// Bubble radius R0, m.
+        #[arg(long, default_value_t = 0.095e-3)]
+        radius: f64,
+        /// Driving pressure p_inf, Pa.
+        #[arg(long, default_value_t = 60e6)]
+        pressure: f64,
+        /// Output directory.
+        #[arg(long, default_value = "out/validate-rayleigh-plesset")]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
+}
+
+fn exit_code(e: &anyhow::Error) -> u8 {
+    if let Some(r) = e.downcast_ref::<RunError>() {
+        return match r {
+            RunError::Case(_) => 2,
+            RunError::Diverged(_) => 3,
+            RunError::Io { .. } => 4,
+        };
+    }
+    if e.downcast_ref::<cavisph::case::CaseError>().is_some() {
+        return 2;
+    }
+    1
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<u8> {
+    match cli.command {
+        Command::Run { case, out, threads, resolution, end_time } => {
+            let case = match &case {
+                Some(p) => Case::load(p)?,
+                None => Case::from_toml(DEFAULT_CASE, "cases/bubble_collapse.toml (built in)")?,
+            };
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&case.name));
+            let opts = RunOptions { out: Some(out.clone()), threads, resolution, end_time, progress: true };
+            let res = cavisph::validate::run_with_reference(&case, &opts)?;
+            eprintln!("results in {}", out.display());
+            println!("{}", res.summary.to_json());
+            Ok(0)
+        }
+        Command::Validate { which } => match which {
+            Validation::RayleighPlesset { resolution, radius, pressure, out, threads } => {
+                let passed = cavisph::validate::rayleigh_plesset::run(&resolution, radius, pressure, &out, threads)?;
+                Ok(if passed { 0 } else { 1 })
+            }
+        },
+        Command::Bench { case, resolution, threads, steps } => {
+            let line = cavisph::bench::run(&case, resolution.as_deref(), threads, steps)?;
+            println!("{line}");
+            Ok(0)
+        }
+    }
+}

@@ -694,7 +694,6 @@ impl Simulation {
                     } else {
                         difference_pressure_coefficient(pa, p[b])
                     };
-                    let fw = geom.flux_weight(xa, x[b]);
                     let q = monaghan_viscous_pressure(
                         vab.dot(xab),
                         r2,
@@ -708,12 +707,13 @@ impl Simulation {
                         let wb = if ring { geom.radius_weight(x[b]) * inv_wa } else { 1.0 };
                         force += sym_apply(lmat[a], gw) * (vb * pa)
                             + sym_apply(lmat[b], gw) * (vb * p[b] * wb)
-                            + gw * (vb * q * fw);
+                            + gw * (vb * q);
                     } else {
-                        force += gw * (vb * (coef + q * fw));
+                        force += gw * (vb * (coef + q));
                     }
                     div += velocity_divergence_pair(vb, vab, gw);
                     if kind[b] == Kind::Fluid {
+                        let fw = geom.flux_weight(xa, x[b]);
                         diff += vb * fw * f * antuono_psi_dot_x(ra, rho[b], ga, grad[b], xab);
                     }
                 });

@@ -148,13 +148,6 @@ impl Write for AtomicFile {
         self.writer()?.write(buf).map_err(|e| with_path(e, &path))
     }
 
-    fn write_all(&mut self, buf: &[u8]) -> io::Result<()> {
-        let path = self.path.clone();
-        self.writer()?
-            .write_all(buf)
-            .map_err(|e| with_path(e, &path))
-    }
-
     fn flush(&mut self) -> io::Result<()> {
         let path = self.path.clone();
         self.writer()?.flush().map_err(|e| with_path(e, &path))

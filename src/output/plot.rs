@@ -33,13 +33,8 @@ pub enum PlotError {
     #[error("non-finite data in '{0}'")]
     NonFinite(String),
     /// Points and values differ in length.
-    #[error("{points} points but {values} values")]
-    LengthMismatch {
-        /// Number of points.
-        points: usize,
-        /// Number of values.
-        values: usize,
-    },
+    #[error("{0} points but {1} values")]
+    LengthMismatch(usize, usize),
     /// The embedded font could not be loaded.
     #[error("embedded font could not be registered")]
     Font,
@@ -97,18 +92,26 @@ fn ensure_font() -> Result<(), PlotError> {
     ok.then_some(()).ok_or(PlotError::Font)
 }
 
-/// `(lo, hi)` of `it` widened by 5 % (or by a unit-ish amount when degenerate).
-fn range(it: impl Iterator<Item = f64>) -> (f64, f64) {
+/// `(lo, hi)` of `it` widened by 5 % (by half its magnitude when degenerate); an error if
+/// the range is not representable (plotters would loop forever on infinite spans).
+fn range(it: impl Iterator<Item = f64>) -> Result<(f64, f64), PlotError> {
     let (lo, hi) = it.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
         (a.min(v), b.max(v))
     });
-    let span = hi - lo;
-    let pad = if span > 0.0 {
+    let (span, mag) = (hi - lo, lo.abs().max(hi.abs()));
+    let pad = if span > 1e-9 * mag {
         0.05 * span
     } else {
-        0.5 * lo.abs().max(1e-12)
+        0.5 * mag.max(1e-12)
     };
-    (lo - pad, hi + pad)
+    checked(lo - pad, hi + pad)
+}
+
+fn checked(lo: f64, hi: f64) -> Result<(f64, f64), PlotError> {
+    match (hi - lo).is_finite() && hi > lo {
+        true => Ok((lo, hi)),
+        false => Err(PlotError::NonFinite("axis range".into())),
+    }
 }
 
 /// Render with `draw` into a temporary PNG next to `path`, then fsync and rename it.
@@ -153,8 +156,8 @@ pub fn line_plot(
         return Err(PlotError::NonFinite(s.name.clone()));
     }
     let all = || series.iter().flat_map(|s| s.points.iter());
-    let (x0, x1) = range(all().map(|p| p.0));
-    let (y0, y1) = range(all().map(|p| p.1));
+    let (x0, x1) = range(all().map(|p| p.0))?;
+    let (y0, y1) = range(all().map(|p| p.1))?;
     render(path, |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 28))
@@ -228,10 +231,7 @@ pub fn scatter_field_plot(
     colorbar_label: &str,
 ) -> Result<(), PlotError> {
     if points.len() != values.len() {
-        return Err(PlotError::LengthMismatch {
-            points: points.len(),
-            values: values.len(),
-        });
+        return Err(PlotError::LengthMismatch(points.len(), values.len()));
     }
     if points.is_empty() {
         return Err(PlotError::NoData);
@@ -249,13 +249,13 @@ pub fn scatter_field_plot(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
             (a.min(v), b.max(v))
         });
-    let (cb0, cb1) = if vmax > vmin {
-        (vmin, vmax)
+    let (cb0, cb1) = if vmax - vmin > 1e-9 * vmin.abs().max(vmax.abs()) {
+        checked(vmin, vmax)?
     } else {
-        range([vmin].into_iter())
+        range([vmin].into_iter())?
     };
-    let (mut x0, mut x1) = range(points.iter().map(|p| p[0]));
-    let (mut y0, mut y1) = range(points.iter().map(|p| p[1]));
+    let (x0, x1) = range(points.iter().map(|p| p[0]))?;
+    let (y0, y1) = range(points.iter().map(|p| p[1]))?;
     render(path, |root| {
         let root = root.titled(title, ("sans-serif", 28))?;
         let (left, right) = root.split_horizontally(W - 170);
@@ -265,12 +265,8 @@ pub fn scatter_field_plot(
         // Equal aspect: widen whichever range is too short for its pixel extent.
         let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
         let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        (x0, x1, y0, y1) = (
-            cx - 0.5 * scale * pw,
-            cx + 0.5 * scale * pw,
-            cy - 0.5 * scale * ph,
-            cy + 0.5 * scale * ph,
-        );
+        let (x0, x1) = checked(cx - 0.5 * scale * pw, cx + 0.5 * scale * pw)?;
+        let (y0, y1) = checked(cy - 0.5 * scale * ph, cy + 0.5 * scale * ph)?;
         let mut chart = ChartBuilder::on(&left)
             .margin(m)
             .x_label_area_size(xa)
@@ -348,9 +344,24 @@ mod tests {
         assert!(is_png(&p));
         let one = [Series::new("c", vec![(1.0, 2.0)], Style::Line)];
         line_plot(&d.join("const.png"), "c", "x", "y", &one).unwrap();
-        let huge = [Series::new("h", vec![(-1e308, 0.0), (1e308, 1e-300)], Style::Points)];
-        eprintln!("huge: {:?}", line_plot(&d.join("h.png"), "h", "x", "y", &huge));
-        eprintln!("huge2: {:?}", scatter_field_plot(&d.join("h2.png"), "h", &[[-1e308, 0.0], [1e308, 1.0]], &[f64::MAX, -f64::MAX], "p"));
+        let huge = [Series::new(
+            "h",
+            vec![(-1e308, 0.0), (1e308, 1e-300)],
+            Style::Points,
+        )];
+        assert!(line_plot(&d.join("h.png"), "h", "x", "y", &huge).is_err());
+        let hp = [[-1e308, 0.0], [1e308, 1.0]];
+        assert!(scatter_field_plot(&d.join("h.png"), "h", &hp, &[0.0, 1.0], "p").is_err());
+        let hv = [f64::MAX, -f64::MAX];
+        assert!(
+            scatter_field_plot(&d.join("h.png"), "h", &[[0.0; 2], [1.0; 2]], &hv, "p").is_err()
+        );
+        let tiny = [Series::new(
+            "t",
+            vec![(0.0, 1.0), (1.0, 1.0 + 1e-15)],
+            Style::Line,
+        )];
+        line_plot(&d.join("tiny.png"), "t", "x", "y", &tiny).unwrap();
 
         assert!(matches!(
             line_plot(&d.join("e.png"), "e", "x", "y", &[]),
@@ -385,9 +396,16 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         names.sort();
-        assert_eq!(names, ["const.png", "field.png", "flat.png", "lines.png"]);
-        if std::env::var_os("CAVISPH_KEEP_PLOTS").is_none() {
-            let _ = std::fs::remove_dir_all(&d);
-        }
+        assert_eq!(
+            names,
+            [
+                "const.png",
+                "field.png",
+                "flat.png",
+                "lines.png",
+                "tiny.png"
+            ]
+        );
+        let _ = std::fs::remove_dir_all(&d);
     }
 }

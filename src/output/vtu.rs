@@ -25,8 +25,7 @@ pub enum FieldData<'a> {
 }
 
 impl FieldData<'_> {
-    /// Number of particles covered.
-    pub fn len(&self) -> usize {
+    fn len(&self) -> usize {
         match self {
             Self::Scalar(v) => v.len(),
             Self::Vector2(v) => v.len(),
@@ -34,11 +33,6 @@ impl FieldData<'_> {
             Self::Int32(v) => v.len(),
             Self::UInt64(v) => v.len(),
         }
-    }
-
-    /// True if there are no entries.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 
     fn vtk_type(&self) -> (&'static str, usize) {
@@ -93,6 +87,9 @@ fn xml_escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+/// XML attributes and raw bytes of one appended `DataArray`.
+type Array = (String, Vec<u8>);
+
 fn invalid(msg: String) -> io::Error {
     io::Error::new(io::ErrorKind::InvalidInput, msg)
 }
@@ -111,67 +108,63 @@ pub fn write_vtu(path: &Path, points: &[[f64; 2]], fields: &[Field]) -> io::Resu
             )));
         }
     }
-    let mut blocks: Vec<Vec<u8>> = Vec::new();
-    let mut xml = String::new();
-    let mut offset = 0usize;
-    let mut array = |xml: &mut String, attrs: String, data: Vec<u8>| {
-        let _ = writeln!(
-            xml,
-            r#"        <DataArray {attrs} format="appended" offset="{offset}"/>"#
-        );
-        offset += 8 + data.len();
-        blocks.push(data);
-    };
-    xml.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n");
-    let _ = writeln!(
-        xml,
-        r#"    <Piece NumberOfPoints="{n}" NumberOfCells="{n}">"#
-    );
-    xml.push_str("      <PointData>\n");
-    for f in fields {
-        let (ty, nc) = f.data.vtk_type();
-        let mut data = Vec::with_capacity(n * nc * 8);
-        f.data.encode(&mut data);
-        let name = xml_escape(f.name);
-        array(
-            &mut xml,
-            format!(r#"type="{ty}" Name="{name}" NumberOfComponents="{nc}""#),
-            data,
-        );
-    }
-    xml.push_str("      </PointData>\n      <Points>\n");
-    let mut data = Vec::with_capacity(n * 24);
-    FieldData::Vector2(points).encode(&mut data);
-    array(
-        &mut xml,
-        r#"type="Float64" Name="Points" NumberOfComponents="3""#.into(),
-        data,
-    );
-    xml.push_str("      </Points>\n      <Cells>\n");
-    let ints =
+    let le =
         |it: &mut dyn Iterator<Item = u64>| -> Vec<u8> { it.flat_map(u64::to_le_bytes).collect() };
-    array(
-        &mut xml,
-        r#"type="Int64" Name="connectivity""#.into(),
-        ints(&mut (0..n as u64)),
-    );
-    array(
-        &mut xml,
-        r#"type="Int64" Name="offsets""#.into(),
-        ints(&mut (1..=n as u64)),
-    );
-    array(
-        &mut xml,
-        r#"type="UInt8" Name="types""#.into(),
-        vec![1u8; n],
-    ); // VTK_VERTEX
-    xml.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n   _");
+    let encode = |d: FieldData| {
+        let mut v = Vec::with_capacity(n * d.vtk_type().1 * 8);
+        d.encode(&mut v);
+        v
+    };
+    let point_data = fields.iter().map(|f| {
+        let (ty, nc) = f.data.vtk_type();
+        let name = xml_escape(f.name);
+        let attrs = format!(r#"type="{ty}" Name="{name}" NumberOfComponents="{nc}""#);
+        (attrs, encode(f.data))
+    });
+    let sections: [(&str, Vec<Array>); 3] = [
+        ("PointData", point_data.collect()),
+        (
+            "Points",
+            vec![(
+                r#"type="Float64" Name="Points" NumberOfComponents="3""#.into(),
+                encode(FieldData::Vector2(points)),
+            )],
+        ),
+        (
+            "Cells",
+            vec![
+                (
+                    r#"type="Int64" Name="connectivity""#.into(),
+                    le(&mut (0..n as u64)),
+                ),
+                (
+                    r#"type="Int64" Name="offsets""#.into(),
+                    le(&mut (1..=n as u64)),
+                ),
+                (r#"type="UInt8" Name="types""#.into(), vec![1u8; n]), // VTK_VERTEX
+            ],
+        ),
+    ];
+    let mut xml = format!("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">\n");
+    let mut offset = 0;
+    for (tag, arrays) in &sections {
+        let _ = writeln!(xml, "      <{tag}>");
+        for (attrs, data) in arrays {
+            let _ = writeln!(
+                xml,
+                r#"        <DataArray {attrs} format="appended" offset="{offset}"/>"#
+            );
+            offset += 8 + data.len();
+        }
+        let _ = writeln!(xml, "      </{tag}>");
+    }
+    xml.push_str("    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n   _");
 
     let mut file = AtomicFile::create(path)?;
     file.write_all(xml.as_bytes())?;
-    for b in &blocks {
-        file.write_all(&(b.len() as u64).to_le_bytes())?;
-        file.write_all(b)?;
+    for (_, data) in sections.iter().flat_map(|s| &s.1) {
+        file.write_all(&(data.len() as u64).to_le_bytes())?;
+        file.write_all(data)?;
     }
     file.write_all(b"\n  </AppendedData>\n</VTKFile>\n")?;
     file.commit()

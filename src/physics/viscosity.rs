@@ -3,7 +3,7 @@
 //! Pi_ab = (-alpha c_bar mu_ab + beta mu_ab^2) / rho_bar for approaching pairs
 //! (v_ab . x_ab < 0), mu_ab = h v_ab . x_ab / (|x_ab|^2 + 0.01 h^2). Written as a viscous
 //! pressure q_ab = rho_bar^2 Pi_ab entering the pair term like p (volume form, see momentum.rs):
-//! dv_a/dt += -(1/rho_a) sum_b V_b q_ab f_ab grad W, f_ab the geometric flux weight.
+//! dv_a/dt += -(1/rho_a) sum_b V_b q_ab grad W (area-weighted like the pressure term).
 
 /// Viscous pressure q_ab = rho_bar (-alpha c_bar mu + beta mu^2), Pa; zero for receding pairs.
 #[inline(always)]

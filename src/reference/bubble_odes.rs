@@ -70,12 +70,34 @@ fn rhs(model: BubbleModel, tait: &Tait, dp: f64, y: &[f64; 2]) -> [f64; 2] {
 /// Integrate `model` from R = r0, R' = 0 at t = 0 until R = stop_fraction * r0 (located to
 /// ~1e-13 relative in time) or, if that never happens, until 20 Rayleigh times.
 /// Tolerances rtol = 1e-11, atol = 1e-13 on the dimensionless state.
-pub fn integrate_bubble(model: BubbleModel, tait: &Tait, r0: f64, dp: f64, stop_fraction: f64) -> BubbleHistory {
+pub fn integrate_bubble(
+    model: BubbleModel,
+    tait: &Tait,
+    r0: f64,
+    dp: f64,
+    stop_fraction: f64,
+) -> BubbleHistory {
     let us = (dp / tait.rho0).sqrt();
     let ts = r0 / us;
-    let opts = DpOptions { rtol: 1e-11, atol: 1e-13, h_max: 0.01, ..DpOptions::default() };
-    let sol = dopri5(|_, y| rhs(model, tait, dp, y), 0.0, [1.0, 0.0], 20.0, &opts, |_, y| y[0] - stop_fraction);
-    debug_assert!(matches!(sol.status, DpStatus::Event | DpStatus::Finished), "{:?}", sol.status);
+    let opts = DpOptions {
+        rtol: 1e-11,
+        atol: 1e-13,
+        h_max: 0.01,
+        ..DpOptions::default()
+    };
+    let sol = dopri5(
+        |_, y| rhs(model, tait, dp, y),
+        0.0,
+        [1.0, 0.0],
+        20.0,
+        &opts,
+        |_, y| y[0] - stop_fraction,
+    );
+    debug_assert!(
+        matches!(sol.status, DpStatus::Event | DpStatus::Finished),
+        "{:?}",
+        sol.status
+    );
     BubbleHistory {
         t: sol.t.iter().map(|&t| t * ts).collect(),
         r: sol.y.iter().map(|y| y[0] * r0).collect(),
@@ -98,7 +120,10 @@ pub fn time_to_radius(hist: &BubbleHistory, r: f64) -> Option<f64> {
     // Hermite basis on s in [0, 1].
     let herm = |s: f64| {
         let (s2, s3) = (s * s, s * s * s);
-        (2.0 * s3 - 3.0 * s2 + 1.0) * r0 + (s3 - 2.0 * s2 + s) * d0 + (-2.0 * s3 + 3.0 * s2) * r1 + (s3 - s2) * d1
+        (2.0 * s3 - 3.0 * s2 + 1.0) * r0
+            + (s3 - 2.0 * s2 + s) * d0
+            + (-2.0 * s3 + 3.0 * s2) * r1
+            + (s3 - s2) * d1
     };
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     for _ in 0..60 {
@@ -187,12 +212,17 @@ mod tests {
     }
 
     #[test]
-    fn collapse_times_to_two_percent() {
+    fn collapse_times_to_0p02_r0() {
         let t = Tait::default();
         let rp = t_end(BubbleModel::RayleighPlesset, 0.02);
         let km = t_end(BubbleModel::KellerMiksis { c: t.c0 }, 0.02);
         let gi = t_end(BubbleModel::Gilmore, 0.02);
-        eprintln!("t(0.02 R0): RP {:.4} ns, KM {:.4} ns, Gilmore {:.4} ns", rp * 1e9, km * 1e9, gi * 1e9);
+        eprintln!(
+            "t(0.02 R0): RP {:.4} ns, KM {:.4} ns, Gilmore {:.4} ns",
+            rp * 1e9,
+            km * 1e9,
+            gi * 1e9
+        );
         assert!((rp / 354.736e-9 - 1.0).abs() < 1e-4, "RP {rp}");
         assert!((km / 389.349e-9 - 1.0).abs() < 1e-4, "KM {km}");
         assert!((gi / 391.601e-9 - 1.0).abs() < 1e-4, "Gilmore {gi}");

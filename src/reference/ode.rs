@@ -20,9 +20,30 @@ const A: [[f64; 6]; 7] = [
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
 /// Error weights b5 - b4 (5th-order minus embedded 4th-order weights).
 const E: [f64; 7] = [
@@ -54,7 +75,14 @@ pub struct DpOptions {
 
 impl Default for DpOptions {
     fn default() -> Self {
-        DpOptions { rtol: 1e-10, atol: 1e-12, h0: 0.0, h_max: f64::INFINITY, max_steps: 1_000_000, event_tol: 1e-13 }
+        DpOptions {
+            rtol: 1e-10,
+            atol: 1e-12,
+            h0: 0.0,
+            h_max: f64::INFINITY,
+            max_steps: 1_000_000,
+            event_tol: 1e-13,
+        }
     }
 }
 
@@ -129,13 +157,27 @@ fn dp_step<const N: usize, F: FnMut(f64, &[f64; N]) -> [f64; N]>(
 /// at the first zero crossing (from > 0 to <= 0) of the event function g(t, y), located to
 /// relative time tolerance `opts.event_tol` by bisection on re-computed sub-steps.
 /// Pass `|_, _| 1.0` for no event. Returns every accepted (t, y) sample.
-pub fn dopri5<const N: usize, F, G>(mut f: F, t0: f64, y0: [f64; N], t_end: f64, opts: &DpOptions, mut g: G) -> DpSolution<N>
+pub fn dopri5<const N: usize, F, G>(
+    mut f: F,
+    t0: f64,
+    y0: [f64; N],
+    t_end: f64,
+    opts: &DpOptions,
+    mut g: G,
+) -> DpSolution<N>
 where
     F: FnMut(f64, &[f64; N]) -> [f64; N],
     G: FnMut(f64, &[f64; N]) -> f64,
 {
     let dir = if t_end >= t0 { 1.0 } else { -1.0 };
-    let mut sol = DpSolution { t: vec![t0], y: vec![y0], status: DpStatus::Finished, n_accepted: 0, n_rejected: 0, n_eval: 1 };
+    let mut sol = DpSolution {
+        t: vec![t0],
+        y: vec![y0],
+        status: DpStatus::Finished,
+        n_accepted: 0,
+        n_rejected: 0,
+        n_eval: 1,
+    };
     let (mut t, mut y) = (t0, y0);
     let mut k1 = f(t, &y);
     let mut g_old = g(t, &y);
@@ -150,7 +192,11 @@ where
             d0 += (y[n] / sc).powi(2);
             d1 += (k1[n] / sc).powi(2);
         }
-        if d0 < 1e-10 || d1 < 1e-10 { 1e-6 * span } else { 0.01 * (d0 / d1).sqrt() }
+        if d0 < 1e-10 || d1 < 1e-10 {
+            1e-6 * span
+        } else {
+            0.01 * (d0 / d1).sqrt()
+        }
     }
     .min(opts.h_max)
     .min(span);
@@ -170,7 +216,11 @@ where
         sol.n_eval += 6;
         if !err.is_finite() || err > 1.0 {
             sol.n_rejected += 1;
-            let fac = if err.is_finite() { (0.9 * err.powf(-0.2)).max(0.2) } else { 0.2 };
+            let fac = if err.is_finite() {
+                (0.9 * err.powf(-0.2)).max(0.2)
+            } else {
+                0.2
+            };
             h *= fac;
             continue;
         }
@@ -211,12 +261,26 @@ where
 
 /// [`dopri5`] with a boolean stop predicate on the state: the step where `stop` first becomes
 /// true is located by bisection (event function +1 / -1).
-pub fn dopri5_until<const N: usize, F, S>(f: F, t0: f64, y0: [f64; N], t_end: f64, opts: &DpOptions, mut stop: S) -> DpSolution<N>
+pub fn dopri5_until<const N: usize, F, S>(
+    f: F,
+    t0: f64,
+    y0: [f64; N],
+    t_end: f64,
+    opts: &DpOptions,
+    mut stop: S,
+) -> DpSolution<N>
 where
     F: FnMut(f64, &[f64; N]) -> [f64; N],
     S: FnMut(f64, &[f64; N]) -> bool,
 {
-    dopri5(f, t0, y0, t_end, opts, move |t, y| if stop(t, y) { -1.0 } else { 1.0 })
+    dopri5(
+        f,
+        t0,
+        y0,
+        t_end,
+        opts,
+        move |t, y| if stop(t, y) { -1.0 } else { 1.0 },
+    )
 }
 
 #[cfg(test)]
@@ -226,12 +290,26 @@ mod tests {
     #[test]
     fn harmonic_oscillator_and_exponential() {
         // y'' = -y: y(2 pi) = y(0) to tolerance level.
-        let s = dopri5(|_, y: &[f64; 2]| [y[1], -y[0]], 0.0, [1.0, 0.0], 2.0 * std::f64::consts::PI, &DpOptions::default(), |_, _| 1.0);
+        let s = dopri5(
+            |_, y: &[f64; 2]| [y[1], -y[0]],
+            0.0,
+            [1.0, 0.0],
+            2.0 * std::f64::consts::PI,
+            &DpOptions::default(),
+            |_, _| 1.0,
+        );
         assert_eq!(s.status, DpStatus::Finished);
         let y = s.y.last().unwrap();
         assert!((y[0] - 1.0).abs() < 1e-9 && y[1].abs() < 1e-9, "{y:?}");
         // y' = y: y(1) = e
-        let s = dopri5(|_, y: &[f64; 1]| [y[0]], 0.0, [1.0], 1.0, &DpOptions::default(), |_, _| 1.0);
+        let s = dopri5(
+            |_, y: &[f64; 1]| [y[0]],
+            0.0,
+            [1.0],
+            1.0,
+            &DpOptions::default(),
+            |_, _| 1.0,
+        );
         assert!((s.y.last().unwrap()[0] - std::f64::consts::E).abs() < 1e-9);
     }
 
@@ -239,11 +317,28 @@ mod tests {
     fn event_located_to_round_off() {
         // y = cos t crosses 0 at pi/2; stop predicate y < 0.5 first true at pi/3.
         let o = DpOptions::default();
-        let s = dopri5(|_, y: &[f64; 2]| [y[1], -y[0]], 0.0, [1.0, 0.0], 10.0, &o, |_, y| y[0]);
+        let s = dopri5(
+            |_, y: &[f64; 2]| [y[1], -y[0]],
+            0.0,
+            [1.0, 0.0],
+            10.0,
+            &o,
+            |_, y| y[0],
+        );
         assert_eq!(s.status, DpStatus::Event);
         let te = *s.t.last().unwrap();
-        assert!((te / std::f64::consts::FRAC_PI_2 - 1.0).abs() < 1e-10, "{te}");
-        let s = dopri5_until(|_, y: &[f64; 2]| [y[1], -y[0]], 0.0, [1.0, 0.0], 10.0, &o, |_, y| y[0] < 0.5);
+        assert!(
+            (te / std::f64::consts::FRAC_PI_2 - 1.0).abs() < 1e-10,
+            "{te}"
+        );
+        let s = dopri5_until(
+            |_, y: &[f64; 2]| [y[1], -y[0]],
+            0.0,
+            [1.0, 0.0],
+            10.0,
+            &o,
+            |_, y| y[0] < 0.5,
+        );
         assert!((s.t.last().unwrap() / (std::f64::consts::PI / 3.0) - 1.0).abs() < 1e-10);
     }
 }

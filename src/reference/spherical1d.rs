@@ -4,8 +4,8 @@
 //! Scheme: staggered Lagrangian finite differences of von Neumann–Richtmyer type
 //! (J. von Neumann & R. D. Richtmyer, J. Appl. Phys. 21 (1950) 232; spherical form as in
 //! M. L. Wilkins, "Calculation of elastic-plastic flow", UCRL-7322 (1963), and Caramana,
-//! Shashkov & Whalen, J. Comput. Phys. 144 (1998) 70 for the compatible ("area-weighted")
-//! nodal force):
+//! Burton, Shashkov & Whalen, J. Comput. Phys. 146 (1998) 227 for the compatible
+//! ("area-weighted") nodal force):
 //!
 //! * nodes j = 0..=n at radii r_j with radial velocities u_j (positive outward); node 0 is the
 //!   bubble wall, R(t) = r_0; cells i = 0..n between nodes i and i+1;
@@ -55,10 +55,17 @@ pub enum Outer {
     /// S(t) (-2 F(p_w)), S(t) = (1 - cos(pi t/t_ramp))/2 for t < t_ramp and 1 after; the
     /// outgoing invariant J+ = u + F(p) is taken from the adjacent interior node/cell
     /// (u_{n-1}, p_{n-1}), and u_n = (J+ + J-)/2. F is the Tait Riemann variable
-    /// [`Tait::riemann_f`] (Courant & Friedrichs, "Supersonic flow and shock waves", 1948,
-    /// §34–§37; physics-notes §5.2-2). Into liquid at rest it sends a simple wave of pressure
-    /// p_w (u = -F(p_w) = -38.07 m/s at 60 MPa) and lets outgoing waves leave (in the planar,
-    /// 1-D-characteristic sense; the spherical 2cu/r source is not included at the boundary).
+    /// [`Tait::riemann_f`] (Riemann invariants of 1-D isentropic flow, Courant & Friedrichs,
+    /// "Supersonic flow and shock waves", 1948; physics-notes §5.2). Into liquid at rest it
+    /// sends a simple wave of pressure p_w (u = -F(p_w) = -38.07 m/s at 60 MPa) and lets
+    /// outgoing waves leave, in the planar, local-characteristic sense: the spherical
+    /// -2cu/r source is not included at the boundary.
+    ///
+    /// Consequence (spherical geometry): the converging wave that satisfies this condition is
+    /// not a constant-pressure wave. In linear acoustics p = F(t - (r_o - r)/c0)/r with
+    /// F - (c0/(2 r_o)) int F dt = p_w r_o S(t), so behind the front the pressure rises as
+    /// exp(c0 t/(2 r_o)) (e-folding 0.89 us at r_o = 7 R0); at 60 MPa the outermost cell
+    /// carries 60 MPa at the front and about 105 MPa by the time the bubble collapses.
     Wavemaker { p_w: f64, t_ramp: f64 },
 }
 
@@ -79,9 +86,12 @@ pub struct Spherical1dConfig {
     pub outer: Outer,
     /// CFL number (<= ~0.5).
     pub cfl: f64,
-    /// Linear (Landshoff) artificial-viscosity coefficient.
+    /// Linear (Landshoff) artificial-viscosity coefficient (default 0.1). It acts on
+    /// infinitesimal compressions too (a numerical viscosity ~ q_lin c dr that diffuses
+    /// acoustic fronts); 0 is right for purely acoustic runs, 0.5 removes the post-shock
+    /// ringing at the bubble wall but visibly smears a small-amplitude front.
     pub q_lin: f64,
-    /// Quadratic (von Neumann–Richtmyer) artificial-viscosity coefficient.
+    /// Quadratic (von Neumann–Richtmyer) artificial-viscosity coefficient (default 1.0).
     pub q_quad: f64,
     /// Pressure floor, Pa (clipped cells are counted).
     pub p_min: f64,
@@ -100,16 +110,18 @@ pub const ISSUE_R0: f64 = 0.095e-3;
 
 impl Spherical1dConfig {
     /// Clean case: `Initial::IncompressibleField { p_inf: 60 MPa }`, R0 = 0.095 mm, rigid wall
-    /// at 7 R0, mesh n = 200 cells with growth 1.01 (dr_0 = 0.44 um, dr_max = 3.2 um),
-    /// probes at 1.5, 3.5, 6 R0, stop at 0.05 R0.
+    /// at 7 R0, mesh n = 150 cells with growth 1.03 (dr_0 = 0.21 um, dr_max = 17 um; the
+    /// error is dominated by the wall cells, which a converging shell stretches as (R0/R)^2),
+    /// probes at 1.5, 3.5, 6 R0, stop at 0.05 R0. With [`converged_reference`] (150/300/600
+    /// cells) t(0.2 R0) agrees to 0.015 % between the two finest meshes.
     pub fn clean_case() -> Self {
         let r0 = ISSUE_R0;
         Spherical1dConfig {
             r_bubble: r0,
             r_outer: 7.0 * r0,
             tait: Tait::default(),
-            n_cells: 200,
-            growth: 1.01,
+            n_cells: 150,
+            growth: 1.03,
             initial: Initial::IncompressibleField { p_inf: 60e6 },
             outer: Outer::RigidWall,
             cfl: 0.4,
@@ -124,12 +136,19 @@ impl Spherical1dConfig {
     }
 
     /// Wavemaker case: liquid at rest, `Outer::Wavemaker { p_w: 60 MPa, t_ramp: 12.7 ns }` at
-    /// 7 R0 (otherwise as [`Self::clean_case`], with a uniform-in-the-outer-part mesh able to
-    /// carry the 19 um ramp: n = 400, growth 1.003).
+    /// 7 R0, otherwise as [`Self::clean_case`] but on a nearly uniform mesh that carries the
+    /// 19 um ramp and the converging shock everywhere: n = 400, growth 1.003
+    /// (dr_0 = 0.74 um, dr_max = 2.4 um). When the ~330 MPa converging shock reaches the
+    /// free wall, the first few cells overshoot into tension for ~5 ns (post-shock ringing
+    /// of the staggered scheme, q_lin = 0.1) and are clipped at p_min: a few hundred
+    /// cell-steps, with no effect on R(t) (p_min = -1 GPa gives the same t(0.2 R0) to 1e-5).
     pub fn wavemaker_case() -> Self {
         Spherical1dConfig {
             initial: Initial::Rest,
-            outer: Outer::Wavemaker { p_w: 60e6, t_ramp: 12.7e-9 },
+            outer: Outer::Wavemaker {
+                p_w: 60e6,
+                t_ramp: 12.7e-9,
+            },
             n_cells: 400,
             growth: 1.003,
             ..Self::clean_case()
@@ -141,7 +160,11 @@ impl Spherical1dConfig {
         let n = self.n_cells;
         let l = self.r_outer - self.r_bubble;
         let g = self.growth;
-        let dr0 = if (g - 1.0).abs() < 1e-14 { l / n as f64 } else { l * (g - 1.0) / (g.powi(n as i32) - 1.0) };
+        let dr0 = if (g - 1.0).abs() < 1e-14 {
+            l / n as f64
+        } else {
+            l * (g - 1.0) / (g.powi(n as i32) - 1.0)
+        };
         let mut r = Vec::with_capacity(n + 1);
         r.push(self.r_bubble);
         let mut dr = dr0;
@@ -156,7 +179,11 @@ impl Spherical1dConfig {
 
     /// The same problem on a mesh refined k times (k n cells, ratio growth^(1/k)).
     pub fn refined(&self, k: usize) -> Self {
-        Spherical1dConfig { n_cells: self.n_cells * k, growth: self.growth.powf(1.0 / k as f64), ..self.clone() }
+        Spherical1dConfig {
+            n_cells: self.n_cells * k,
+            growth: self.growth.powf(1.0 / k as f64),
+            ..self.clone()
+        }
     }
 }
 
@@ -193,6 +220,11 @@ pub struct Spherical1dSolution {
     /// Pressure at each probe radius (outer index = probe) at `t`, Pa; linear in r between
     /// cell centres, p = 0 inside the bubble (vacuum).
     pub probe_p: Vec<Vec<f64>>,
+    /// Pressure of the outermost cell at `t` (the pressure the outer boundary actually
+    /// carries), Pa.
+    pub p_outer: Vec<f64>,
+    /// Radius of the outer node at `t`, m.
+    pub r_outer: Vec<f64>,
     /// Peak pressure of each probe over all time steps: (time, pressure).
     pub probe_peak: Vec<(f64, f64)>,
     /// Wall history at every time step (for accurate crossing times): time, R.
@@ -200,6 +232,8 @@ pub struct Spherical1dSolution {
     pub step_r: Vec<f64>,
     /// Number of cell-steps whose pressure was clipped at p_min.
     pub clipped: u64,
+    /// First clipping: (time, cell-centre radius), if any.
+    pub first_clip: Option<(f64, f64)>,
     /// Number of time steps.
     pub steps: u64,
     pub stop: StopReason,
@@ -221,13 +255,36 @@ impl Spherical1dSolution {
         if i == 0 {
             return Some(self.step_t[0]);
         }
-        let (t0, t1, r0, r1) = (self.step_t[i - 1], self.step_t[i], self.step_r[i - 1], self.step_r[i]);
+        let (t0, t1, r0, r1) = (
+            self.step_t[i - 1],
+            self.step_t[i],
+            self.step_r[i - 1],
+            self.step_r[i],
+        );
         Some(t0 + (t1 - t0) * (r0 - target) / (r0 - r1))
+    }
+
+    /// First sample time at which probe `k` reaches pressure `p` (linear interpolation between
+    /// samples of `t`), s.
+    pub fn probe_first_crossing(&self, k: usize, p: f64) -> Option<f64> {
+        let v = &self.probe_p[k];
+        let i = v.iter().position(|&x| x >= p)?;
+        if i == 0 {
+            return Some(self.t[0]);
+        }
+        Some(self.t[i - 1] + (self.t[i] - self.t[i - 1]) * (p - v[i - 1]) / (v[i] - v[i - 1]))
     }
 
     /// Minimum radius reached and its time: (t, R).
     pub fn min_radius(&self) -> (f64, f64) {
-        let (i, r) = self.step_r.iter().enumerate().fold((0, f64::INFINITY), |a, (i, &r)| if r < a.1 { (i, r) } else { a });
+        let (i, r) = self
+            .step_r
+            .iter()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |a, (i, &r)| if r < a.1 { (i, r) } else { a },
+            );
         (self.step_t[i], r)
     }
 }
@@ -297,7 +354,10 @@ impl State {
             let c = t.sound_speed(rho);
             let du = self.u[i + 1] - self.u[i];
             let (q, sq) = if du < 0.0 {
-                (rho * (cfg.q_quad * du * du - cfg.q_lin * c * du), 2.0 * (cfg.q_quad * -du + cfg.q_lin * c))
+                (
+                    rho * (cfg.q_quad * du * du - cfg.q_lin * c * du),
+                    2.0 * (cfg.q_quad * -du + cfg.q_lin * c),
+                )
             } else {
                 (0.0, 0.0)
             };
@@ -311,7 +371,8 @@ impl State {
         let four_pi = 4.0 * PI;
         self.a[0] = -four_pi * self.r[0] * self.r[0] * self.pq[0] / self.node_m[0];
         for j in 1..n {
-            self.a[j] = four_pi * self.r[j] * self.r[j] * (self.pq[j - 1] - self.pq[j]) / self.node_m[j];
+            self.a[j] =
+                four_pi * self.r[j] * self.r[j] * (self.pq[j - 1] - self.pq[j]) / self.node_m[j];
         }
         self.a[n] = 0.0;
         (clipped, dt)
@@ -323,7 +384,11 @@ impl State {
         match cfg.outer {
             Outer::RigidWall => 0.0,
             Outer::Wavemaker { p_w, t_ramp } => {
-                let s = if time < t_ramp { 0.5 * (1.0 - (PI * time / t_ramp).cos()) } else { 1.0 };
+                let s = if time < t_ramp {
+                    0.5 * (1.0 - (PI * time / t_ramp).cos())
+                } else {
+                    1.0
+                };
                 let j_minus = -2.0 * s * cfg.tait.riemann_f(p_w);
                 let j_plus = self.u[n - 1] + cfg.tait.riemann_f(self.p[n - 1]);
                 0.5 * (j_plus + j_minus)
@@ -343,7 +408,11 @@ pub fn solve(cfg: &Spherical1dConfig) -> Spherical1dSolution {
         Initial::IncompressibleField { p_inf } => tait.density(p_inf * (1.0 - cfg.r_bubble / x)),
         Initial::Rest => tait.rho0,
     };
-    let gl = [(-(0.6f64).sqrt(), 5.0 / 9.0), (0.0, 8.0 / 9.0), ((0.6f64).sqrt(), 5.0 / 9.0)];
+    let gl = [
+        (-(0.6f64).sqrt(), 5.0 / 9.0),
+        (0.0, 8.0 / 9.0),
+        ((0.6f64).sqrt(), 5.0 / 9.0),
+    ];
     let m: Vec<f64> = (0..n)
         .map(|i| {
             let (a, b) = (r[i], r[i + 1]);
@@ -383,10 +452,13 @@ pub fn solve(cfg: &Spherical1dConfig) -> Spherical1dSolution {
         v: Vec::new(),
         probe_radii: cfg.probe_radii.clone(),
         probe_p: vec![Vec::new(); np],
+        p_outer: Vec::new(),
+        r_outer: Vec::new(),
         probe_peak: vec![(0.0, f64::NEG_INFINITY); np],
         step_t: vec![0.0],
         step_r: vec![cfg.r_bubble],
         clipped: 0,
+        first_clip: None,
         steps: 0,
         stop: StopReason::EndTime,
         r0: cfg.r_bubble,
@@ -399,6 +471,8 @@ pub fn solve(cfg: &Spherical1dConfig) -> Spherical1dSolution {
         sol.t.push(t);
         sol.r.push(st.r[0]);
         sol.v.push(st.u[0]);
+        sol.p_outer.push(st.p[n - 1]);
+        sol.r_outer.push(st.r[n]);
         for (k, &x) in cfg.probe_radii.iter().enumerate() {
             sol.probe_p[k].push(probe_pressure(&st.r, &st.p, x));
         }
@@ -422,6 +496,10 @@ pub fn solve(cfg: &Spherical1dConfig) -> Spherical1dSolution {
         let tangled = st.r[0] <= 0.0 || st.r.windows(2).any(|w| w[1] <= w[0]);
         let (cl, dts) = st.evaluate(cfg);
         clipped += cl;
+        if cl > 0 && sol.first_clip.is_none() {
+            let i = st.p.iter().position(|&p| p <= cfg.p_min).unwrap_or(0);
+            sol.first_clip = Some((t + dt, 0.5 * (st.r[i] + st.r[i + 1])));
+        }
         dt_stable = dts;
         for j in 0..n {
             st.u[j] += 0.5 * dt * st.a[j];
@@ -437,7 +515,11 @@ pub fn solve(cfg: &Spherical1dConfig) -> Spherical1dSolution {
                 sol.probe_peak[k] = (t, p);
             }
         }
-        let (imax, pmax) = st.p.iter().enumerate().fold((0, f64::NEG_INFINITY), |a, (i, &p)| if p > a.1 { (i, p) } else { a });
+        let (imax, pmax) =
+            st.p.iter().enumerate().fold(
+                (0, f64::NEG_INFINITY),
+                |a, (i, &p)| if p > a.1 { (i, p) } else { a },
+            );
         if pmax > sol.p_max.2 {
             sol.p_max = (t, 0.5 * (st.r[imax] + st.r[imax + 1]), pmax);
         }
@@ -468,7 +550,9 @@ pub fn solve(cfg: &Spherical1dConfig) -> Spherical1dSolution {
         }
     }
     sol.clipped = clipped;
-    sol.mass_final = (0..n).map(|i| st.rho[i] * shell_volume(st.r[i], st.r[i + 1])).sum();
+    sol.mass_final = (0..n)
+        .map(|i| st.rho[i] * shell_volume(st.r[i], st.r[i + 1]))
+        .sum();
     sol
 }
 
@@ -536,35 +620,230 @@ pub fn converged_reference(config: &Spherical1dConfig) -> (Spherical1dSolution, 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::reference::bubble_odes::{integrate_bubble, time_to_radius, BubbleModel};
+
+    fn ns(t: f64) -> f64 {
+        t * 1e9
+    }
 
     #[test]
-    #[ignore]
-    fn explore() {
-        for cfg in [Spherical1dConfig::clean_case(), Spherical1dConfig::wavemaker_case()] {
-            let (s, rep) = converged_reference(&cfg);
-            eprintln!("{rep:#?}");
-            eprintln!("stop {:?} steps {} clipped {} peaks {:?} pmax {:?}", s.stop, s.steps, s.clipped, s.probe_peak, s.p_max);
-            for f in [0.5, 0.2, 0.1, 0.05] {
-                eprintln!("t({f}) = {:?}", s.time_to_radius(f).map(|t| t * 1e9));
+    fn clean_case_converged_and_matches_previous_check() {
+        let (s, rep) = converged_reference(&Spherical1dConfig::clean_case());
+        eprintln!("{rep:?}");
+        assert_eq!(s.stop, StopReason::RadiusFraction);
+        // three meshes agree to 0.1 % in t(0.2 R0)
+        assert!(
+            rep.rel_diff_02[0] < 1e-3 && rep.rel_diff_02[1] < 1e-3,
+            "{:?}",
+            rep.rel_diff_02
+        );
+        // previous independent check: 338 / 379 / 385 ns at 0.5 / 0.2 / 0.1 R0
+        let t02 = s.time_to_radius(0.2).unwrap();
+        assert!((t02 / 379e-9 - 1.0).abs() < 0.01, "{}", ns(t02));
+        assert!((s.time_to_radius(0.5).unwrap() / 338e-9 - 1.0).abs() < 0.01);
+        assert!((s.time_to_radius(0.1).unwrap() / 385e-9 - 1.0).abs() < 0.01);
+        // compressible collapse is slower than RP and slightly faster than KM / Gilmore
+        let km = integrate_bubble(
+            BubbleModel::KellerMiksis { c: 1500.0 },
+            &Tait::default(),
+            ISSUE_R0,
+            60e6,
+            0.02,
+        );
+        let rp = integrate_bubble(
+            BubbleModel::RayleighPlesset,
+            &Tait::default(),
+            ISSUE_R0,
+            60e6,
+            0.02,
+        );
+        let (t_km, t_rp) = (
+            time_to_radius(&km, 0.2 * ISSUE_R0).unwrap(),
+            time_to_radius(&rp, 0.2 * ISSUE_R0).unwrap(),
+        );
+        assert!(
+            t_rp < t02 && t02 < t_km,
+            "RP {} 1-D {} KM {}",
+            ns(t_rp),
+            ns(t02),
+            ns(t_km)
+        );
+        assert_eq!(s.clipped, 0);
+    }
+
+    #[test]
+    fn mass_conserved_exactly() {
+        let cfg = Spherical1dConfig {
+            n_cells: 60,
+            growth: 1.05,
+            ..Spherical1dConfig::wavemaker_case()
+        };
+        let s = solve(&cfg);
+        assert!(s.steps > 100);
+        assert!(
+            (s.mass_final / s.mass_initial - 1.0).abs() < 1e-13,
+            "{} {}",
+            s.mass_final,
+            s.mass_initial
+        );
+        // and the initial mass is the Tait-density integral: rho0 * shell volume for Initial::Rest
+        let v = 4.0 / 3.0 * PI * (cfg.r_outer.powi(3) - cfg.r_bubble.powi(3));
+        assert!((s.mass_initial / (1000.0 * v) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn linear_acoustics_converging_wave() {
+        // Small-amplitude wavemaker pulse into liquid at rest. Linear acoustics: the converging
+        // solution p = F(tau)/r, tau = t - (r_o - r)/c0, rho u = -F/(c0 r) + int F dt / r^2,
+        // satisfies the boundary condition u - p/(rho c0) = -2 p_w S(t)/(rho c0) at r_o when
+        // F - kappa int_0^tau F = p_w r_o S, kappa = c0/(2 r_o), i.e.
+        // F(tau) = p_w r_o int_0^tau S'(s) exp(kappa (tau - s)) ds [derivation in the report].
+        // So the front reaches r at (r_o - r)/c0 and its amplitude grows as r_o/r, with a slow
+        // exp(kappa tau) rise behind it (the spherical near field).
+        let r0 = ISSUE_R0;
+        let (p_w, t_ramp) = (0.1e6, 12.7e-9);
+        let cfg = Spherical1dConfig {
+            initial: Initial::Rest,
+            outer: Outer::Wavemaker { p_w, t_ramp },
+            n_cells: 800,
+            growth: 1.0,
+            t_end: 6.0 * r0 / 1500.0 + 20e-9,
+            sample_dt: 0.05e-9,
+            // no shock: switch off the linear viscosity, which acts on infinitesimal
+            // compressions too and would diffuse the front (nu ~ q_lin c dr)
+            q_lin: 0.0,
+            ..Spherical1dConfig::clean_case()
+        };
+        let s = solve(&cfg);
+        assert_eq!(s.stop, StopReason::EndTime);
+        let (c0, ro) = (cfg.tait.c0, cfg.r_outer);
+        let kappa = c0 / (2.0 * ro);
+        let f_exact = |tau: f64| {
+            let m = 400;
+            let smax = tau.min(t_ramp);
+            if smax <= 0.0 {
+                return 0.0;
             }
+            (0..m)
+                .map(|j| {
+                    let sj = (j as f64 + 0.5) / m as f64 * smax;
+                    0.5 * PI / t_ramp * (PI * sj / t_ramp).sin() * (kappa * (tau - sj)).exp()
+                })
+                .sum::<f64>()
+                * smax
+                / m as f64
+                * p_w
+                * ro
+        };
+        for (k, &x) in cfg.probe_radii.iter().enumerate() {
+            let amp = p_w * ro / x;
+            let t_arr = (ro - x) / c0;
+            let t_half = s.probe_first_crossing(k, 0.5 * amp).unwrap() - 0.5 * t_ramp;
+            // value one ramp time after the front has fully arrived
+            let i = s.t.iter().position(|&t| t >= t_arr + 1.5 * t_ramp).unwrap();
+            let p_after = s.probe_p[k][i];
+            // largest deviation from the exact linear solution around the front
+            let mut dev = 0.0f64;
+            for (j, &t) in s.t.iter().enumerate() {
+                if (t - t_arr).abs() < 2.0 * t_ramp {
+                    dev = dev.max((s.probe_p[k][j] - f_exact(t - t_arr) / x).abs() / amp);
+                }
+            }
+            eprintln!(
+                "r = {:.1} R0: arrival {:.3} ns (expected {:.3}), p {:.4} x p_w r_o/r (exact linear {:.4}), max deviation {:.4}",
+                x / r0,
+                ns(t_half),
+                ns(t_arr),
+                p_after / amp,
+                f_exact(s.t[i] - t_arr) / (p_w * ro),
+                dev
+            );
+            assert!((t_half / t_arr - 1.0).abs() < 0.01);
+            assert!((p_after / amp - 1.0).abs() < 0.03, "{}", p_after / amp);
+            // plateau vs the exact linear solution; the front deviation is dominated by the
+            // leapfrog phase lag (~(k dr)^2/24 ~ 6e-4 of the travel time here)
+            assert!((p_after - f_exact(s.t[i] - t_arr) / x).abs() / amp < 0.01);
+            assert!(dev < 0.05, "{dev}");
         }
     }
-}
-#[cfg(test)]
-mod explore2 {
-    use super::*;
+
+    #[test]
+    fn wavemaker_case_converged_and_faster_than_rp() {
+        let (s, rep) = converged_reference(&Spherical1dConfig::wavemaker_case());
+        eprintln!("{rep:?}");
+        assert_eq!(s.stop, StopReason::RadiusFraction);
+        assert!(rep.rel_diff_02[1] < 1e-3, "{:?}", rep.rel_diff_02);
+        // the wave arrives at the wall, then the focused wave collapses the bubble faster than
+        // RP at 60 MPa from rest
+        let t_arr = s.time_to_radius(1.0 - 1e-4).unwrap();
+        let rp = integrate_bubble(
+            BubbleModel::RayleighPlesset,
+            &Tait::default(),
+            ISSUE_R0,
+            60e6,
+            0.02,
+        );
+        let t_rp = time_to_radius(&rp, 0.2 * ISSUE_R0).unwrap();
+        let t02 = s.time_to_radius(0.2).unwrap();
+        assert!(
+            t02 - t_arr < 0.5 * t_rp,
+            "{} {} {}",
+            ns(t_arr),
+            ns(t02),
+            ns(t_rp)
+        );
+        // front amplitudes ~ 60 MPa x 7R0/r (probe 1.5 R0 peak > 280 MPa, 6 R0 > 70 MPa)
+        assert!(
+            s.probe_peak[0].1 > 280e6 && s.probe_peak[2].1 > 70e6,
+            "{:?}",
+            s.probe_peak
+        );
+    }
+
+    /// Prints the reference numbers: `cargo test --release --lib spherical1d::tests::print -- --ignored --nocapture`.
     #[test]
     #[ignore]
-    fn sweep() {
-        let base = Spherical1dConfig::clean_case();
-        let mut vars: Vec<(String, Spherical1dConfig)> = vec![];
-        for n in [100usize, 200] { for g in [1.02f64, 1.03, 1.04, 1.06] {
-            vars.push((format!("n{n}g{g}"), Spherical1dConfig { n_cells: n, growth: g, ..base.clone() }));
-        } }
-        for (name, cfg) in vars {
-            for k in [1usize, 2, 4, 8, 16] {
-                let s = solve(&cfg.refined(k));
-                let t0 = std::time::Instant::now(); let _ = t0; eprintln!("{name:8} k={k} {:?} steps {} t05 {:.4} t02 {:.4} t01 {:.4}", s.stop, s.steps, s.time_to_radius(0.5).unwrap()*1e9, s.time_to_radius(0.2).unwrap()*1e9, s.time_to_radius(0.1).unwrap()*1e9);
+    fn print_reference_numbers() {
+        for (name, cfg) in [
+            ("clean", Spherical1dConfig::clean_case()),
+            ("wavemaker", Spherical1dConfig::wavemaker_case()),
+        ] {
+            let (s, rep) = converged_reference(&cfg);
+            eprintln!("== {name}: {rep:#?}");
+            eprintln!(
+                "stop {:?}, steps {}, clipped {} (first {:?}), p_max {:?}",
+                s.stop, s.steps, s.clipped, s.first_clip, s.p_max
+            );
+            eprintln!(
+                "wall starts moving (R < 0.9999 R0) at {:?} ns",
+                s.time_to_radius(1.0 - 1e-4).map(ns)
+            );
+            for f in [0.5, 0.2, 0.1, 0.05] {
+                eprintln!("t({f} R0) = {:?} ns", s.time_to_radius(f).map(ns));
+            }
+            for (k, &x) in s.probe_radii.iter().enumerate() {
+                let first = s
+                    .probe_first_crossing(k, 0.5 * 60e6 * 7.0 * ISSUE_R0 / x)
+                    .map(ns);
+                eprintln!(
+                    "probe {:.1} R0: peak {:.1} MPa at {:.2} ns; half front-amplitude at {:?} ns",
+                    x / ISSUE_R0,
+                    s.probe_peak[k].1 / 1e6,
+                    ns(s.probe_peak[k].0),
+                    first
+                );
+            }
+            for i in (0..s.t.len()).step_by(20) {
+                eprintln!(
+                    "{:8.2} R/R0 {:.5} u_wall {:9.2} p(1.5, 3.5, 6 R0) {:9.2} {:9.2} {:9.2} p_outer {:9.2} MPa",
+                    ns(s.t[i]),
+                    s.r[i] / s.r0,
+                    s.v[i],
+                    s.probe_p[0][i] / 1e6,
+                    s.probe_p[1][i] / 1e6,
+                    s.probe_p[2][i] / 1e6,
+                    s.p_outer[i] / 1e6
+                );
             }
         }
     }

@@ -1,0 +1,516 @@
+//! Case files (TOML): schema with defaults, validation with one-line messages naming the key
+//! and value, and the builder that turns a case into a `Setup` and particles.
+//!
+//! Every key, its unit, default and meaning is documented in docs/case-keys.md; the fully
+//! resolved case (every default filled in) is written next to the results.
+
+use crate::boundary::piston::Piston;
+use crate::boundary::wavemaker::{Wavemaker, WavemakerSpec};
+use crate::geometry::Geometry;
+use crate::particles::{Kind, Particles};
+use crate::physics::eos::Tait;
+use crate::scene::{InitialPressure, SceneBuilder, Shape};
+use crate::simulation::{Numerics, Setup};
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// A bad case: one line naming the key and the value.
+#[derive(Debug, thiserror::Error)]
+pub enum CaseError {
+    /// The file could not be read.
+    #[error("cannot read case file {path}: {source}")]
+    Io {
+        /// File.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// TOML syntax, unknown key or wrong type (the message carries line and column).
+    #[error("{path}: {message}")]
+    Parse {
+        /// File.
+        path: String,
+        /// The parser's message, flattened to one line.
+        message: String,
+    },
+    /// A value out of range or inconsistent with the rest of the case.
+    #[error("invalid value for `{key}` = {value}: {reason}")]
+    Invalid {
+        /// Dotted key path.
+        key: String,
+        /// The value as written.
+        value: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+}
+
+fn invalid(key: impl Into<String>, value: impl std::fmt::Display, reason: impl Into<String>) -> CaseError {
+    CaseError::Invalid { key: key.into(), value: value.to_string(), reason: reason.into() }
+}
+
+/// The liquid (Tait water by default; materials.md).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FluidSpec {
+    /// Reference density rho0, kg/m^3 (default 1000).
+    pub rho0: f64,
+    /// Sound speed c0, m/s (default 1500, the real speed of sound).
+    pub c0: f64,
+    /// Tait exponent gamma (default 7).
+    pub gamma: f64,
+    /// Pressure floor, Pa (default -10 MPa); pressures below are clipped and counted.
+    pub p_min: f64,
+}
+
+impl Default for FluidSpec {
+    fn default() -> Self {
+        FluidSpec { rho0: 1000.0, c0: 1500.0, gamma: 7.0, p_min: -10e6 }
+    }
+}
+
+/// Named particle spacings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResolutionSpec {
+    /// Name used when none is given on the command line.
+    pub default: String,
+    /// Name -> particle spacing dx, m.
+    pub dx: BTreeMap<String, f64>,
+}
+
+/// When a run ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StopRule {
+    /// At `run.end_time`.
+    #[default]
+    EndTime,
+    /// At the first rebound of the (first) bubble, or at `run.end_time`.
+    FirstRebound,
+}
+
+/// Run control.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// End time, s.
+    pub end_time: f64,
+    /// Stop rule (default end_time).
+    #[serde(default)]
+    pub stop: StopRule,
+    /// Hard cap on steps (default 10 000 000).
+    #[serde(default = "default_max_steps")]
+    pub max_steps: u64,
+}
+
+fn default_max_steps() -> u64 {
+    10_000_000
+}
+
+/// Thickness of a generated boundary shell in lattice layers.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Layers {
+    /// A fixed number of layers.
+    Count(u32),
+    /// "auto": ceil(2h/dx) + 1 layers, i.e. more than one kernel support.
+    Auto(AutoWord),
+}
+
+/// The word "auto".
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AutoWord {
+    /// Automatic.
+    Auto,
+}
+
+/// One generated particle set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSetSpec {
+    /// Optional label used in messages.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Particle kind: fluid, wall, wavemaker, piston.
+    pub kind: Kind,
+    /// Region filled on the lattice.
+    pub shape: Shape,
+    /// For an annulus: replace r_outer by r_inner + layers dx ("auto" or a count).
+    #[serde(default)]
+    pub layers: Option<Layers>,
+    /// Initial pressure (default uniform 0).
+    #[serde(default = "default_pressure")]
+    pub pressure: InitialPressure,
+    /// Initial velocity, m/s (default 0).
+    #[serde(default)]
+    pub velocity: [f64; 2],
+}
+
+fn default_pressure() -> InitialPressure {
+    InitialPressure::Uniform { pressure: 0.0 }
+}
+
+/// A vacuum bubble: a void with no particles.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BubbleSpec {
+    /// Centre, m (axisymmetric: on the axis, r = 0).
+    pub center: [f64; 2],
+    /// Radius R0, m.
+    pub radius: f64,
+}
+
+/// Periodic directions.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PeriodicSpec {
+    /// Periodic interval in x, m.
+    #[serde(default)]
+    pub x: Option<[f64; 2]>,
+    /// Periodic interval in y (or z), m.
+    #[serde(default)]
+    pub y: Option<[f64; 2]>,
+}
+
+/// Observers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ObserveSpec {
+    /// Pressure probes (Shepard-interpolated liquid pressure), m.
+    #[serde(default)]
+    pub probes: Vec<[f64; 2]>,
+    /// Compute the 1-D spherical reference of the same problem (one bubble at the centre of
+    /// a wavemaker shell or of a circular wall) and compare t(0.2 R0) (default false).
+    #[serde(default)]
+    pub reference_1d: bool,
+}
+
+/// Output control.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSpec {
+    /// Simulated time between VTU snapshots, s (0: first and last only).
+    pub snapshot_every: f64,
+    /// Wall-clock seconds between plain status lines when stderr is not a terminal.
+    pub status_every: f64,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec { snapshot_every: 0.0, status_every: 10.0 }
+    }
+}
+
+/// A whole case file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Case name (used in summaries).
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// planar or axisymmetric.
+    pub geometry: Geometry,
+    /// Named resolutions.
+    pub resolution: ResolutionSpec,
+    /// The liquid.
+    #[serde(default)]
+    pub fluid: FluidSpec,
+    /// Numerical parameters.
+    #[serde(default)]
+    pub numerics: Numerics,
+    /// Run control.
+    pub run: RunSpec,
+    /// Body force per unit mass, m/s^2 (default 0).
+    #[serde(default)]
+    pub gravity: [f64; 2],
+    /// Vacuum bubbles.
+    #[serde(default)]
+    pub bubble: Vec<BubbleSpec>,
+    /// Particle sets, generated in order.
+    pub particles: Vec<ParticleSetSpec>,
+    /// Wavemaker shell law (needed by `wavemaker` particles).
+    #[serde(default)]
+    pub wavemaker: Option<WavemakerSpec>,
+    /// Piston motion (needed by `piston` particles).
+    #[serde(default)]
+    pub piston: Option<Piston>,
+    /// Periodic directions.
+    #[serde(default)]
+    pub periodic: PeriodicSpec,
+    /// Observers.
+    #[serde(default)]
+    pub observe: ObserveSpec,
+    /// Output control.
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+/// A case reduced to what the loop needs, for one resolution.
+pub struct Built {
+    /// Loop configuration.
+    pub setup: Setup,
+    /// Owned particles.
+    pub particles: Particles,
+    /// Resolution name.
+    pub resolution: String,
+    /// Initial void volume of the bubbles plus particle volumes: V_enclosed(0), m^3.
+    pub enclosed_volume0: f64,
+}
+
+impl Case {
+    /// Parses a case from TOML text; `path` is used in messages.
+    pub fn from_toml(text: &str, path: &str) -> Result<Case, CaseError> {
+        let case: Case = toml::from_str(text).map_err(|e| CaseError::Parse {
+            path: path.to_string(),
+            message: flatten_toml_error(&e.to_string()),
+        })?;
+        case.validate()?;
+        Ok(case)
+    }
+
+    /// Reads and parses a case file.
+    pub fn load(path: &Path) -> Result<Case, CaseError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| CaseError::Io { path: path.display().to_string(), source: e })?;
+        Case::from_toml(&text, &path.display().to_string())
+    }
+
+    /// The case with every default filled in, as TOML.
+    pub fn resolved_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# could not serialise: {e}\n"))
+    }
+
+    /// Checks ranges and consistency; the first problem is reported.
+    pub fn validate(&self) -> Result<(), CaseError> {
+        positive("fluid.rho0", self.fluid.rho0)?;
+        positive("fluid.c0", self.fluid.c0)?;
+        if !(self.fluid.gamma > 1.0) {
+            return Err(invalid("fluid.gamma", self.fluid.gamma, "must be > 1"));
+        }
+        if !(self.fluid.p_min <= 0.0) || !self.fluid.p_min.is_finite() {
+            return Err(invalid("fluid.p_min", self.fluid.p_min, "must be finite and <= 0"));
+        }
+        let b = self.fluid.rho0 * self.fluid.c0.powi(2) / self.fluid.gamma;
+        if self.fluid.p_min <= -b {
+            return Err(invalid("fluid.p_min", self.fluid.p_min, format!("must be > -B = {:.4e} Pa", -b)));
+        }
+        let n = &self.numerics;
+        positive("numerics.h_over_dx", n.h_over_dx)?;
+        if !(n.h_over_dx >= 1.0 && n.h_over_dx <= 3.0) {
+            return Err(invalid("numerics.h_over_dx", n.h_over_dx, "must lie in [1, 3]"));
+        }
+        if !(n.cfl > 0.0 && n.cfl <= 1.0) {
+            return Err(invalid("numerics.cfl", n.cfl, "must lie in (0, 1]"));
+        }
+        nonneg("numerics.alpha", n.alpha)?;
+        nonneg("numerics.beta", n.beta)?;
+        nonneg("numerics.delta", n.delta)?;
+        positive("run.end_time", self.run.end_time)?;
+        if self.run.max_steps == 0 {
+            return Err(invalid("run.max_steps", 0, "must be >= 1"));
+        }
+        if self.resolution.dx.is_empty() {
+            return Err(invalid("resolution.dx", "{}", "name at least one resolution"));
+        }
+        for (name, dx) in &self.resolution.dx {
+            positive(&format!("resolution.dx.{name}"), *dx)?;
+        }
+        if !self.resolution.dx.contains_key(&self.resolution.default) {
+            return Err(invalid(
+                "resolution.default",
+                format!("\"{}\"", self.resolution.default),
+                format!("not among resolution.dx ({})", self.resolution_names()),
+            ));
+        }
+        if self.particles.is_empty() {
+            return Err(invalid("particles", "[]", "a case needs at least one particle set"));
+        }
+        let axi = self.geometry.is_axisymmetric();
+        for (i, set) in self.particles.iter().enumerate() {
+            let key = format!("particles[{i}].shape");
+            match (set.layers, set.shape) {
+                (Some(_), Shape::Annulus { r_inner, .. }) => nonneg(&format!("{key}.r_inner"), r_inner)?,
+                _ => set.shape.validate().map_err(|(k, v)| invalid(format!("{key}.{k}"), v, "must be positive (and max > min)"))?,
+            }
+            if axi {
+                if let Shape::Disc { center, .. } | Shape::Annulus { center, .. } = set.shape {
+                    if center[0] != 0.0 {
+                        return Err(invalid(format!("{key}.center[0]"), center[0], "axisymmetric discs and shells are centred on the axis (r = 0)"));
+                    }
+                }
+                if let Shape::Rectangle { min, .. } = set.shape {
+                    if min[0] < 0.0 {
+                        return Err(invalid(format!("{key}.min[0]"), min[0], "axisymmetric: r >= 0"));
+                    }
+                }
+            }
+            if let Some(Layers::Count(0)) = set.layers {
+                return Err(invalid(format!("particles[{i}].layers"), 0, "must be >= 1 or \"auto\""));
+            }
+            if set.layers.is_some() && !matches!(set.shape, Shape::Annulus { .. }) {
+                return Err(invalid(format!("particles[{i}].layers"), "set", "only an annulus takes `layers`"));
+            }
+            if let InitialPressure::BubbleField { radius, .. } = set.pressure {
+                positive(&format!("particles[{i}].pressure.radius"), radius)?;
+            }
+            if set.kind == Kind::Wavemaker && self.wavemaker.is_none() {
+                return Err(invalid(format!("particles[{i}].kind"), "\"wavemaker\"", "needs a [wavemaker] table"));
+            }
+            if set.kind == Kind::Piston && self.piston.is_none() {
+                return Err(invalid(format!("particles[{i}].kind"), "\"piston\"", "needs a [piston] table"));
+            }
+        }
+        if let Some(w) = &self.wavemaker {
+            positive("wavemaker.radius", w.radius)?;
+            nonneg("wavemaker.t_ramp", w.t_ramp)?;
+            if !w.pressure.is_finite() || w.pressure <= self.fluid.p_min {
+                return Err(invalid("wavemaker.pressure", w.pressure, "must be finite and above fluid.p_min"));
+            }
+        }
+        if let Some(p) = &self.piston {
+            nonneg("piston.t_ramp", p.t_ramp)?;
+        }
+        for (i, bub) in self.bubble.iter().enumerate() {
+            positive(&format!("bubble[{i}].radius"), bub.radius)?;
+            if axi && bub.center[0] != 0.0 {
+                return Err(invalid(format!("bubble[{i}].center[0]"), bub.center[0], "axisymmetric bubbles sit on the axis (r = 0)"));
+            }
+            // every point of the bubble's surface must lie inside the liquid
+            let c = DVec2::from(bub.center);
+            let outside = (0..64).map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / 64.0;
+                c + DVec2::new(a.cos(), a.sin()) * (bub.radius * 1.0001)
+            })
+            .filter(|p| !(axi && p.x < 0.0))
+            .find(|&p| !self.particles.iter().any(|s| s.kind == Kind::Fluid && s.shape.contains(p)));
+            if let Some(p) = outside {
+                return Err(invalid(format!("bubble[{i}]"), format!("{{ center = [{}, {}], radius = {} }}", bub.center[0], bub.center[1], bub.radius), format!("the bubble reaches outside the liquid (at ({:.4e}, {:.4e}) m)", p.x, p.y)));
+            }
+        }
+        for (i, per) in [self.periodic.x, self.periodic.y].iter().enumerate() {
+            if let Some([a, b]) = per {
+                if !(b > a) {
+                    return Err(invalid(format!("periodic.{}", ["x", "y"][i]), format!("[{a}, {b}]"), "needs max > min"));
+                }
+                if axi && i == 0 {
+                    return Err(invalid("periodic.x", format!("[{a}, {b}]"), "axisymmetric cases cannot be periodic in r"));
+                }
+            }
+        }
+        if self.run.stop == StopRule::FirstRebound && self.bubble.is_empty() {
+            return Err(invalid("run.stop", "\"first_rebound\"", "needs a [[bubble]]"));
+        }
+        nonneg("output.snapshot_every", self.output.snapshot_every)?;
+        positive("output.status_every", self.output.status_every)?;
+        Ok(())
+    }
+
+    /// Comma-separated resolution names.
+    pub fn resolution_names(&self) -> String {
+        self.resolution.dx.keys().cloned().collect::<Vec<_>>().join(", ")
+    }
+
+    /// The particle spacing of a named resolution (or of the default).
+    pub fn dx(&self, resolution: Option<&str>) -> Result<(String, f64), CaseError> {
+        let name = resolution.unwrap_or(&self.resolution.default).to_string();
+        match self.resolution.dx.get(&name) {
+            Some(&dx) => Ok((name, dx)),
+            None => Err(invalid("--resolution", format!("\"{name}\""), format!("this case names: {}", self.resolution_names()))),
+        }
+    }
+
+    /// The liquid's equation of state.
+    pub fn tait(&self) -> Tait {
+        Tait { rho0: self.fluid.rho0, c0: self.fluid.c0, gamma: self.fluid.gamma }
+    }
+
+    /// Generates the particles and the loop configuration for one resolution.
+    pub fn build(&self, resolution: Option<&str>, threads: usize) -> Result<Built, CaseError> {
+        let (res_name, dx) = self.dx(resolution)?;
+        let tait = self.tait();
+        let h = self.numerics.h_over_dx * dx;
+        let support = self.numerics.kernel.support(h);
+        let mut sb = SceneBuilder::new(self.geometry, dx, tait);
+        sb.voids = self.bubble.iter().map(|b| Shape::Disc { center: b.center, radius: b.radius }).collect();
+        for (i, set) in self.particles.iter().enumerate() {
+            let mut shape = set.shape;
+            if let (Some(layers), Shape::Annulus { r_inner, r_outer, .. }) = (set.layers, &mut shape) {
+                let count = match layers {
+                    Layers::Count(c) => c as f64,
+                    Layers::Auto(_) => (support / dx).ceil() + 1.0,
+                };
+                *r_outer = *r_inner + count * dx;
+            }
+            let added = sb.fill(&shape, set.kind, DVec2::from(set.velocity), &set.pressure);
+            if added == 0 {
+                return Err(invalid(format!("particles[{i}].shape"), format!("{:?}", set.shape), format!("holds no lattice point at dx = {dx:e} m (resolution {res_name})")));
+            }
+        }
+        let parts = sb.parts;
+        let n = parts.n_owned;
+        let fluid_volume: f64 = (0..n)
+            .filter(|&i| parts.kind[i] == Kind::Fluid)
+            .map(|i| self.geometry.particle_volume(parts.rho[i], parts.mass[i]))
+            .sum();
+        let void0: f64 = self.bubble.iter().map(|b| self.geometry.ball_volume(b.radius)).sum();
+        let (lo, hi) = crate::simulation::bounds(&parts.x);
+        let margin = DVec2::splat(0.5 * (hi - lo).max_element() + 10.0 * dx);
+        let periodic = [
+            self.periodic.x.map(|[a, b]| (a, b)),
+            self.periodic.y.map(|[a, b]| (a, b)),
+        ];
+        let setup = Setup {
+            geometry: self.geometry,
+            dx,
+            tait,
+            p_min: self.fluid.p_min,
+            numerics: self.numerics,
+            gravity: DVec2::from(self.gravity),
+            periodic,
+            wavemaker: self.wavemaker.map(Wavemaker::new),
+            piston: self.piston,
+            domain: (lo - margin, hi + margin),
+            threads,
+        };
+        Ok(Built { setup, particles: parts, resolution: res_name, enclosed_volume0: fluid_volume + void0 })
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<(), CaseError> {
+    if v > 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(invalid(key, v, "must be a positive finite number"))
+    }
+}
+
+fn nonneg(key: &str, v: f64) -> Result<(), CaseError> {
+    if v >= 0.0 && v.is_finite() {
+        Ok(())
+    } else {
+        Err(invalid(key, v, "must be finite and >= 0"))
+    }
+}
+
+/// toml's messages span several lines (with a caret under the error); keep the first line
+/// with its position and the explanation, on one line.
+fn flatten_toml_error(msg: &str) -> String {
+    let lines: Vec<&str> = msg.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+    let mut out = Vec::new();
+    for l in &lines {
+        if l.starts_with('|') || l.chars().all(|c| c == '^' || c == '|' || c.is_whitespace()) {
+            continue;
+        }
+        if l.contains('|') && l.split('|').next().map(|s| s.trim().chars().all(|c| c.is_ascii_digit())).unwrap_or(false) {
+            continue;
+        }
+        out.push(*l);
+    }
+    out.join(": ")
+}

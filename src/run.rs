@@ -1,0 +1,301 @@
+//! Running a case: build, step, observe, write. Nothing here knows which validation runs it.
+//!
+//! Output in the run directory: `case.resolved.toml` (every default filled in), VTU
+//! snapshots `particles_NNNN.vtu` with `particles.pvd`, `radius.csv` (if the case has a
+//! bubble), `probes.csv` (if it has probes), `summary.json`, PNG plots. Every file is written
+//! under a temporary name and renamed when complete.
+
+use crate::case::{Case, CaseError, StopRule};
+use crate::observe::{BubbleObserver, Probes};
+use crate::output::{line_plot, write_atomic, write_csv, write_vtu, Field, FieldData, PvdSeries, Series, Style, Summary};
+use crate::simulation::{SimError, Simulation};
+use glam::DVec2;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Command-line overrides and run control.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Output directory (None: write nothing).
+    pub out: Option<PathBuf>,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// Resolution name (None: the case's default).
+    pub resolution: Option<String>,
+    /// End-time override, s.
+    pub end_time: Option<f64>,
+    /// Show progress on stderr.
+    pub progress: bool,
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// Bad input (exit code 2).
+    #[error(transparent)]
+    Case(#[from] CaseError),
+    /// The run diverged (exit code 3); a diagnosis snapshot was written if there is a run dir.
+    #[error(transparent)]
+    Diverged(#[from] SimError),
+    /// Writing results failed (exit code 4).
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+}
+
+/// What a finished run measured.
+pub struct RunResult {
+    /// The final state.
+    pub sim: Simulation,
+    /// The bubble observer (first bubble), if any.
+    pub bubble: Option<BubbleObserver>,
+    /// The probes.
+    pub probes: Probes,
+    /// Wall time of the time loop, s.
+    pub wall_seconds: f64,
+    /// Resolution name.
+    pub resolution: String,
+    /// Number of owned particles.
+    pub particles: usize,
+    /// Summary (metrics of the run; validations add theirs and write it).
+    pub summary: Summary,
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io { path: path.display().to_string(), source }
+}
+
+/// Number of threads to use for a request (0 = all cores).
+pub fn thread_count(requested: usize) -> usize {
+    if requested > 0 {
+        requested
+    } else {
+        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+    }
+}
+
+/// Runs a case to its end and writes the results.
+pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
+    let mut case = case.clone();
+    if let Some(t) = opts.end_time {
+        if !(t > 0.0 && t.is_finite()) {
+            return Err(CaseError::Invalid { key: "--end-time".into(), value: t.to_string(), reason: "must be a positive finite time".into() }.into());
+        }
+        case.run.end_time = t;
+    }
+    let threads = thread_count(opts.threads);
+    let built = case.build(opts.resolution.as_deref(), threads)?;
+    // everything that can be checked is checked: now the run directory may be created
+    let out = opts.out.clone();
+    if let Some(dir) = &out {
+        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+        let p = dir.join("case.resolved.toml");
+        write_atomic(&p, case.resolved_toml().as_bytes()).map_err(io_err(&p))?;
+    }
+    let resolution = built.resolution.clone();
+    let enclosed0 = built.enclosed_volume0;
+    let mut sim = Simulation::new(built.setup, built.particles)?;
+    let particles = sim.parts.n_owned;
+    let mut bubble = case.bubble.first().map(|b| BubbleObserver::new(&sim, enclosed0, b.radius));
+    let mut probes = Probes { points: case.observe.probes.iter().map(|&p| DVec2::from(p)).collect(), history: Vec::new() };
+    probes.sample(&sim);
+    let mut pvd = out.as_ref().map(|d| PvdSeries::new(d, "particles"));
+    if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
+        write_snapshot(&sim, dir, pvd)?;
+    }
+    let mut next_snapshot = case.output.snapshot_every;
+    let end = case.run.end_time;
+    let mut progress = Progress::new(opts.progress, end, case.output.status_every);
+    let start = Instant::now();
+    let mut failure = None;
+    while sim.t < end && sim.step < case.run.max_steps {
+        if let Err(e) = sim.step() {
+            failure = Some(e);
+            break;
+        }
+        if let Some(b) = bubble.as_mut() {
+            b.sample(&sim);
+        }
+        probes.sample(&sim);
+        if case.output.snapshot_every > 0.0 && sim.t >= next_snapshot {
+            if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
+                write_snapshot(&sim, dir, pvd)?;
+            }
+            next_snapshot += case.output.snapshot_every;
+        }
+        progress.update(&sim, bubble.as_ref());
+        if case.run.stop == StopRule::FirstRebound && bubble.as_ref().is_some_and(|b| b.rebounded()) {
+            break;
+        }
+    }
+    let wall_seconds = start.elapsed().as_secs_f64();
+    progress.finish(&sim);
+    let mut summary = Summary::new(case.name.clone());
+    fill_run_metrics(&mut summary, &sim, particles, wall_seconds, &resolution);
+    if let Some(b) = &bubble {
+        summary.set("r0", b.r0);
+        summary.set("r_min", b.r_min.0);
+        summary.set("t_rmin", b.r_min.1);
+        for (key, f) in [("t_05", 0.5), ("t_02", 0.2), ("t_01", 0.1)] {
+            summary.set(key, b.time_to(f).unwrap_or(f64::NAN));
+        }
+    }
+    for k in 0..probes.points.len() {
+        summary.set(format!("probe{k}_peak_pressure"), probes.peak(k));
+    }
+    if let Some(dir) = &out {
+        if let (Some(pvd), true) = (pvd.as_mut(), case.output.snapshot_every >= 0.0) {
+            write_snapshot(&sim, dir, pvd)?;
+        }
+        write_series(dir, bubble.as_ref(), &probes)?;
+    }
+    if let Some(e) = failure {
+        summary.set_value("error", e.to_string());
+        summary.passed = Some(false);
+        if let Some(dir) = &out {
+            let p = dir.join("summary.json");
+            summary.write(&p).map_err(io_err(&p))?;
+        }
+        return Err(e.into());
+    }
+    Ok(RunResult { sim, bubble, probes, wall_seconds, resolution, particles, summary })
+}
+
+/// Run metrics common to every case.
+pub fn fill_run_metrics(summary: &mut Summary, sim: &Simulation, particles: usize, wall: f64, resolution: &str) {
+    summary.set_value("resolution", resolution.to_string());
+    summary.set("particles", particles as f64);
+    summary.set("steps", sim.step as f64);
+    summary.set("t_end", sim.t);
+    summary.set("wall_seconds", wall);
+    summary.set("threads", sim.setup.threads as f64);
+    summary.set("dx", sim.setup.dx);
+    summary.set("h", sim.h);
+    summary.set("pressure_clippings", sim.stats.pressure_clippings as f64);
+    summary.set("axis_reflections", sim.stats.axis_reflections as f64);
+    let evals = sim.stats.force_evaluations.saturating_sub(1).max(1) as f64;
+    summary.set("particle_updates_per_s", particles as f64 * evals / wall.max(1e-9));
+}
+
+/// Writes radius.csv, probes.csv and their plots.
+fn write_series(dir: &Path, bubble: Option<&BubbleObserver>, probes: &Probes) -> Result<(), RunError> {
+    if let Some(b) = bubble {
+        let p = dir.join("radius.csv");
+        let rows: Vec<Vec<f64>> = b.history.iter().map(|&(t, r)| vec![t, r]).collect();
+        write_csv(&p, &["t", "R"], &["equivalent-volume bubble radius R_eq = (3 V_void / 4 pi)^(1/3); SI units (s, m)"], &rows)
+            .map_err(io_err(&p))?;
+        let png = dir.join("radius.png");
+        let pts = b.history.iter().map(|&(t, r)| (t * 1e9, r / b.r0)).collect();
+        // a plot failure is reported but does not fail the run
+        if let Err(e) = line_plot(&png, "Bubble radius", "t (ns)", "R_eq / R0", &[Series::new("SPH", pts, Style::Line)]) {
+            eprintln!("warning: could not draw {}: {e}", png.display());
+        }
+    }
+    if !probes.points.is_empty() {
+        let p = dir.join("probes.csv");
+        let mut header = vec!["t".to_string()];
+        header.extend((0..probes.points.len()).map(|k| format!("p{k}")));
+        let head: Vec<&str> = header.iter().map(String::as_str).collect();
+        let pos: Vec<String> = probes.points.iter().enumerate().map(|(k, x)| format!("p{k} at ({:e}, {:e}) m", x.x, x.y)).collect();
+        let comment = format!("Shepard-interpolated liquid pressure (Pa) at probes: {}", pos.join("; "));
+        let rows: Vec<Vec<f64>> = probes.history.iter().map(|(t, v)| std::iter::once(*t).chain(v.iter().copied()).collect()).collect();
+        write_csv(&p, &head, &[comment.as_str()], &rows).map_err(io_err(&p))?;
+        let png = dir.join("probes.png");
+        let series: Vec<Series> = (0..probes.points.len())
+            .map(|k| Series::new(format!("p{k}"), probes.history.iter().filter(|h| h.1[k].is_finite()).map(|h| (h.0 * 1e9, h.1[k] / 1e6)).collect(), Style::Line))
+            .collect();
+        if let Err(e) = line_plot(&png, "Probe pressures", "t (ns)", "p (MPa)", &series) {
+            eprintln!("warning: could not draw {}: {e}", png.display());
+        }
+    }
+    Ok(())
+}
+
+/// Writes one VTU snapshot (position, velocity, density, pressure, kind, id) and updates the
+/// .pvd series.
+pub fn write_snapshot(sim: &Simulation, dir: &Path, pvd: &mut PvdSeries) -> Result<(), RunError> {
+    let n = sim.parts.n_owned;
+    let pts: Vec<[f64; 2]> = sim.parts.x[..n].iter().map(|x| x.to_array()).collect();
+    let vel: Vec<[f64; 2]> = sim.parts.v[..n].iter().map(|v| v.to_array()).collect();
+    let kind: Vec<i32> = sim.parts.kind[..n].iter().map(|k| k.code()).collect();
+    let id: Vec<u64> = sim.parts.id[..n].iter().map(|&i| i as u64).collect();
+    let name = pvd.file_name(pvd.len());
+    let path = dir.join(&name);
+    write_vtu(
+        &path,
+        &pts,
+        &[
+            Field::new("velocity", FieldData::Vector2(&vel)),
+            Field::new("density", FieldData::Scalar(&sim.parts.rho[..n])),
+            Field::new("pressure", FieldData::Scalar(&sim.p[..n])),
+            Field::new("kind", FieldData::Int32(&kind)),
+            Field::new("id", FieldData::UInt64(&id)),
+        ],
+    )
+    .map_err(io_err(&path))?;
+    pvd.add(sim.t, &name).map_err(io_err(&pvd.path()))?;
+    Ok(())
+}
+
+/// Progress on stderr: an indicatif bar on a terminal, plain status lines otherwise.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    plain: bool,
+    end: f64,
+    every: f64,
+    start: Instant,
+    last: Instant,
+    last_step: u64,
+}
+
+impl Progress {
+    fn new(enabled: bool, end: f64, every: f64) -> Self {
+        let tty = std::io::stderr().is_terminal();
+        let bar = (enabled && tty).then(|| {
+            let b = indicatif::ProgressBar::new(1000);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{bar:30.cyan/blue} {percent:>3}% {msg}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b
+        });
+        let now = Instant::now();
+        Progress { bar, plain: enabled && !tty, end, every, start: now, last: now, last_step: 0 }
+    }
+
+    fn message(&self, sim: &Simulation, bubble: Option<&BubbleObserver>) -> String {
+        let el = self.start.elapsed().as_secs_f64();
+        let frac = (sim.t / self.end).clamp(1e-9, 1.0);
+        let eta = el * (1.0 - frac) / frac;
+        let rate = sim.step as f64 / el.max(1e-9);
+        let r = bubble.and_then(|b| b.history.last()).map(|&(_, r)| format!(", R/R0 {:.3}", r / bubble.map_or(1.0, |b| b.r0))).unwrap_or_default();
+        format!("t = {:.4e} s, step {}, dt {:.3e} s, {:.0} steps/s, ETA {:.0} s{}", sim.t, sim.step, sim.dt, rate, eta, r)
+    }
+
+    fn update(&mut self, sim: &Simulation, bubble: Option<&BubbleObserver>) {
+        if let Some(b) = &self.bar {
+            if sim.step % 10 == 0 {
+                b.set_position((1000.0 * sim.t / self.end).min(1000.0) as u64);
+                b.set_message(self.message(sim, bubble));
+            }
+        } else if self.plain && self.last.elapsed().as_secs_f64() >= self.every && sim.step > self.last_step {
+            eprintln!("status: {}", self.message(sim, bubble));
+            self.last = Instant::now();
+            self.last_step = sim.step;
+        }
+    }
+
+    fn finish(&mut self, sim: &Simulation) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+        if self.plain || self.bar.is_some() {
+            eprintln!("done: {} steps to t = {:.4e} s in {:.1} s", sim.step, sim.t, self.start.elapsed().as_secs_f64());
+        }
+    }
+}

@@ -1,0 +1,150 @@
+//! Built-in validations: each builds a case, runs it, computes a reference and writes a report.
+
+pub mod rayleigh_plesset;
+
+use crate::case::Case;
+use crate::output::{line_plot, Series, Style};
+use crate::particles::Kind;
+use crate::reference::bubble_odes::{integrate_bubble, time_to_radius, BubbleModel};
+use crate::reference::spherical1d::{converged_reference, Initial, Outer, Spherical1dConfig, Spherical1dSolution};
+use crate::run::{run_case, RunError, RunOptions, RunResult};
+use crate::scene::{InitialPressure, Shape};
+use glam::DVec2;
+
+/// The 1-D spherical problem equivalent to a case with one bubble at the centre of a circular
+/// wall or wavemaker shell (same EOS, same initial field, same outer law), or None.
+pub fn spherical_equivalent(case: &Case) -> Option<Spherical1dConfig> {
+    let bubble = case.bubble.first()?;
+    let c = DVec2::from(bubble.center);
+    let fluid = case.particles.iter().find(|s| s.kind == Kind::Fluid)?;
+    let initial = match fluid.pressure {
+        InitialPressure::Uniform { pressure } if pressure == 0.0 => Initial::Rest,
+        InitialPressure::BubbleField { p_inf, .. } => Initial::IncompressibleField { p_inf },
+        _ => return None,
+    };
+    let (r_outer, outer) = if let Some(w) = case.wavemaker {
+        (w.radius, Outer::Wavemaker { p_w: w.pressure, t_ramp: w.t_ramp })
+    } else {
+        let r_inner = case.particles.iter().find_map(|s| match (s.kind, s.shape) {
+            (Kind::Wall, Shape::Annulus { r_inner, .. }) => Some(r_inner),
+            _ => None,
+        })?;
+        (r_inner, Outer::RigidWall)
+    };
+    let r0 = bubble.radius;
+    let p_drive = match (initial, outer) {
+        (_, Outer::Wavemaker { p_w, .. }) => p_w,
+        (Initial::IncompressibleField { p_inf }, _) => p_inf,
+        _ => return None,
+    };
+    let t_scale = 0.915 * r0 * (case.fluid.rho0 / p_drive.abs().max(1.0)).sqrt();
+    let mut cfg = Spherical1dConfig::clean_case();
+    cfg.r_bubble = r0;
+    cfg.r_outer = r_outer;
+    cfg.tait = case.tait();
+    cfg.p_min = case.fluid.p_min;
+    cfg.initial = initial;
+    cfg.outer = outer;
+    if matches!(outer, Outer::Wavemaker { .. }) {
+        let w = Spherical1dConfig::wavemaker_case();
+        cfg.n_cells = w.n_cells;
+        cfg.growth = w.growth;
+    }
+    cfg.t_end = 4.0 * t_scale + 2.0 * r_outer / case.fluid.c0;
+    cfg.sample_dt = t_scale / 800.0;
+    cfg.probe_radii = case.observe.probes.iter().map(|&p| DVec2::from(p).distance(c)).collect();
+    Some(cfg)
+}
+
+/// Time the incoming front needs from the wavemaker face to the bubble wall at c0 (0 without
+/// a wavemaker), s. Used as the common clock origin of SPH and 1-D results.
+pub fn front_arrival_time(case: &Case) -> f64 {
+    match (case.wavemaker, case.bubble.first()) {
+        (Some(w), Some(b)) => (w.radius - DVec2::from(w.center).distance(DVec2::from(b.center)) - b.radius) / case.fluid.c0,
+        _ => 0.0,
+    }
+}
+
+/// Runs a case; when it asks for `observe.reference_1d`, also solves the 1-D spherical
+/// problem and compares t(0.2 R0) from the front's arrival and the probe peaks. Writes
+/// summary.json (and radius_vs_reference.png) into the run directory.
+pub fn run_with_reference(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
+    let mut res = run_case(case, opts)?;
+    if case.observe.reference_1d {
+        if let (Some(cfg), Some(b)) = (spherical_equivalent(case), res.bubble.as_ref()) {
+            let (sol, rep) = converged_reference(&cfg);
+            let ta = front_arrival_time(case);
+            let s = &mut res.summary;
+            s.set("t_arrival", ta);
+            let t02 = b.time_to(0.2).unwrap_or(f64::NAN) - ta;
+            let t02_ref = sol.time_to_radius(0.2).unwrap_or(f64::NAN) - ta;
+            s.set("t_02_from_arrival", t02);
+            s.set("t_02_reference_from_arrival", t02_ref);
+            s.set("t_02_error", t02 / t02_ref - 1.0);
+            s.set("reference_1d_mesh_rel_diff_02", rep.rel_diff_02[1]);
+            let p_drive = match cfg.outer {
+                Outer::Wavemaker { p_w, .. } => p_w,
+                Outer::RigidWall => match cfg.initial {
+                    Initial::IncompressibleField { p_inf } => p_inf,
+                    Initial::Rest => f64::NAN,
+                },
+            };
+            let rp = integrate_bubble(BubbleModel::RayleighPlesset, &cfg.tait, b.r0, p_drive, 0.02);
+            s.set("t_02_rp_from_start", time_to_radius(&rp, 0.2 * b.r0).unwrap_or(f64::NAN));
+            let mut worst: f64 = 0.0;
+            for (k, peak) in sol.probe_peak.iter().enumerate() {
+                let sph = res.probes.peak(k);
+                s.set(format!("probe{k}_peak_reference"), peak.1);
+                s.set(format!("probe{k}_peak_error"), sph / peak.1 - 1.0);
+                worst = worst.max((sph / peak.1 - 1.0).abs());
+            }
+            s.set("probe_peak_error_max", worst);
+            if let Some(dir) = &opts.out {
+                plot_against_reference(dir, b.r0, &b.history, &sol, ta, Some((&rp, p_drive)));
+                write_probe_reference(dir, &sol);
+            }
+        }
+    }
+    if let Some(dir) = &opts.out {
+        let p = dir.join("summary.json");
+        res.summary.write(&p).map_err(|e| RunError::Io { path: p.display().to_string(), source: e })?;
+    }
+    Ok(res)
+}
+
+/// R(t)/R0 of SPH against the 1-D reference (and RP, started at the front's arrival).
+pub fn plot_against_reference(
+    dir: &std::path::Path,
+    r0: f64,
+    sph: &[(f64, f64)],
+    sol: &Spherical1dSolution,
+    t_arrival: f64,
+    rp: Option<(&crate::reference::bubble_odes::BubbleHistory, f64)>,
+) {
+    let mut series = vec![
+        Series::new("SPH", sph.iter().map(|&(t, r)| (t * 1e9, r / r0)).collect(), Style::Line),
+        Series::new("1-D compressible (same problem)", sol.t.iter().zip(&sol.r).map(|(&t, &r)| (t * 1e9, r / r0)).collect(), Style::Dashed),
+    ];
+    if let Some((h, p)) = rp {
+        series.push(Series::new(
+            format!("Rayleigh-Plesset {:.0} MPa from front arrival", p / 1e6),
+            h.t.iter().zip(&h.r).map(|(&t, &r)| ((t + t_arrival) * 1e9, r / r0)).collect(),
+            Style::Dashed,
+        ));
+    }
+    let png = dir.join("radius_vs_reference.png");
+    if let Err(e) = line_plot(&png, "Bubble radius: SPH and references", "t (ns)", "R / R0", &series) {
+        eprintln!("warning: could not draw {}: {e}", png.display());
+    }
+}
+
+fn write_probe_reference(dir: &std::path::Path, sol: &Spherical1dSolution) {
+    let mut header = vec!["t".to_string()];
+    header.extend((0..sol.probe_radii.len()).map(|k| format!("p{k}")));
+    let head: Vec<&str> = header.iter().map(String::as_str).collect();
+    let rows: Vec<Vec<f64>> = (0..sol.t.len()).map(|i| std::iter::once(sol.t[i]).chain(sol.probe_p.iter().map(|p| p[i])).collect()).collect();
+    let p = dir.join("probes_reference_1d.csv");
+    if let Err(e) = crate::output::write_csv(&p, &head, &["1-D spherical reference pressures (Pa) at the probes' distances from the bubble centre"], &rows) {
+        eprintln!("warning: could not write {}: {e}", p.display());
+    }
+}
