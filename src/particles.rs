@@ -178,6 +178,8 @@ pub struct PermuteScratch {
     pub k: Vec<Kind>,
     /// Integers.
     pub u: Vec<u32>,
+    /// Shifting state (concentration gradient, eigenvalue).
+    pub shift: Vec<(DVec2, f64)>,
 }
 
 /// Applies `perm` to the first perm.len() entries of `data` through `buf`.

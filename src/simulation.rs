@@ -60,6 +60,21 @@ pub struct Numerics {
     pub beta: f64,
     /// delta-SPH density diffusion coefficient (default 0.1; 0 turns it off).
     pub delta: f64,
+    /// XSPH velocity smoothing epsilon for the particle drift (Monaghan 1989, J. Comput.
+    /// Phys. 82, eq. 2.4): dx/dt = v + eps sum_b V_b (v_b - v_a) W_ab over liquid neighbours
+    /// (default 0: off).
+    pub xsph: f64,
+    /// Particle shifting factor (0: off). The shift per step is
+    /// dr_a = -shifting CFL Ma (2h)^2 sum_b [1 + 0.2 (W_ab/W(dx))^4] V_b grad_a W_ab
+    /// (Sun, Colagrossi, Marrone & Zhang 2017, J. Comput. Phys. 337, eq. 13 at shifting = 1),
+    /// Ma = max|v|/c0, capped at 0.1 dx; at a free surface (smallest eigenvalue of the
+    /// renormalisation moment < 0.75) the component towards the void is removed, and the
+    /// density is corrected to first order, rho += dr . grad rho. Default 1.
+    pub shifting: f64,
+    /// Velocity divergence of the continuity equation with the renormalised gradient
+    /// L_a grad W (first-order consistent also at free surfaces, where the plain SPH sum
+    /// misses half the kernel; Bonet & Lok 1999, Vila 1999). Default true.
+    pub corrected_divergence: bool,
     /// Pressure term form.
     pub momentum_form: MomentumForm,
     /// Apply the renormalised kernel gradient L_a grad W (Bonet & Lok 1999, CMAME 180, eq. 62)
@@ -76,6 +91,9 @@ impl Default for Numerics {
             alpha: 0.1,
             beta: 0.0,
             delta: 0.1,
+            xsph: 0.0,
+            shifting: 1.0,
+            corrected_divergence: true,
             momentum_form: MomentumForm::Symmetric,
             kernel_correction: false,
         }
@@ -191,8 +209,10 @@ pub struct Simulation {
     pub acc: Vec<DVec2>,
     /// Density rate of owned particles at the last evaluation, kg/m^3/s.
     pub drho: Vec<f64>,
+    xsph_dv: Vec<DVec2>,
+    shift: Vec<(DVec2, f64)>,
     bnd: Vec<(f64, DVec2)>,
-    pass1: Vec<([f64; 3], DVec2)>,
+    pass1: Vec<([f64; 3], DVec2, DVec2, f64)>,
     grid: CellGrid,
     perm: Vec<u32>,
     scratch: PermuteScratch,
@@ -222,7 +242,9 @@ impl Simulation {
             lmat: vec![[1.0, 0.0, 1.0]; n],
             grad_rho: vec![DVec2::ZERO; n],
             bnd: vec![(0.0, DVec2::ZERO); n],
-            pass1: vec![([1.0, 0.0, 1.0], DVec2::ZERO); n],
+            xsph_dv: vec![DVec2::ZERO; n],
+            shift: vec![(DVec2::ZERO, 1.0); n],
+            pass1: vec![([1.0, 0.0, 1.0], DVec2::ZERO, DVec2::ZERO, 1.0); n],
             parts,
             setup,
             t: 0.0,
@@ -271,6 +293,8 @@ impl Simulation {
         let piston_v = self.setup.piston.map(|p| p.velocity_at(t_mid));
         // kick and drift
         let mut reflections = 0u64;
+        let shift_scale = self.shift_scale();
+        let cap = 0.1 * self.setup.dx;
         for i in 0..n {
             match self.parts.kind[i] {
                 Kind::Fluid => {
@@ -281,7 +305,12 @@ impl Simulation {
                 Kind::Wall => self.parts.v[i] = DVec2::ZERO,
                 Kind::Wavemaker => {}
             }
-            let mut x = self.parts.x[i] + dt * self.parts.v[i];
+            let mut x = self.parts.x[i] + dt * (self.parts.v[i] + self.xsph_dv[i]);
+            if shift_scale > 0.0 && self.parts.kind[i] == Kind::Fluid {
+                let dr = shifting_displacement(self.shift[i].0, self.shift[i].1, shift_scale, cap);
+                x += dr;
+                self.parts.rho[i] += dr.dot(self.grad_rho[i]);
+            }
             let mut v = self.parts.v[i];
             if geom.reflect_at_axis(&mut x, &mut v) {
                 reflections += 1;
@@ -328,6 +357,20 @@ impl Simulation {
             });
         }
         Ok(())
+    }
+
+    /// Shifting prefactor shifting CFL Ma (2h)^2 from the current state (0 when off).
+    fn shift_scale(&self) -> f64 {
+        let num = &self.setup.numerics;
+        if num.shifting <= 0.0 {
+            return 0.0;
+        }
+        let n = self.parts.n_owned;
+        let vmax = (0..n)
+            .filter(|&i| self.parts.kind[i] == Kind::Fluid)
+            .map(|i| self.parts.v[i].length())
+            .fold(0.0, f64::max);
+        num.shifting * num.cfl * (vmax / self.setup.tait.c0) * (2.0 * self.h).powi(2)
     }
 
     /// Mean radial velocity of the wavemaker shell particles, m/s.
@@ -429,6 +472,11 @@ impl Simulation {
         self.parts.permute_owned(&perm, &mut self.scratch);
         permute(&mut self.v_eval, &perm, &mut self.scratch.v2);
         permute(&mut self.acc, &perm, &mut self.scratch.v2);
+        permute(&mut self.xsph_dv, &perm, &mut self.scratch.v2);
+        permute(&mut self.grad_rho, &perm, &mut self.scratch.v2);
+        self.scratch.shift.clear();
+        self.scratch.shift.extend(perm.iter().map(|&p| self.shift[p as usize]));
+        self.shift[..n].copy_from_slice(&self.scratch.shift);
         permute(&mut self.rho_eval, &perm, &mut self.scratch.f);
         permute(&mut self.drho, &perm, &mut self.scratch.f);
         permute(&mut self.p, &perm, &mut self.scratch.f);
@@ -555,7 +603,10 @@ impl Simulation {
         let (x, kind, rho, p, v, area) =
             (&self.parts.x, &self.parts.kind, &self.rho_eval, &self.p, &self.v_eval, &self.area);
         let grid = &self.grid;
-        let want_grad = self.setup.numerics.delta > 0.0 || self.setup.numerics.kernel_correction;
+        let shifting = self.setup.numerics.shifting > 0.0;
+        let num = self.setup.numerics;
+        let want_grad = num.delta > 0.0 || num.kernel_correction || num.corrected_divergence || shifting;
+        let w_dx = kernel.w(self.setup.dx, h);
         self.pass1[..n]
             .par_iter_mut()
             .zip(self.bnd[..n].par_iter_mut())
@@ -566,6 +617,7 @@ impl Simulation {
                 if want_grad {
                     let mut m = [0.0; 3];
                     let mut gr = DVec2::ZERO;
+                    let mut gc = DVec2::ZERO;
                     let ra = rho[a];
                     grid.for_each_candidate(xa, |b| {
                         let xab = xa - x[b];
@@ -573,14 +625,19 @@ impl Simulation {
                         if r2 >= s2 || b == a {
                             return;
                         }
-                        let f = kernel.grad_factor(r2.sqrt(), h) * area[b];
+                        let r = r2.sqrt();
+                        let f = kernel.grad_factor(r, h) * area[b];
                         m[0] -= f * xab.x * xab.x;
                         m[1] -= f * xab.x * xab.y;
                         m[2] -= f * xab.y * xab.y;
                         gr += xab * (f * (rho[b] - ra));
+                        if shifting {
+                            let q = kernel.w(r, h) / w_dx;
+                            gc += xab * (f * (1.0 + 0.2 * q * q * q * q));
+                        }
                     });
                     let l = renormalisation_matrix(m);
-                    *out = (l, sym_apply(l, gr));
+                    *out = (l, sym_apply(l, gr), gc, smallest_eigenvalue(m));
                 }
                 match kind[a] {
                     Kind::Fluid => {}
@@ -631,7 +688,9 @@ impl Simulation {
                 self.c[a] = tait.sound_speed(self.rho_eval[a]);
                 self.v_eval[a] = vb;
             }
-            (self.lmat[a], self.grad_rho[a]) = self.pass1[a];
+            let (l, g, gc, lam) = self.pass1[a];
+            (self.lmat[a], self.grad_rho[a]) = (l, g);
+            self.shift[a] = (gc, lam);
         }
     }
 
@@ -649,6 +708,7 @@ impl Simulation {
         let symmetric = num.momentum_form != MomentumForm::Difference;
         let ring = num.momentum_form == MomentumForm::RingWeighted;
         let corrected = num.kernel_correction;
+        let corr_div = num.corrected_divergence;
         let lmat = &self.lmat;
         let (x, kind, rho, p, v, area, c, grad) = (
             &self.parts.x,
@@ -661,18 +721,23 @@ impl Simulation {
             &self.grad_rho,
         );
         let grid = &self.grid;
+        let eps_xsph = num.xsph;
         self.acc[..n]
             .par_iter_mut()
             .zip(self.drho[..n].par_iter_mut())
+            .zip(self.xsph_dv[..n].par_iter_mut())
             .enumerate()
             .with_min_len(256)
-            .for_each(|(a, (acc_a, drho_a))| {
+            .for_each(|(a, ((acc_a, drho_a), xsph_a))| {
                 if !kind[a].is_dynamic() {
                     *acc_a = DVec2::ZERO;
                     *drho_a = 0.0;
+                    *xsph_a = DVec2::ZERO;
                     return;
                 }
+                let mut smooth = DVec2::ZERO;
                 let (xa, va, ra, pa, ca, ga) = (x[a], v[a], rho[a], p[a], c[a], grad[a]);
+                let la = lmat[a];
                 let wa = geom.radius_weight(xa);
                 let inv_wa = 1.0 / wa;
                 let mut force = DVec2::ZERO; // sum of coefficient * grad W * V_b
@@ -711,8 +776,11 @@ impl Simulation {
                     } else {
                         force += gw * (vb * (coef + q));
                     }
-                    div += velocity_divergence_pair(vb, vab, gw);
+                    div += velocity_divergence_pair(vb, vab, if corr_div { sym_apply(la, gw) } else { gw });
                     if kind[b] == Kind::Fluid {
+                        if eps_xsph > 0.0 {
+                            smooth -= vab * (vb * kernel.w(r2.sqrt(), h));
+                        }
                         let fw = geom.flux_weight(xa, x[b]);
                         diff += vb * fw * f * antuono_psi_dot_x(ra, rho[b], ga, grad[b], xab);
                     }
@@ -722,6 +790,7 @@ impl Simulation {
                     acc += geom.hoop_pressure_acceleration(xa, pa, ra);
                 }
                 *acc_a = acc;
+                *xsph_a = smooth * eps_xsph;
                 *drho_a = ra * (div - geom.hoop_divergence(xa, va)) + diff_coef * diff;
             });
     }
@@ -748,6 +817,35 @@ impl Simulation {
     pub fn eval_velocity(&self) -> &[DVec2] {
         &self.v_eval
     }
+}
+
+/// Shift of one particle from its concentration gradient g = sum_b [..] V_b grad W (1/m) and
+/// the smallest eigenvalue lambda of its moment matrix (1 in the bulk, about 0.5 at a free
+/// surface): dr = -scale g, capped at `cap`; near a free surface (lambda < 0.75) the part
+/// pointing out of the liquid (along -g) is removed, so no particle is pushed into a void.
+#[inline]
+pub fn shifting_displacement(g: DVec2, lambda: f64, scale: f64, cap: f64) -> DVec2 {
+    let mut dr = -g * scale;
+    if lambda < 0.75 {
+        let n = (-g).normalize_or_zero(); // outward normal of the liquid
+        let out = dr.dot(n);
+        if out > 0.0 {
+            dr -= n * out;
+        }
+    }
+    let len = dr.length();
+    if len > cap {
+        dr *= cap / len;
+    }
+    dr
+}
+
+/// Smallest eigenvalue of a symmetric 2x2 matrix (xx, xy, yy).
+#[inline]
+pub fn smallest_eigenvalue(m: [f64; 3]) -> f64 {
+    let tr = 0.5 * (m[0] + m[2]);
+    let d = (0.25 * (m[0] - m[2]).powi(2) + m[1] * m[1]).sqrt();
+    tr - d
 }
 
 /// Bounding box of a set of positions.

@@ -38,3 +38,36 @@ fn probe_quiescent() {
     println!("{form:?} h={hdx}: a0 rows {rows:.4?} vmax {vmax:.4} drho {drmax:.2e} dt {:.3e}", sim.dt);
     }}
 }
+
+#[test]
+#[ignore]
+fn probe_bubble() {
+    let mut case = cavisph::case::Case::load(std::path::Path::new("cases/bubble_clean.toml")).unwrap();
+    if let Ok(a) = std::env::var("ALPHA") { case.numerics.alpha = a.parse().unwrap(); }
+    if let Ok(a) = std::env::var("DELTA") { case.numerics.delta = a.parse().unwrap(); }
+    if let Ok(a) = std::env::var("HDX") { case.numerics.h_over_dx = a.parse().unwrap(); }
+    if let Ok(a) = std::env::var("XSPH") { case.numerics.xsph = a.parse().unwrap(); }
+    if std::env::var("DIFF").is_ok() { case.numerics.momentum_form = MomentumForm::Difference; }
+    let built = case.build(None, 2).unwrap();
+    let mut sim = Simulation::new(built.setup, built.particles).unwrap();
+    let tend: f64 = std::env::var("TEND").map(|s| s.parse().unwrap()).unwrap_or(330e-9);
+    let enc = built.enclosed_volume0;
+    let mut obs = cavisph::observe::BubbleObserver::new(&sim, enc, 0.095e-3);
+    let mut next = 0.0;
+    while sim.t < tend { sim.step().unwrap(); let r = obs.sample(&sim);
+        if sim.t >= next { next += 20e-9;
+            let (mut vm, mut dmin) = (0.0f64, f64::MAX); for i in 0..sim.parts.n_owned { if sim.parts.kind[i]==Kind::Fluid { vm = vm.max(sim.parts.v[i].length()); dmin = dmin.min(sim.parts.x[i].length()); } }
+            let r0 = 0.095e-3; let ps: Vec<f64> = [0.0f64, 0.5, 1.0, 1.4, 1.57].iter().map(|&th: &f64| sim.sample_pressure(DVec2::new(1.5*r0*th.sin(), 1.5*r0*th.cos())).unwrap_or(f64::NAN)/1e6).collect();
+            println!("   p(1.5R0, theta=0,0.5,1,1.4,1.57) MPa {:.2?}", ps);
+            println!("t {:.1} ns R_eq/R0 {:.4} min|x|/R0 {:.4} vmax {:.1} dt {:.2e}", sim.t*1e9, r/0.095e-3, dmin/0.095e-3, vm, sim.dt); } }
+    let sel: Vec<usize> = (0..sim.parts.n_owned).filter(|&i| sim.parts.x[i].length() < 1.3*0.095e-3).collect();
+    let pts: Vec<[f64;2]> = sel.iter().map(|&i| (sim.parts.x[i]/0.095e-3).to_array()).collect();
+    let vals: Vec<f64> = sel.iter().map(|&i| sim.parts.v[i].length()).collect();
+    cavisph::output::scatter_field_plot(std::path::Path::new("/tmp/bubble.png"), "speed", &pts, &vals, "|v| m/s").unwrap();
+    let mut idx: Vec<usize> = (0..sim.parts.n_owned).filter(|&i| sim.parts.kind[i]==Kind::Fluid).collect();
+    idx.sort_by(|&a, &b| sim.parts.v[b].length().partial_cmp(&sim.parts.v[a].length()).unwrap());
+    println!("t {:.3e} dt {:.3e} step {}", sim.t, sim.dt, sim.step);
+    let nin = idx.iter().filter(|&&i| sim.parts.x[i].length() < 0.8 * 0.095e-3 * 0.0 + 0.45*0.095e-3).count();
+    println!("particles within 0.45 R0: {nin}");
+    for &i in idx.iter().take(4) { println!("x/R0 {:.3?} |x| {:.3} v {:.1?} rho {:.2} p {:.3e} acc {:.3e}", sim.parts.x[i]/0.095e-3, sim.parts.x[i].length()/0.095e-3, sim.parts.v[i], sim.parts.rho[i], sim.p[i], sim.acc[i].length()); }
+}
