@@ -5,7 +5,12 @@ use crate::case::Case;
 use crate::simulation::Simulation;
 
 /// Runs the benchmark; returns the JSON line.
-pub fn run(_case: &str, _resolution: Option<&str>, _threads: usize, _steps: u64) -> anyhow::Result<String> {
+pub fn run(
+    _case: &str,
+    _resolution: Option<&str>,
+    _threads: usize,
+    _steps: u64,
+) -> anyhow::Result<String> {
     anyhow::bail!("bench: not built yet")
 }
 

@@ -114,7 +114,10 @@ mod tests {
                 assert!((mxx - 1.0).abs() < tol, "{kernel:?} {hdx}: {mxx}");
                 // sum of grad W at an off-lattice point, in units of 1/h
                 let gtol = if hdx < 1.5 { 0.05 } else { 0.02 };
-                assert!(mxy.abs() < tol && (gx * h).abs() < gtol, "{kernel:?} {hdx}: mxy {mxy} gx {gx}");
+                assert!(
+                    mxy.abs() < tol && (gx * h).abs() < gtol,
+                    "{kernel:?} {hdx}: mxy {mxy} gx {gx}"
+                );
             }
         }
     }
@@ -137,7 +140,10 @@ mod tests {
                 let e = 1e-6;
                 let fd = (kernel.w(r + e, h) - kernel.w(r - e, h)) / (2.0 * e) / r;
                 let f = kernel.grad_factor(r, h);
-                assert!((fd - f).abs() <= 1e-6 * f.abs().max(1e-3), "{kernel:?} r={r}: {fd} vs {f}");
+                assert!(
+                    (fd - f).abs() <= 1e-6 * f.abs().max(1e-3),
+                    "{kernel:?} r={r}: {fd} vs {f}"
+                );
             }
         }
     }

@@ -12,7 +12,11 @@ use std::process::ExitCode;
 const DEFAULT_CASE: &str = include_str!("../cases/bubble_collapse.toml");
 
 #[derive(Parser)]
-#[command(name = "cavisph", version, about = "Axisymmetric SPH for cavitation erosion")]
+#[command(
+    name = "cavisph",
+    version,
+    about = "Axisymmetric SPH for cavitation erosion"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -108,25 +112,54 @@ fn main() -> ExitCode {
 
 fn dispatch(cli: Cli) -> Result<u8> {
     match cli.command {
-        Command::Run { case, out, threads, resolution, end_time } => {
+        Command::Run {
+            case,
+            out,
+            threads,
+            resolution,
+            end_time,
+        } => {
             let case = match &case {
                 Some(p) => Case::load(p)?,
                 None => Case::from_toml(DEFAULT_CASE, "cases/bubble_collapse.toml (built in)")?,
             };
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(&case.name));
-            let opts = RunOptions { out: Some(out.clone()), threads, resolution, end_time, progress: true };
+            let opts = RunOptions {
+                out: Some(out.clone()),
+                threads,
+                resolution,
+                end_time,
+                progress: true,
+            };
             let res = cavisph::validate::run_with_reference(&case, &opts)?;
             eprintln!("results in {}", out.display());
             println!("{}", res.summary.to_json());
             Ok(0)
         }
         Command::Validate { which } => match which {
-            Validation::RayleighPlesset { resolution, radius, pressure, out, threads } => {
-                let passed = cavisph::validate::rayleigh_plesset::run(&resolution, radius, pressure, &out, threads)?;
+            Validation::RayleighPlesset {
+                resolution,
+                radius,
+                pressure,
+                out,
+                threads,
+            } => {
+                let passed = cavisph::validate::rayleigh_plesset::run(
+                    &resolution,
+                    radius,
+                    pressure,
+                    &out,
+                    threads,
+                )?;
                 Ok(if passed { 0 } else { 1 })
             }
         },
-        Command::Bench { case, resolution, threads, steps } => {
+        Command::Bench {
+            case,
+            resolution,
+            threads,
+            steps,
+        } => {
             let line = cavisph::bench::run(&case, resolution.as_deref(), threads, steps)?;
             println!("{line}");
             Ok(0)

@@ -162,7 +162,9 @@ mod tests {
     #[test]
     fn sort_permutation_is_a_permutation_grouped_by_cell() {
         let mut seed = 3u64;
-        let x: Vec<DVec2> = (0..1000).map(|_| DVec2::new(rng(&mut seed), rng(&mut seed))).collect();
+        let x: Vec<DVec2> = (0..1000)
+            .map(|_| DVec2::new(rng(&mut seed), rng(&mut seed)))
+            .collect();
         let mut g = CellGrid::default();
         g.set_bounds(DVec2::ZERO, DVec2::ONE, 0.1);
         let mut perm = Vec::new();

@@ -115,7 +115,11 @@ impl Particles {
 
     /// Appends an owned particle (only before the first step: halo must be empty).
     pub fn push(&mut self, x: DVec2, v: DVec2, rho: f64, mass: f64, kind: Kind, area0: f64) {
-        assert_eq!(self.n_owned, self.len(), "push owned particles before building a halo");
+        assert_eq!(
+            self.n_owned,
+            self.len(),
+            "push owned particles before building a halo"
+        );
         self.id.push(self.len() as u32);
         self.x.push(x);
         self.v.push(v);

@@ -7,7 +7,10 @@
 
 use crate::case::{Case, CaseError, StopRule};
 use crate::observe::{BubbleObserver, Probes};
-use crate::output::{line_plot, write_atomic, write_csv, write_vtu, Field, FieldData, PvdSeries, Series, Style, Summary};
+use crate::output::{
+    line_plot, write_atomic, write_csv, write_vtu, Field, FieldData, PvdSeries, Series, Style,
+    Summary,
+};
 use crate::simulation::{SimError, Simulation};
 use glam::DVec2;
 use std::io::IsTerminal;
@@ -67,7 +70,10 @@ pub struct RunResult {
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
-    move |source| RunError::Io { path: path.display().to_string(), source }
+    move |source| RunError::Io {
+        path: path.display().to_string(),
+        source,
+    }
 }
 
 /// Number of threads to use for a request (0 = all cores).
@@ -75,7 +81,9 @@ pub fn thread_count(requested: usize) -> usize {
     if requested > 0 {
         requested
     } else {
-        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
     }
 }
 
@@ -84,7 +92,12 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
     let mut case = case.clone();
     if let Some(t) = opts.end_time {
         if !(t > 0.0 && t.is_finite()) {
-            return Err(CaseError::Invalid { key: "--end-time".into(), value: t.to_string(), reason: "must be a positive finite time".into() }.into());
+            return Err(CaseError::Invalid {
+                key: "--end-time".into(),
+                value: t.to_string(),
+                reason: "must be a positive finite time".into(),
+            }
+            .into());
         }
         case.run.end_time = t;
     }
@@ -101,8 +114,19 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
     let enclosed0 = built.enclosed_volume0;
     let mut sim = Simulation::new(built.setup, built.particles)?;
     let particles = sim.parts.n_owned;
-    let mut bubble = case.bubble.first().map(|b| BubbleObserver::new(&sim, enclosed0, b.radius));
-    let mut probes = Probes { points: case.observe.probes.iter().map(|&p| DVec2::from(p)).collect(), history: Vec::new() };
+    let mut bubble = case
+        .bubble
+        .first()
+        .map(|b| BubbleObserver::new(&sim, enclosed0, b.radius));
+    let mut probes = Probes {
+        points: case
+            .observe
+            .probes
+            .iter()
+            .map(|&p| DVec2::from(p))
+            .collect(),
+        history: Vec::new(),
+    };
     probes.sample(&sim);
     let mut pvd = out.as_ref().map(|d| PvdSeries::new(d, "particles"));
     if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
@@ -129,7 +153,8 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
             next_snapshot += case.output.snapshot_every;
         }
         progress.update(&sim, bubble.as_ref());
-        if case.run.stop == StopRule::FirstRebound && bubble.as_ref().is_some_and(|b| b.rebounded()) {
+        if case.run.stop == StopRule::FirstRebound && bubble.as_ref().is_some_and(|b| b.rebounded())
+        {
             break;
         }
     }
@@ -163,11 +188,25 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
         }
         return Err(e.into());
     }
-    Ok(RunResult { sim, bubble, probes, wall_seconds, resolution, particles, summary })
+    Ok(RunResult {
+        sim,
+        bubble,
+        probes,
+        wall_seconds,
+        resolution,
+        particles,
+        summary,
+    })
 }
 
 /// Run metrics common to every case.
-pub fn fill_run_metrics(summary: &mut Summary, sim: &Simulation, particles: usize, wall: f64, resolution: &str) {
+pub fn fill_run_metrics(
+    summary: &mut Summary,
+    sim: &Simulation,
+    particles: usize,
+    wall: f64,
+    resolution: &str,
+) {
     summary.set_value("resolution", resolution.to_string());
     summary.set("particles", particles as f64);
     summary.set("steps", sim.step as f64);
@@ -179,20 +218,42 @@ pub fn fill_run_metrics(summary: &mut Summary, sim: &Simulation, particles: usiz
     summary.set("pressure_clippings", sim.stats.pressure_clippings as f64);
     summary.set("axis_reflections", sim.stats.axis_reflections as f64);
     let evals = sim.stats.force_evaluations.saturating_sub(1).max(1) as f64;
-    summary.set("particle_updates_per_s", particles as f64 * evals / wall.max(1e-9));
+    summary.set(
+        "particle_updates_per_s",
+        particles as f64 * evals / wall.max(1e-9),
+    );
 }
 
 /// Writes radius.csv, probes.csv and their plots.
-fn write_series(dir: &Path, bubble: Option<&BubbleObserver>, probes: &Probes) -> Result<(), RunError> {
+fn write_series(
+    dir: &Path,
+    bubble: Option<&BubbleObserver>,
+    probes: &Probes,
+) -> Result<(), RunError> {
     if let Some(b) = bubble {
         let p = dir.join("radius.csv");
         let rows: Vec<Vec<f64>> = b.history.iter().map(|&(t, r)| vec![t, r]).collect();
-        write_csv(&p, &["t", "R"], &["equivalent-volume bubble radius R_eq = (3 V_void / 4 pi)^(1/3); SI units (s, m)"], &rows)
-            .map_err(io_err(&p))?;
+        write_csv(
+            &p,
+            &["t", "R"],
+            &["equivalent-volume bubble radius R_eq = (3 V_void / 4 pi)^(1/3); SI units (s, m)"],
+            &rows,
+        )
+        .map_err(io_err(&p))?;
         let png = dir.join("radius.png");
-        let pts = b.history.iter().map(|&(t, r)| (t * 1e9, r / b.r0)).collect();
+        let pts = b
+            .history
+            .iter()
+            .map(|&(t, r)| (t * 1e9, r / b.r0))
+            .collect();
         // a plot failure is reported but does not fail the run
-        if let Err(e) = line_plot(&png, "Bubble radius", "t (ns)", "R_eq / R0", &[Series::new("SPH", pts, Style::Line)]) {
+        if let Err(e) = line_plot(
+            &png,
+            "Bubble radius",
+            "t (ns)",
+            "R_eq / R0",
+            &[Series::new("SPH", pts, Style::Line)],
+        ) {
             eprintln!("warning: could not draw {}: {e}", png.display());
         }
     }
@@ -201,13 +262,36 @@ fn write_series(dir: &Path, bubble: Option<&BubbleObserver>, probes: &Probes) ->
         let mut header = vec!["t".to_string()];
         header.extend((0..probes.points.len()).map(|k| format!("p{k}")));
         let head: Vec<&str> = header.iter().map(String::as_str).collect();
-        let pos: Vec<String> = probes.points.iter().enumerate().map(|(k, x)| format!("p{k} at ({:e}, {:e}) m", x.x, x.y)).collect();
-        let comment = format!("Shepard-interpolated liquid pressure (Pa) at probes: {}", pos.join("; "));
-        let rows: Vec<Vec<f64>> = probes.history.iter().map(|(t, v)| std::iter::once(*t).chain(v.iter().copied()).collect()).collect();
+        let pos: Vec<String> = probes
+            .points
+            .iter()
+            .enumerate()
+            .map(|(k, x)| format!("p{k} at ({:e}, {:e}) m", x.x, x.y))
+            .collect();
+        let comment = format!(
+            "Shepard-interpolated liquid pressure (Pa) at probes: {}",
+            pos.join("; ")
+        );
+        let rows: Vec<Vec<f64>> = probes
+            .history
+            .iter()
+            .map(|(t, v)| std::iter::once(*t).chain(v.iter().copied()).collect())
+            .collect();
         write_csv(&p, &head, &[comment.as_str()], &rows).map_err(io_err(&p))?;
         let png = dir.join("probes.png");
         let series: Vec<Series> = (0..probes.points.len())
-            .map(|k| Series::new(format!("p{k}"), probes.history.iter().filter(|h| h.1[k].is_finite()).map(|h| (h.0 * 1e9, h.1[k] / 1e6)).collect(), Style::Line))
+            .map(|k| {
+                Series::new(
+                    format!("p{k}"),
+                    probes
+                        .history
+                        .iter()
+                        .filter(|h| h.1[k].is_finite())
+                        .map(|h| (h.0 * 1e9, h.1[k] / 1e6))
+                        .collect(),
+                    Style::Line,
+                )
+            })
             .collect();
         if let Err(e) = line_plot(&png, "Probe pressures", "t (ns)", "p (MPa)", &series) {
             eprintln!("warning: could not draw {}: {e}", png.display());
@@ -265,7 +349,15 @@ impl Progress {
             b
         });
         let now = Instant::now();
-        Progress { bar, plain: enabled && !tty, end, every, start: now, last: now, last_step: 0 }
+        Progress {
+            bar,
+            plain: enabled && !tty,
+            end,
+            every,
+            start: now,
+            last: now,
+            last_step: 0,
+        }
     }
 
     fn message(&self, sim: &Simulation, bubble: Option<&BubbleObserver>) -> String {
@@ -273,8 +365,14 @@ impl Progress {
         let frac = (sim.t / self.end).clamp(1e-9, 1.0);
         let eta = el * (1.0 - frac) / frac;
         let rate = sim.step as f64 / el.max(1e-9);
-        let r = bubble.and_then(|b| b.history.last()).map(|&(_, r)| format!(", R/R0 {:.3}", r / bubble.map_or(1.0, |b| b.r0))).unwrap_or_default();
-        format!("t = {:.4e} s, step {}, dt {:.3e} s, {:.0} steps/s, ETA {:.0} s{}", sim.t, sim.step, sim.dt, rate, eta, r)
+        let r = bubble
+            .and_then(|b| b.history.last())
+            .map(|&(_, r)| format!(", R/R0 {:.3}", r / bubble.map_or(1.0, |b| b.r0)))
+            .unwrap_or_default();
+        format!(
+            "t = {:.4e} s, step {}, dt {:.3e} s, {:.0} steps/s, ETA {:.0} s{}",
+            sim.t, sim.step, sim.dt, rate, eta, r
+        )
     }
 
     fn update(&mut self, sim: &Simulation, bubble: Option<&BubbleObserver>) {
@@ -283,7 +381,10 @@ impl Progress {
                 b.set_position((1000.0 * sim.t / self.end).min(1000.0) as u64);
                 b.set_message(self.message(sim, bubble));
             }
-        } else if self.plain && self.last.elapsed().as_secs_f64() >= self.every && sim.step > self.last_step {
+        } else if self.plain
+            && self.last.elapsed().as_secs_f64() >= self.every
+            && sim.step > self.last_step
+        {
             eprintln!("status: {}", self.message(sim, bubble));
             self.last = Instant::now();
             self.last_step = sim.step;
@@ -295,7 +396,12 @@ impl Progress {
             b.finish_and_clear();
         }
         if self.plain || self.bar.is_some() {
-            eprintln!("done: {} steps to t = {:.4e} s in {:.1} s", sim.step, sim.t, self.start.elapsed().as_secs_f64());
+            eprintln!(
+                "done: {} steps to t = {:.4e} s in {:.1} s",
+                sim.step,
+                sim.t,
+                self.start.elapsed().as_secs_f64()
+            );
         }
     }
 }

@@ -44,7 +44,11 @@ impl Shape {
     pub fn contains(&self, x: DVec2) -> bool {
         match *self {
             Shape::Disc { center, radius } => x.distance(DVec2::from(center)) < radius,
-            Shape::Annulus { center, r_inner, r_outer } => {
+            Shape::Annulus {
+                center,
+                r_inner,
+                r_outer,
+            } => {
                 let d = x.distance(DVec2::from(center));
                 d >= r_inner && d < r_outer
             }
@@ -57,7 +61,12 @@ impl Shape {
     /// Bounding box (lo, hi), m.
     pub fn bounds(&self) -> (DVec2, DVec2) {
         match *self {
-            Shape::Disc { center, radius } | Shape::Annulus { center, r_outer: radius, .. } => {
+            Shape::Disc { center, radius }
+            | Shape::Annulus {
+                center,
+                r_outer: radius,
+                ..
+            } => {
                 let c = DVec2::from(center);
                 (c - DVec2::splat(radius), c + DVec2::splat(radius))
             }
@@ -70,9 +79,9 @@ impl Shape {
         match *self {
             Shape::Disc { radius, .. } if !(radius > 0.0) => Err(("radius".into(), radius)),
             Shape::Annulus { r_inner, .. } if !(r_inner >= 0.0) => Err(("r_inner".into(), r_inner)),
-            Shape::Annulus { r_inner, r_outer, .. } if !(r_outer > r_inner) => {
-                Err(("r_outer".into(), r_outer))
-            }
+            Shape::Annulus {
+                r_inner, r_outer, ..
+            } if !(r_outer > r_inner) => Err(("r_outer".into(), r_outer)),
             Shape::Rectangle { min, max } if !(max[0] > min[0]) => Err(("max[0]".into(), max[0])),
             Shape::Rectangle { min, max } if !(max[1] > min[1]) => Err(("max[1]".into(), max[1])),
             _ => Ok(()),
@@ -106,9 +115,11 @@ impl InitialPressure {
     pub fn at(&self, x: DVec2) -> f64 {
         match *self {
             InitialPressure::Uniform { pressure } => pressure,
-            InitialPressure::BubbleField { p_inf, center, radius } => {
-                p_inf * (1.0 - radius / x.distance(DVec2::from(center)))
-            }
+            InitialPressure::BubbleField {
+                p_inf,
+                center,
+                radius,
+            } => p_inf * (1.0 - radius / x.distance(DVec2::from(center))),
         }
     }
 }
@@ -131,19 +142,36 @@ pub struct SceneBuilder {
 impl SceneBuilder {
     /// Starts an empty scene.
     pub fn new(geometry: Geometry, dx: f64, tait: Tait) -> Self {
-        SceneBuilder { geometry, dx, tait, voids: Vec::new(), claimed: HashSet::new(), parts: Particles::default() }
+        SceneBuilder {
+            geometry,
+            dx,
+            tait,
+            voids: Vec::new(),
+            claimed: HashSet::new(),
+            parts: Particles::default(),
+        }
     }
 
     /// Fills `shape` with particles of `kind`, velocity v, pressure from `initial`
     /// (density by the inverse Tait law). Returns the number added.
-    pub fn fill(&mut self, shape: &Shape, kind: Kind, v: DVec2, initial: &InitialPressure) -> usize {
+    pub fn fill(
+        &mut self,
+        shape: &Shape,
+        kind: Kind,
+        v: DVec2,
+        initial: &InitialPressure,
+    ) -> usize {
         let dx = self.dx;
         let (lo, hi) = shape.bounds();
         let i0 = (lo.x / dx - 0.5).floor() as i64 - 1;
         let i1 = (hi.x / dx - 0.5).ceil() as i64 + 1;
         let j0 = (lo.y / dx - 0.5).floor() as i64 - 1;
         let j1 = (hi.y / dx - 0.5).ceil() as i64 + 1;
-        let i0 = if self.geometry.is_axisymmetric() { i0.max(0) } else { i0 };
+        let i0 = if self.geometry.is_axisymmetric() {
+            i0.max(0)
+        } else {
+            i0
+        };
         let mut added = 0;
         for j in j0..=j1 {
             for i in i0..=i1 {

@@ -219,6 +219,9 @@ pub struct Simulation {
     pool: Option<rayon::ThreadPool>,
     dt_floor: f64,
     dt_cause: &'static str,
+    /// Test hook: when true, positions and velocities are frozen and only densities evolve
+    /// (used to test the density diffusion on a fixed field). Never set by a case.
+    pub frozen: bool,
 }
 
 impl Simulation {
@@ -257,6 +260,7 @@ impl Simulation {
             pool: Some(pool),
             dt_floor: 0.0,
             dt_cause: "acoustic CFL",
+            frozen: false,
         };
         // boundary particles start with the pressure of their initial density
         for i in 0..n {
@@ -296,6 +300,10 @@ impl Simulation {
         let shift_scale = self.shift_scale();
         let cap = 0.1 * self.setup.dx;
         for i in 0..n {
+            if self.frozen {
+                self.parts.rho[i] += 0.5 * dt * self.drho[i];
+                continue;
+            }
             match self.parts.kind[i] {
                 Kind::Fluid => {
                     self.parts.v[i] += 0.5 * dt * self.acc[i];
@@ -326,6 +334,10 @@ impl Simulation {
         self.t += dt;
         // predicted state for the evaluation
         for i in 0..n {
+            if self.frozen {
+                self.rho_eval[i] = self.parts.rho[i] + 0.5 * dt * self.drho[i];
+                continue;
+            }
             if self.parts.kind[i].is_dynamic() {
                 self.v_eval[i] = self.parts.v[i] + 0.5 * dt * self.acc[i];
                 self.rho_eval[i] = self.parts.rho[i] + 0.5 * dt * self.drho[i];
@@ -336,6 +348,10 @@ impl Simulation {
         self.with_pool(|s| s.evaluate());
         // second kick
         for i in 0..n {
+            if self.frozen {
+                self.parts.rho[i] += 0.5 * dt * self.drho[i];
+                continue;
+            }
             if self.parts.kind[i].is_dynamic() {
                 self.parts.v[i] += 0.5 * dt * self.acc[i];
                 self.parts.rho[i] += 0.5 * dt * self.drho[i];
@@ -375,7 +391,9 @@ impl Simulation {
 
     /// Mean radial velocity of the wavemaker shell particles, m/s.
     fn wavemaker_mean_u(&self) -> f64 {
-        let Some(wm) = self.setup.wavemaker.as_ref() else { return 0.0 };
+        let Some(wm) = self.setup.wavemaker.as_ref() else {
+            return 0.0;
+        };
         let (mut s, mut k) = (0.0, 0usize);
         for i in 0..self.parts.n_owned {
             if self.parts.kind[i] == Kind::Wavemaker {
@@ -413,7 +431,11 @@ impl Simulation {
             .fold((0.0f64, 0.0f64), |a, b| (a.0.max(b.0), a.1.max(b.1)));
         let sig = sig.max(self.setup.tait.c0);
         let dt_cfl = self.setup.numerics.cfl * self.h / sig;
-        let dt_f = if amax > 0.0 { 0.25 * (self.h / amax).sqrt() } else { f64::INFINITY };
+        let dt_f = if amax > 0.0 {
+            0.25 * (self.h / amax).sqrt()
+        } else {
+            f64::INFINITY
+        };
         if dt_f < dt_cfl {
             self.dt_cause = "force criterion 0.25 sqrt(h/|a|)";
             dt_f
@@ -466,7 +488,8 @@ impl Simulation {
         let n = self.parts.n_owned;
         let s = self.support();
         let (lo, hi) = bounds(&self.parts.x[..n]);
-        self.grid.set_bounds(lo - DVec2::splat(s), hi + DVec2::splat(s), s);
+        self.grid
+            .set_bounds(lo - DVec2::splat(s), hi + DVec2::splat(s), s);
         let mut perm = std::mem::take(&mut self.perm);
         self.grid.sort_permutation(&self.parts.x[..n], &mut perm);
         self.parts.permute_owned(&perm, &mut self.scratch);
@@ -475,7 +498,9 @@ impl Simulation {
         permute(&mut self.xsph_dv, &perm, &mut self.scratch.v2);
         permute(&mut self.grad_rho, &perm, &mut self.scratch.v2);
         self.scratch.shift.clear();
-        self.scratch.shift.extend(perm.iter().map(|&p| self.shift[p as usize]));
+        self.scratch
+            .shift
+            .extend(perm.iter().map(|&p| self.shift[p as usize]));
         self.shift[..n].copy_from_slice(&self.scratch.shift);
         permute(&mut self.rho_eval, &perm, &mut self.scratch.f);
         permute(&mut self.drho, &perm, &mut self.scratch.f);
@@ -490,7 +515,11 @@ impl Simulation {
         let geom = self.setup.geometry;
         for i in 0..n {
             let x = self.parts.x[i];
-            let mirrors: &[bool] = if geom.needs_axis_ghost(x, s) { &[false, true] } else { &[false] };
+            let mirrors: &[bool] = if geom.needs_axis_ghost(x, s) {
+                &[false, true]
+            } else {
+                &[false]
+            };
             let shifts = |d: usize| -> [Option<f64>; 2] {
                 match self.setup.periodic[d] {
                     Some((lo, hi)) if x[d] < lo + s => [Some(0.0), Some(hi - lo)],
@@ -505,7 +534,10 @@ impl Simulation {
                         if !mirror && *ox == 0.0 && *oy == 0.0 {
                             continue;
                         }
-                        let map = HaloMap { mirror, shift: DVec2::new(*ox, *oy) };
+                        let map = HaloMap {
+                            mirror,
+                            shift: DVec2::new(*ox, *oy),
+                        };
                         self.parts.push_halo(i, map);
                     }
                 }
@@ -598,14 +630,25 @@ impl Simulation {
         let tait = self.setup.tait;
         let t = self.t;
         let g = self.setup.gravity;
-        let piston_a = self.setup.piston.map(|p| p.acceleration_at(t)).unwrap_or(DVec2::ZERO);
+        let piston_a = self
+            .setup
+            .piston
+            .map(|p| p.acceleration_at(t))
+            .unwrap_or(DVec2::ZERO);
         let wm = self.setup.wavemaker;
-        let (x, kind, rho, p, v, area) =
-            (&self.parts.x, &self.parts.kind, &self.rho_eval, &self.p, &self.v_eval, &self.area);
+        let (x, kind, rho, p, v, area) = (
+            &self.parts.x,
+            &self.parts.kind,
+            &self.rho_eval,
+            &self.p,
+            &self.v_eval,
+            &self.area,
+        );
         let grid = &self.grid;
         let shifting = self.setup.numerics.shifting > 0.0;
         let num = self.setup.numerics;
-        let want_grad = num.delta > 0.0 || num.kernel_correction || num.corrected_divergence || shifting;
+        let want_grad =
+            num.delta > 0.0 || num.kernel_correction || num.corrected_divergence || shifting;
         let w_dx = kernel.w(self.setup.dx, h);
         self.pass1[..n]
             .par_iter_mut()
@@ -653,7 +696,11 @@ impl Simulation {
                                 sums.add(p[b], rho[b], xab, kernel.w(r2.sqrt(), h));
                             }
                         });
-                        let aw = if kind[a] == Kind::Piston { piston_a } else { DVec2::ZERO };
+                        let aw = if kind[a] == Kind::Piston {
+                            piston_a
+                        } else {
+                            DVec2::ZERO
+                        };
                         *bnd = (sums.pressure(g - aw), v[a]);
                     }
                     Kind::Wavemaker => {
@@ -709,6 +756,7 @@ impl Simulation {
         let ring = num.momentum_form == MomentumForm::RingWeighted;
         let corrected = num.kernel_correction;
         let corr_div = num.corrected_divergence;
+        let shift = &self.shift;
         let lmat = &self.lmat;
         let (x, kind, rho, p, v, area, c, grad) = (
             &self.parts.x,
@@ -754,7 +802,11 @@ impl Simulation {
                     let vb = area[b];
                     let vab = va - v[b];
                     let coef = if symmetric {
-                        let wr = if ring { geom.radius_weight(x[b]) * inv_wa } else { 1.0 };
+                        let wr = if ring {
+                            geom.radius_weight(x[b]) * inv_wa
+                        } else {
+                            1.0
+                        };
                         symmetric_pressure_coefficient(pa, p[b], wr)
                     } else {
                         difference_pressure_coefficient(pa, p[b])
@@ -769,14 +821,22 @@ impl Simulation {
                         num.beta,
                     );
                     if corrected && symmetric {
-                        let wb = if ring { geom.radius_weight(x[b]) * inv_wa } else { 1.0 };
+                        let wb = if ring {
+                            geom.radius_weight(x[b]) * inv_wa
+                        } else {
+                            1.0
+                        };
                         force += sym_apply(lmat[a], gw) * (vb * pa)
                             + sym_apply(lmat[b], gw) * (vb * p[b] * wb)
                             + gw * (vb * q);
                     } else {
                         force += gw * (vb * (coef + q));
                     }
-                    div += velocity_divergence_pair(vb, vab, if corr_div { sym_apply(la, gw) } else { gw });
+                    div += velocity_divergence_pair(
+                        vb,
+                        vab,
+                        if corr_div { sym_apply(la, gw) } else { gw },
+                    );
                     if kind[b] == Kind::Fluid {
                         if eps_xsph > 0.0 {
                             smooth -= vab * (vb * kernel.w(r2.sqrt(), h));
@@ -791,7 +851,14 @@ impl Simulation {
                 }
                 *acc_a = acc;
                 *xsph_a = smooth * eps_xsph;
-                *drho_a = ra * (div - geom.hoop_divergence(xa, va)) + diff_coef * diff;
+                // the one-sided sum at a free surface (lambda < 0.75) is inconsistent: there it
+                // acts like half a Laplacian on the steep near-wall field, so it is off
+                let diff_on = if shift[a].1 >= FREE_SURFACE_LAMBDA {
+                    1.0
+                } else {
+                    0.0
+                };
+                *drho_a = ra * (div - geom.hoop_divergence(xa, va)) + diff_coef * diff_on * diff;
             });
     }
 
@@ -819,6 +886,11 @@ impl Simulation {
     }
 }
 
+/// A particle whose moment matrix has its smallest eigenvalue below this is at a free
+/// surface (1 in the bulk, about 0.5 on a flat free surface; Marrone et al. 2010 use a
+/// similar threshold on the renormalisation matrix).
+pub const FREE_SURFACE_LAMBDA: f64 = 0.75;
+
 /// Shift of one particle from its concentration gradient g = sum_b [..] V_b grad W (1/m) and
 /// the smallest eigenvalue lambda of its moment matrix (1 in the bulk, about 0.5 at a free
 /// surface): dr = -scale g, capped at `cap`; near a free surface (lambda < 0.75) the part
@@ -826,7 +898,7 @@ impl Simulation {
 #[inline]
 pub fn shifting_displacement(g: DVec2, lambda: f64, scale: f64, cap: f64) -> DVec2 {
     let mut dr = -g * scale;
-    if lambda < 0.75 {
+    if lambda < FREE_SURFACE_LAMBDA {
         let n = (-g).normalize_or_zero(); // outward normal of the liquid
         let out = dr.dot(n);
         if out > 0.0 {
@@ -850,7 +922,8 @@ pub fn smallest_eigenvalue(m: [f64; 3]) -> f64 {
 
 /// Bounding box of a set of positions.
 pub fn bounds(x: &[DVec2]) -> (DVec2, DVec2) {
-    x.iter().fold((DVec2::splat(f64::MAX), DVec2::splat(f64::MIN)), |(lo, hi), &p| {
-        (lo.min(p), hi.max(p))
-    })
+    x.iter().fold(
+        (DVec2::splat(f64::MAX), DVec2::splat(f64::MIN)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    )
 }

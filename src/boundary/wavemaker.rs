@@ -42,7 +42,10 @@ pub struct Wavemaker {
 impl Wavemaker {
     /// Starts a wavemaker at its initial face radius.
     pub fn new(spec: WavemakerSpec) -> Self {
-        Wavemaker { spec, face_radius: spec.radius }
+        Wavemaker {
+            spec,
+            face_radius: spec.radius,
+        }
     }
 
     /// Prescribed incoming invariant J-(t) = S(t) (-2 F(p_w)), m/s.

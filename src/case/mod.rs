@@ -47,8 +47,16 @@ pub enum CaseError {
     },
 }
 
-fn invalid(key: impl Into<String>, value: impl std::fmt::Display, reason: impl Into<String>) -> CaseError {
-    CaseError::Invalid { key: key.into(), value: value.to_string(), reason: reason.into() }
+fn invalid(
+    key: impl Into<String>,
+    value: impl std::fmt::Display,
+    reason: impl Into<String>,
+) -> CaseError {
+    CaseError::Invalid {
+        key: key.into(),
+        value: value.to_string(),
+        reason: reason.into(),
+    }
 }
 
 /// The liquid (Tait water by default; materials.md).
@@ -67,7 +75,12 @@ pub struct FluidSpec {
 
 impl Default for FluidSpec {
     fn default() -> Self {
-        FluidSpec { rho0: 1000.0, c0: 1500.0, gamma: 7.0, p_min: -10e6 }
+        FluidSpec {
+            rho0: 1000.0,
+            c0: 1500.0,
+            gamma: 7.0,
+            p_min: -10e6,
+        }
     }
 }
 
@@ -201,7 +214,10 @@ pub struct OutputSpec {
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { snapshot_every: 0.0, status_every: 10.0 }
+        OutputSpec {
+            snapshot_every: 0.0,
+            status_every: 10.0,
+        }
     }
 }
 
@@ -276,8 +292,10 @@ impl Case {
 
     /// Reads and parses a case file.
     pub fn load(path: &Path) -> Result<Case, CaseError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| CaseError::Io { path: path.display().to_string(), source: e })?;
+        let text = std::fs::read_to_string(path).map_err(|e| CaseError::Io {
+            path: path.display().to_string(),
+            source: e,
+        })?;
         Case::from_toml(&text, &path.display().to_string())
     }
 
@@ -294,16 +312,28 @@ impl Case {
             return Err(invalid("fluid.gamma", self.fluid.gamma, "must be > 1"));
         }
         if !(self.fluid.p_min <= 0.0) || !self.fluid.p_min.is_finite() {
-            return Err(invalid("fluid.p_min", self.fluid.p_min, "must be finite and <= 0"));
+            return Err(invalid(
+                "fluid.p_min",
+                self.fluid.p_min,
+                "must be finite and <= 0",
+            ));
         }
         let b = self.fluid.rho0 * self.fluid.c0.powi(2) / self.fluid.gamma;
         if self.fluid.p_min <= -b {
-            return Err(invalid("fluid.p_min", self.fluid.p_min, format!("must be > -B = {:.4e} Pa", -b)));
+            return Err(invalid(
+                "fluid.p_min",
+                self.fluid.p_min,
+                format!("must be > -B = {:.4e} Pa", -b),
+            ));
         }
         let n = &self.numerics;
         positive("numerics.h_over_dx", n.h_over_dx)?;
         if !(n.h_over_dx >= 1.0 && n.h_over_dx <= 3.0) {
-            return Err(invalid("numerics.h_over_dx", n.h_over_dx, "must lie in [1, 3]"));
+            return Err(invalid(
+                "numerics.h_over_dx",
+                n.h_over_dx,
+                "must lie in [1, 3]",
+            ));
         }
         if !(n.cfl > 0.0 && n.cfl <= 1.0) {
             return Err(invalid("numerics.cfl", n.cfl, "must lie in (0, 1]"));
@@ -316,7 +346,11 @@ impl Case {
             return Err(invalid("run.max_steps", 0, "must be >= 1"));
         }
         if self.resolution.dx.is_empty() {
-            return Err(invalid("resolution.dx", "{}", "name at least one resolution"));
+            return Err(invalid(
+                "resolution.dx",
+                "{}",
+                "name at least one resolution",
+            ));
         }
         for (name, dx) in &self.resolution.dx {
             positive(&format!("resolution.dx.{name}"), *dx)?;
@@ -329,48 +363,84 @@ impl Case {
             ));
         }
         if self.particles.is_empty() {
-            return Err(invalid("particles", "[]", "a case needs at least one particle set"));
+            return Err(invalid(
+                "particles",
+                "[]",
+                "a case needs at least one particle set",
+            ));
         }
         let axi = self.geometry.is_axisymmetric();
         for (i, set) in self.particles.iter().enumerate() {
             let key = format!("particles[{i}].shape");
             match (set.layers, set.shape) {
-                (Some(_), Shape::Annulus { r_inner, .. }) => nonneg(&format!("{key}.r_inner"), r_inner)?,
-                _ => set.shape.validate().map_err(|(k, v)| invalid(format!("{key}.{k}"), v, "must be positive (and max > min)"))?,
+                (Some(_), Shape::Annulus { r_inner, .. }) => {
+                    nonneg(&format!("{key}.r_inner"), r_inner)?
+                }
+                _ => set.shape.validate().map_err(|(k, v)| {
+                    invalid(format!("{key}.{k}"), v, "must be positive (and max > min)")
+                })?,
             }
             if axi {
                 if let Shape::Disc { center, .. } | Shape::Annulus { center, .. } = set.shape {
                     if center[0] != 0.0 {
-                        return Err(invalid(format!("{key}.center[0]"), center[0], "axisymmetric discs and shells are centred on the axis (r = 0)"));
+                        return Err(invalid(
+                            format!("{key}.center[0]"),
+                            center[0],
+                            "axisymmetric discs and shells are centred on the axis (r = 0)",
+                        ));
                     }
                 }
                 if let Shape::Rectangle { min, .. } = set.shape {
                     if min[0] < 0.0 {
-                        return Err(invalid(format!("{key}.min[0]"), min[0], "axisymmetric: r >= 0"));
+                        return Err(invalid(
+                            format!("{key}.min[0]"),
+                            min[0],
+                            "axisymmetric: r >= 0",
+                        ));
                     }
                 }
             }
             if let Some(Layers::Count(0)) = set.layers {
-                return Err(invalid(format!("particles[{i}].layers"), 0, "must be >= 1 or \"auto\""));
+                return Err(invalid(
+                    format!("particles[{i}].layers"),
+                    0,
+                    "must be >= 1 or \"auto\"",
+                ));
             }
             if set.layers.is_some() && !matches!(set.shape, Shape::Annulus { .. }) {
-                return Err(invalid(format!("particles[{i}].layers"), "set", "only an annulus takes `layers`"));
+                return Err(invalid(
+                    format!("particles[{i}].layers"),
+                    "set",
+                    "only an annulus takes `layers`",
+                ));
             }
             if let InitialPressure::BubbleField { radius, .. } = set.pressure {
                 positive(&format!("particles[{i}].pressure.radius"), radius)?;
             }
             if set.kind == Kind::Wavemaker && self.wavemaker.is_none() {
-                return Err(invalid(format!("particles[{i}].kind"), "\"wavemaker\"", "needs a [wavemaker] table"));
+                return Err(invalid(
+                    format!("particles[{i}].kind"),
+                    "\"wavemaker\"",
+                    "needs a [wavemaker] table",
+                ));
             }
             if set.kind == Kind::Piston && self.piston.is_none() {
-                return Err(invalid(format!("particles[{i}].kind"), "\"piston\"", "needs a [piston] table"));
+                return Err(invalid(
+                    format!("particles[{i}].kind"),
+                    "\"piston\"",
+                    "needs a [piston] table",
+                ));
             }
         }
         if let Some(w) = &self.wavemaker {
             positive("wavemaker.radius", w.radius)?;
             nonneg("wavemaker.t_ramp", w.t_ramp)?;
             if !w.pressure.is_finite() || w.pressure <= self.fluid.p_min {
-                return Err(invalid("wavemaker.pressure", w.pressure, "must be finite and above fluid.p_min"));
+                return Err(invalid(
+                    "wavemaker.pressure",
+                    w.pressure,
+                    "must be finite and above fluid.p_min",
+                ));
             }
         }
         if let Some(p) = &self.piston {
@@ -379,32 +449,64 @@ impl Case {
         for (i, bub) in self.bubble.iter().enumerate() {
             positive(&format!("bubble[{i}].radius"), bub.radius)?;
             if axi && bub.center[0] != 0.0 {
-                return Err(invalid(format!("bubble[{i}].center[0]"), bub.center[0], "axisymmetric bubbles sit on the axis (r = 0)"));
+                return Err(invalid(
+                    format!("bubble[{i}].center[0]"),
+                    bub.center[0],
+                    "axisymmetric bubbles sit on the axis (r = 0)",
+                ));
             }
             // every point of the bubble's surface must lie inside the liquid
             let c = DVec2::from(bub.center);
-            let outside = (0..64).map(|k| {
-                let a = std::f64::consts::TAU * k as f64 / 64.0;
-                c + DVec2::new(a.cos(), a.sin()) * (bub.radius * 1.0001)
-            })
-            .filter(|p| !(axi && p.x < 0.0))
-            .find(|&p| !self.particles.iter().any(|s| s.kind == Kind::Fluid && s.shape.contains(p)));
+            let outside = (0..64)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / 64.0;
+                    c + DVec2::new(a.cos(), a.sin()) * (bub.radius * 1.0001)
+                })
+                .filter(|p| !(axi && p.x < 0.0))
+                .find(|&p| {
+                    !self
+                        .particles
+                        .iter()
+                        .any(|s| s.kind == Kind::Fluid && s.shape.contains(p))
+                });
             if let Some(p) = outside {
-                return Err(invalid(format!("bubble[{i}]"), format!("{{ center = [{}, {}], radius = {} }}", bub.center[0], bub.center[1], bub.radius), format!("the bubble reaches outside the liquid (at ({:.4e}, {:.4e}) m)", p.x, p.y)));
+                return Err(invalid(
+                    format!("bubble[{i}]"),
+                    format!(
+                        "{{ center = [{}, {}], radius = {} }}",
+                        bub.center[0], bub.center[1], bub.radius
+                    ),
+                    format!(
+                        "the bubble reaches outside the liquid (at ({:.4e}, {:.4e}) m)",
+                        p.x, p.y
+                    ),
+                ));
             }
         }
         for (i, per) in [self.periodic.x, self.periodic.y].iter().enumerate() {
             if let Some([a, b]) = per {
                 if !(b > a) {
-                    return Err(invalid(format!("periodic.{}", ["x", "y"][i]), format!("[{a}, {b}]"), "needs max > min"));
+                    return Err(invalid(
+                        format!("periodic.{}", ["x", "y"][i]),
+                        format!("[{a}, {b}]"),
+                        "needs max > min",
+                    ));
                 }
                 if axi && i == 0 {
-                    return Err(invalid("periodic.x", format!("[{a}, {b}]"), "axisymmetric cases cannot be periodic in r"));
+                    return Err(invalid(
+                        "periodic.x",
+                        format!("[{a}, {b}]"),
+                        "axisymmetric cases cannot be periodic in r",
+                    ));
                 }
             }
         }
         if self.run.stop == StopRule::FirstRebound && self.bubble.is_empty() {
-            return Err(invalid("run.stop", "\"first_rebound\"", "needs a [[bubble]]"));
+            return Err(invalid(
+                "run.stop",
+                "\"first_rebound\"",
+                "needs a [[bubble]]",
+            ));
         }
         nonneg("output.snapshot_every", self.output.snapshot_every)?;
         positive("output.status_every", self.output.status_every)?;
@@ -413,7 +515,12 @@ impl Case {
 
     /// Comma-separated resolution names.
     pub fn resolution_names(&self) -> String {
-        self.resolution.dx.keys().cloned().collect::<Vec<_>>().join(", ")
+        self.resolution
+            .dx
+            .keys()
+            .cloned()
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     /// The particle spacing of a named resolution (or of the default).
@@ -421,13 +528,21 @@ impl Case {
         let name = resolution.unwrap_or(&self.resolution.default).to_string();
         match self.resolution.dx.get(&name) {
             Some(&dx) => Ok((name, dx)),
-            None => Err(invalid("--resolution", format!("\"{name}\""), format!("this case names: {}", self.resolution_names()))),
+            None => Err(invalid(
+                "--resolution",
+                format!("\"{name}\""),
+                format!("this case names: {}", self.resolution_names()),
+            )),
         }
     }
 
     /// The liquid's equation of state.
     pub fn tait(&self) -> Tait {
-        Tait { rho0: self.fluid.rho0, c0: self.fluid.c0, gamma: self.fluid.gamma }
+        Tait {
+            rho0: self.fluid.rho0,
+            c0: self.fluid.c0,
+            gamma: self.fluid.gamma,
+        }
     }
 
     /// Generates the particles and the loop configuration for one resolution.
@@ -437,10 +552,23 @@ impl Case {
         let h = self.numerics.h_over_dx * dx;
         let support = self.numerics.kernel.support(h);
         let mut sb = SceneBuilder::new(self.geometry, dx, tait);
-        sb.voids = self.bubble.iter().map(|b| Shape::Disc { center: b.center, radius: b.radius }).collect();
+        sb.voids = self
+            .bubble
+            .iter()
+            .map(|b| Shape::Disc {
+                center: b.center,
+                radius: b.radius,
+            })
+            .collect();
         for (i, set) in self.particles.iter().enumerate() {
             let mut shape = set.shape;
-            if let (Some(layers), Shape::Annulus { r_inner, r_outer, .. }) = (set.layers, &mut shape) {
+            if let (
+                Some(layers),
+                Shape::Annulus {
+                    r_inner, r_outer, ..
+                },
+            ) = (set.layers, &mut shape)
+            {
                 let count = match layers {
                     Layers::Count(c) => c as f64,
                     Layers::Auto(_) => (support / dx).ceil() + 1.0,
@@ -449,7 +577,11 @@ impl Case {
             }
             let added = sb.fill(&shape, set.kind, DVec2::from(set.velocity), &set.pressure);
             if added == 0 {
-                return Err(invalid(format!("particles[{i}].shape"), format!("{:?}", set.shape), format!("holds no lattice point at dx = {dx:e} m (resolution {res_name})")));
+                return Err(invalid(
+                    format!("particles[{i}].shape"),
+                    format!("{:?}", set.shape),
+                    format!("holds no lattice point at dx = {dx:e} m (resolution {res_name})"),
+                ));
             }
         }
         let parts = sb.parts;
@@ -458,7 +590,11 @@ impl Case {
             .filter(|&i| parts.kind[i] == Kind::Fluid)
             .map(|i| self.geometry.particle_volume(parts.rho[i], parts.mass[i]))
             .sum();
-        let void0: f64 = self.bubble.iter().map(|b| self.geometry.ball_volume(b.radius)).sum();
+        let void0: f64 = self
+            .bubble
+            .iter()
+            .map(|b| self.geometry.ball_volume(b.radius))
+            .sum();
         let (lo, hi) = crate::simulation::bounds(&parts.x);
         let margin = DVec2::splat(0.5 * (hi - lo).max_element() + 10.0 * dx);
         let periodic = [
@@ -478,7 +614,12 @@ impl Case {
             domain: (lo - margin, hi + margin),
             threads,
         };
-        Ok(Built { setup, particles: parts, resolution: res_name, enclosed_volume0: fluid_volume + void0 })
+        Ok(Built {
+            setup,
+            particles: parts,
+            resolution: res_name,
+            enclosed_volume0: fluid_volume + void0,
+        })
     }
 }
 
@@ -501,13 +642,22 @@ fn nonneg(key: &str, v: f64) -> Result<(), CaseError> {
 /// toml's messages span several lines (with a caret under the error); keep the first line
 /// with its position and the explanation, on one line.
 fn flatten_toml_error(msg: &str) -> String {
-    let lines: Vec<&str> = msg.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+    let lines: Vec<&str> = msg
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
     let mut out = Vec::new();
     for l in &lines {
         if l.starts_with('|') || l.chars().all(|c| c == '^' || c == '|' || c.is_whitespace()) {
             continue;
         }
-        if l.contains('|') && l.split('|').next().map(|s| s.trim().chars().all(|c| c.is_ascii_digit())).unwrap_or(false) {
+        if l.contains('|')
+            && l.split('|')
+                .next()
+                .map(|s| s.trim().chars().all(|c| c.is_ascii_digit()))
+                .unwrap_or(false)
+        {
             continue;
         }
         out.push(*l);

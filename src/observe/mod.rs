@@ -25,7 +25,13 @@ impl BubbleObserver {
     /// Starts observing a bubble of radius r0 in a scene with V_enclosed(0) = enclosed0.
     pub fn new(sim: &Simulation, enclosed0: f64, r0: f64) -> Self {
         let face0 = sim.setup.wavemaker.map(|w| w.face_radius);
-        let mut o = BubbleObserver { enclosed0, r0, history: Vec::new(), r_min: (f64::MAX, 0.0), face0 };
+        let mut o = BubbleObserver {
+            enclosed0,
+            r0,
+            history: Vec::new(),
+            r_min: (f64::MAX, 0.0),
+            face0,
+        };
         o.sample(sim);
         o
     }
@@ -70,10 +76,12 @@ impl BubbleObserver {
 
 /// First time a sampled curve (t, y) falls to `level` (linear interpolation).
 pub fn first_crossing(h: &[(f64, f64)], level: f64) -> Option<f64> {
-    h.windows(2).find(|w| w[0].1 > level && w[1].1 <= level).map(|w| {
-        let (t0, y0, t1, y1) = (w[0].0, w[0].1, w[1].0, w[1].1);
-        t0 + (y0 - level) / (y0 - y1) * (t1 - t0)
-    })
+    h.windows(2)
+        .find(|w| w[0].1 > level && w[1].1 <= level)
+        .map(|w| {
+            let (t0, y0, t1, y1) = (w[0].0, w[0].1, w[1].0, w[1].1);
+            t0 + (y0 - level) / (y0 - y1) * (t1 - t0)
+        })
 }
 
 /// Pressure probes (Shepard-interpolated liquid pressure).
@@ -88,13 +96,21 @@ pub struct Probes {
 impl Probes {
     /// Records every probe at the current time and returns the values.
     pub fn sample(&mut self, sim: &Simulation) -> &[f64] {
-        let vals = self.points.iter().map(|&x| sim.sample_pressure(x).unwrap_or(f64::NAN)).collect();
+        let vals = self
+            .points
+            .iter()
+            .map(|&x| sim.sample_pressure(x).unwrap_or(f64::NAN))
+            .collect();
         self.history.push((sim.t, vals));
         &self.history.last().expect("just pushed").1
     }
 
     /// Peak pressure of probe k over the run, Pa.
     pub fn peak(&self, k: usize) -> f64 {
-        self.history.iter().map(|h| h.1[k]).filter(|v| v.is_finite()).fold(f64::NAN, f64::max)
+        self.history
+            .iter()
+            .map(|h| h.1[k])
+            .filter(|v| v.is_finite())
+            .fold(f64::NAN, f64::max)
     }
 }

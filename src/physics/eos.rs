@@ -20,7 +20,11 @@ pub struct Tait {
 impl Default for Tait {
     /// Water: rho0 = 1000 kg/m^3, c0 = 1500 m/s, gamma = 7 (materials.md).
     fn default() -> Self {
-        Tait { rho0: 1000.0, c0: 1500.0, gamma: 7.0 }
+        Tait {
+            rho0: 1000.0,
+            c0: 1500.0,
+            gamma: 7.0,
+        }
     }
 }
 
@@ -123,6 +127,10 @@ mod tests {
     fn simple_wave_velocity_60mpa() {
         // The wavemaker: an incoming simple wave of 60 MPa has inward speed 38.07 m/s.
         let t = Tait::default();
-        assert!((t.riemann_f(60e6) - 38.07).abs() < 0.05, "{}", t.riemann_f(60e6));
+        assert!(
+            (t.riemann_f(60e6) - 38.07).abs() < 0.05,
+            "{}",
+            t.riemann_f(60e6)
+        );
     }
 }

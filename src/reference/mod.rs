@@ -1,4 +1,4 @@
 //! References computed in the project: bubble ODEs (RP, KM, Gilmore) and a 1-D spherical compressible solver.
-pub mod ode;
 pub mod bubble_odes;
+pub mod ode;
 pub mod spherical1d;

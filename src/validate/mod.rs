@@ -6,7 +6,9 @@ use crate::case::Case;
 use crate::output::{line_plot, Series, Style};
 use crate::particles::Kind;
 use crate::reference::bubble_odes::{integrate_bubble, time_to_radius, BubbleModel};
-use crate::reference::spherical1d::{converged_reference, Initial, Outer, Spherical1dConfig, Spherical1dSolution};
+use crate::reference::spherical1d::{
+    converged_reference, Initial, Outer, Spherical1dConfig, Spherical1dSolution,
+};
 use crate::run::{run_case, RunError, RunOptions, RunResult};
 use crate::scene::{InitialPressure, Shape};
 use glam::DVec2;
@@ -23,12 +25,21 @@ pub fn spherical_equivalent(case: &Case) -> Option<Spherical1dConfig> {
         _ => return None,
     };
     let (r_outer, outer) = if let Some(w) = case.wavemaker {
-        (w.radius, Outer::Wavemaker { p_w: w.pressure, t_ramp: w.t_ramp })
+        (
+            w.radius,
+            Outer::Wavemaker {
+                p_w: w.pressure,
+                t_ramp: w.t_ramp,
+            },
+        )
     } else {
-        let r_inner = case.particles.iter().find_map(|s| match (s.kind, s.shape) {
-            (Kind::Wall, Shape::Annulus { r_inner, .. }) => Some(r_inner),
-            _ => None,
-        })?;
+        let r_inner = case
+            .particles
+            .iter()
+            .find_map(|s| match (s.kind, s.shape) {
+                (Kind::Wall, Shape::Annulus { r_inner, .. }) => Some(r_inner),
+                _ => None,
+            })?;
         (r_inner, Outer::RigidWall)
     };
     let r0 = bubble.radius;
@@ -52,7 +63,12 @@ pub fn spherical_equivalent(case: &Case) -> Option<Spherical1dConfig> {
     }
     cfg.t_end = 4.0 * t_scale + 2.0 * r_outer / case.fluid.c0;
     cfg.sample_dt = t_scale / 800.0;
-    cfg.probe_radii = case.observe.probes.iter().map(|&p| DVec2::from(p).distance(c)).collect();
+    cfg.probe_radii = case
+        .observe
+        .probes
+        .iter()
+        .map(|&p| DVec2::from(p).distance(c))
+        .collect();
     Some(cfg)
 }
 
@@ -60,7 +76,10 @@ pub fn spherical_equivalent(case: &Case) -> Option<Spherical1dConfig> {
 /// a wavemaker), s. Used as the common clock origin of SPH and 1-D results.
 pub fn front_arrival_time(case: &Case) -> f64 {
     match (case.wavemaker, case.bubble.first()) {
-        (Some(w), Some(b)) => (w.radius - DVec2::from(w.center).distance(DVec2::from(b.center)) - b.radius) / case.fluid.c0,
+        (Some(w), Some(b)) => {
+            (w.radius - DVec2::from(w.center).distance(DVec2::from(b.center)) - b.radius)
+                / case.fluid.c0
+        }
         _ => 0.0,
     }
 }
@@ -90,7 +109,10 @@ pub fn run_with_reference(case: &Case, opts: &RunOptions) -> Result<RunResult, R
                 },
             };
             let rp = integrate_bubble(BubbleModel::RayleighPlesset, &cfg.tait, b.r0, p_drive, 0.02);
-            s.set("t_02_rp_from_start", time_to_radius(&rp, 0.2 * b.r0).unwrap_or(f64::NAN));
+            s.set(
+                "t_02_rp_from_start",
+                time_to_radius(&rp, 0.2 * b.r0).unwrap_or(f64::NAN),
+            );
             let mut worst: f64 = 0.0;
             for (k, peak) in sol.probe_peak.iter().enumerate() {
                 let sph = res.probes.peak(k);
@@ -107,7 +129,10 @@ pub fn run_with_reference(case: &Case, opts: &RunOptions) -> Result<RunResult, R
     }
     if let Some(dir) = &opts.out {
         let p = dir.join("summary.json");
-        res.summary.write(&p).map_err(|e| RunError::Io { path: p.display().to_string(), source: e })?;
+        res.summary.write(&p).map_err(|e| RunError::Io {
+            path: p.display().to_string(),
+            source: e,
+        })?;
     }
     Ok(res)
 }
@@ -122,18 +147,39 @@ pub fn plot_against_reference(
     rp: Option<(&crate::reference::bubble_odes::BubbleHistory, f64)>,
 ) {
     let mut series = vec![
-        Series::new("SPH", sph.iter().map(|&(t, r)| (t * 1e9, r / r0)).collect(), Style::Line),
-        Series::new("1-D compressible (same problem)", sol.t.iter().zip(&sol.r).map(|(&t, &r)| (t * 1e9, r / r0)).collect(), Style::Dashed),
+        Series::new(
+            "SPH",
+            sph.iter().map(|&(t, r)| (t * 1e9, r / r0)).collect(),
+            Style::Line,
+        ),
+        Series::new(
+            "1-D compressible (same problem)",
+            sol.t
+                .iter()
+                .zip(&sol.r)
+                .map(|(&t, &r)| (t * 1e9, r / r0))
+                .collect(),
+            Style::Dashed,
+        ),
     ];
     if let Some((h, p)) = rp {
         series.push(Series::new(
             format!("Rayleigh-Plesset {:.0} MPa from front arrival", p / 1e6),
-            h.t.iter().zip(&h.r).map(|(&t, &r)| ((t + t_arrival) * 1e9, r / r0)).collect(),
+            h.t.iter()
+                .zip(&h.r)
+                .map(|(&t, &r)| ((t + t_arrival) * 1e9, r / r0))
+                .collect(),
             Style::Dashed,
         ));
     }
     let png = dir.join("radius_vs_reference.png");
-    if let Err(e) = line_plot(&png, "Bubble radius: SPH and references", "t (ns)", "R / R0", &series) {
+    if let Err(e) = line_plot(
+        &png,
+        "Bubble radius: SPH and references",
+        "t (ns)",
+        "R / R0",
+        &series,
+    ) {
         eprintln!("warning: could not draw {}: {e}", png.display());
     }
 }
@@ -142,7 +188,13 @@ fn write_probe_reference(dir: &std::path::Path, sol: &Spherical1dSolution) {
     let mut header = vec!["t".to_string()];
     header.extend((0..sol.probe_radii.len()).map(|k| format!("p{k}")));
     let head: Vec<&str> = header.iter().map(String::as_str).collect();
-    let rows: Vec<Vec<f64>> = (0..sol.t.len()).map(|i| std::iter::once(sol.t[i]).chain(sol.probe_p.iter().map(|p| p[i])).collect()).collect();
+    let rows: Vec<Vec<f64>> = (0..sol.t.len())
+        .map(|i| {
+            std::iter::once(sol.t[i])
+                .chain(sol.probe_p.iter().map(|p| p[i]))
+                .collect()
+        })
+        .collect();
     let p = dir.join("probes_reference_1d.csv");
     if let Err(e) = crate::output::write_csv(&p, &head, &["1-D spherical reference pressures (Pa) at the probes' distances from the bubble centre"], &rows) {
         eprintln!("warning: could not write {}: {e}", p.display());

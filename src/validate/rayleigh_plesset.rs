@@ -26,10 +26,18 @@ pub fn bounds(resolution: &str) -> (f64, f64) {
 /// same R0/dx per resolution, probes at 1.5, 3.5 and 6 R0).
 pub fn clean_case(r0: f64, p_inf: f64) -> Result<Case, CaseError> {
     if !(r0 > 0.0 && r0.is_finite()) {
-        return Err(CaseError::Invalid { key: "--radius".into(), value: r0.to_string(), reason: "must be a positive length in m".into() });
+        return Err(CaseError::Invalid {
+            key: "--radius".into(),
+            value: r0.to_string(),
+            reason: "must be a positive length in m".into(),
+        });
     }
     if !(p_inf > 0.0 && p_inf.is_finite()) {
-        return Err(CaseError::Invalid { key: "--pressure".into(), value: p_inf.to_string(), reason: "must be a positive pressure in Pa".into() });
+        return Err(CaseError::Invalid {
+            key: "--pressure".into(),
+            value: p_inf.to_string(),
+            reason: "must be a positive pressure in Pa".into(),
+        });
     }
     let mut case = Case::from_toml(CLEAN_CASE, "cases/bubble_clean.toml (built in)")?;
     let base_r0 = case.bubble[0].radius;
@@ -41,13 +49,19 @@ pub fn clean_case(r0: f64, p_inf: f64) -> Result<Case, CaseError> {
     for set in &mut case.particles {
         match &mut set.shape {
             Shape::Disc { radius, .. } => *radius *= k,
-            Shape::Annulus { r_inner, r_outer, .. } => {
+            Shape::Annulus {
+                r_inner, r_outer, ..
+            } => {
                 *r_inner *= k;
                 *r_outer *= k;
             }
             Shape::Rectangle { .. } => {}
         }
-        set.pressure = InitialPressure::BubbleField { p_inf, center: [0.0, 0.0], radius: r0 };
+        set.pressure = InitialPressure::BubbleField {
+            p_inf,
+            center: [0.0, 0.0],
+            radius: r0,
+        };
     }
     for p in &mut case.observe.probes {
         p[0] *= k;
@@ -73,7 +87,9 @@ pub fn extrapolated_collapse_time(history: &[(f64, f64)], r0: f64) -> f64 {
     let n = pts.len() as f64;
     let (st, sy) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + p.0, a.1 + p.1));
     let (mt, my) = (st / n, sy / n);
-    let (sxy, sxx) = pts.iter().fold((0.0, 0.0), |a, p| (a.0 + (p.0 - mt) * (p.1 - my), a.1 + (p.0 - mt).powi(2)));
+    let (sxy, sxx) = pts.iter().fold((0.0, 0.0), |a, p| {
+        (a.0 + (p.0 - mt) * (p.1 - my), a.1 + (p.0 - mt).powi(2))
+    });
     let slope = sxy / sxx;
     mt - my / slope
 }
@@ -103,9 +119,19 @@ pub fn radius_rms_error(history: &[(f64, f64)], reference: &Spherical1dSolution,
 }
 
 /// Runs the validation for a comma-separated list of resolutions; returns whether all passed.
-pub fn run(resolutions: &str, r0: f64, p_inf: f64, out: &Path, threads: usize) -> Result<bool, RunError> {
+pub fn run(
+    resolutions: &str,
+    r0: f64,
+    p_inf: f64,
+    out: &Path,
+    threads: usize,
+) -> Result<bool, RunError> {
     let case = clean_case(r0, p_inf)?;
-    let names: Vec<String> = resolutions.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+    let names: Vec<String> = resolutions
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect();
     for n in &names {
         case.dx(Some(n))?;
     }
@@ -115,16 +141,41 @@ pub fn run(resolutions: &str, r0: f64, p_inf: f64, out: &Path, threads: usize) -
     let (reference, conv) = converged_reference(&cfg);
     let t02_ref = reference.time_to_radius(0.2).unwrap_or(f64::NAN);
     let models: Vec<(&str, BubbleHistory)> = vec![
-        ("gilmore", integrate_bubble(BubbleModel::Gilmore, &tait, r0, p_inf, 0.02)),
-        ("km", integrate_bubble(BubbleModel::KellerMiksis { c: tait.c0 }, &tait, r0, p_inf, 0.02)),
-        ("rp", integrate_bubble(BubbleModel::RayleighPlesset, &tait, r0, p_inf, 0.02)),
+        (
+            "gilmore",
+            integrate_bubble(BubbleModel::Gilmore, &tait, r0, p_inf, 0.02),
+        ),
+        (
+            "km",
+            integrate_bubble(
+                BubbleModel::KellerMiksis { c: tait.c0 },
+                &tait,
+                r0,
+                p_inf,
+                0.02,
+            ),
+        ),
+        (
+            "rp",
+            integrate_bubble(BubbleModel::RayleighPlesset, &tait, r0, p_inf, 0.02),
+        ),
     ];
     let mut all_passed = true;
     let mut combined = Summary::new("rayleigh-plesset");
     let mut errors = Vec::new();
     for name in &names {
-        let dir = if names.len() > 1 { out.join(name) } else { out.to_path_buf() };
-        let opts = RunOptions { out: Some(dir.clone()), threads, resolution: Some(name.clone()), end_time: None, progress: true };
+        let dir = if names.len() > 1 {
+            out.join(name)
+        } else {
+            out.to_path_buf()
+        };
+        let opts = RunOptions {
+            out: Some(dir.clone()),
+            threads,
+            resolution: Some(name.clone()),
+            end_time: None,
+            progress: true,
+        };
         let res = run_case(&case, &opts)?;
         let b = res.bubble.as_ref().expect("the clean case has a bubble");
         let mut s = res.summary.clone();
@@ -136,11 +187,28 @@ pub fn run(resolutions: &str, r0: f64, p_inf: f64, out: &Path, threads: usize) -
         s.set("t_02_reference", t02_ref);
         s.set("t_02_error", err);
         s.set("t_01", b.time_to(0.1).unwrap_or(f64::NAN));
-        s.set("t_01_reference", reference.time_to_radius(0.1).unwrap_or(f64::NAN));
+        s.set(
+            "t_01_reference",
+            reference.time_to_radius(0.1).unwrap_or(f64::NAN),
+        );
         s.set("t_c_extrap", extrapolated_collapse_time(&b.history, r0));
-        s.set("t_c_extrap_reference", extrapolated_collapse_time(&reference.step_t.iter().copied().zip(reference.step_r.iter().copied()).collect::<Vec<_>>(), r0));
+        s.set(
+            "t_c_extrap_reference",
+            extrapolated_collapse_time(
+                &reference
+                    .step_t
+                    .iter()
+                    .copied()
+                    .zip(reference.step_r.iter().copied())
+                    .collect::<Vec<_>>(),
+                r0,
+            ),
+        );
         for (m, h) in &models {
-            s.set(format!("t_02_{m}"), time_to_radius(h, 0.2 * r0).unwrap_or(f64::NAN));
+            s.set(
+                format!("t_02_{m}"),
+                time_to_radius(h, 0.2 * r0).unwrap_or(f64::NAN),
+            );
         }
         s.set("radius_rms_error", rms);
         s.set_value("reference_1d_t_02_meshes", conv.t_02.to_vec());
@@ -150,11 +218,16 @@ pub fn run(resolutions: &str, r0: f64, p_inf: f64, out: &Path, threads: usize) -
         let (eb, rb) = bounds(name);
         let passed = err.abs() <= eb && rms <= rb;
         s.passed = Some(passed);
-        s.note(format!("bounds at {name}: |t_02_error| <= {eb}, radius_rms_error <= {rb}"));
+        s.note(format!(
+            "bounds at {name}: |t_02_error| <= {eb}, radius_rms_error <= {rb}"
+        ));
         all_passed &= passed;
         errors.push((name.clone(), err.abs(), rms, res.sim.setup.dx));
         let p = dir.join("summary.json");
-        s.write(&p).map_err(|e| RunError::Io { path: p.display().to_string(), source: e })?;
+        s.write(&p).map_err(|e| RunError::Io {
+            path: p.display().to_string(),
+            source: e,
+        })?;
         plot_radius(&dir, r0, &b.history, &reference, &models);
         eprintln!("{name}: t_02 = {:.2} ns (reference {:.2} ns, error {:+.2} %), RMS {:.2} %, {} particles, {:.1} s", t02 * 1e9, t02_ref * 1e9, 100.0 * err, 100.0 * rms, res.particles, res.wall_seconds);
         combined.set(format!("t_02_error_{name}"), err);
@@ -166,21 +239,46 @@ pub fn run(resolutions: &str, r0: f64, p_inf: f64, out: &Path, threads: usize) -
             let order = (w[0].1 / w[1].1).ln() / (w[0].3 / w[1].3).ln();
             let order_rms = (w[0].2 / w[1].2).ln() / (w[0].3 / w[1].3).ln();
             combined.set(format!("observed_order_t_02_{}_{}", w[0].0, w[1].0), order);
-            combined.set(format!("observed_order_rms_{}_{}", w[0].0, w[1].0), order_rms);
+            combined.set(
+                format!("observed_order_rms_{}_{}", w[0].0, w[1].0),
+                order_rms,
+            );
             all_passed &= w[1].1 < w[0].1 && w[1].2 < w[0].2;
         }
         combined.note("passed also requires both errors to decrease with each refinement");
         combined.passed = Some(all_passed);
         let p = out.join("summary.json");
-        combined.write(&p).map_err(|e| RunError::Io { path: p.display().to_string(), source: e })?;
+        combined.write(&p).map_err(|e| RunError::Io {
+            path: p.display().to_string(),
+            source: e,
+        })?;
     }
     Ok(all_passed)
 }
 
-fn plot_radius(dir: &Path, r0: f64, sph: &[(f64, f64)], reference: &Spherical1dSolution, models: &[(&str, BubbleHistory)]) {
+fn plot_radius(
+    dir: &Path,
+    r0: f64,
+    sph: &[(f64, f64)],
+    reference: &Spherical1dSolution,
+    models: &[(&str, BubbleHistory)],
+) {
     let mut series = vec![
-        Series::new("SPH", sph.iter().map(|&(t, r)| (t * 1e9, r / r0)).collect(), Style::Line),
-        Series::new("1-D compressible", reference.t.iter().zip(&reference.r).map(|(&t, &r)| (t * 1e9, r / r0)).collect(), Style::Dashed),
+        Series::new(
+            "SPH",
+            sph.iter().map(|&(t, r)| (t * 1e9, r / r0)).collect(),
+            Style::Line,
+        ),
+        Series::new(
+            "1-D compressible",
+            reference
+                .t
+                .iter()
+                .zip(&reference.r)
+                .map(|(&t, &r)| (t * 1e9, r / r0))
+                .collect(),
+            Style::Dashed,
+        ),
     ];
     for (m, h) in models {
         let label = match *m {
@@ -188,10 +286,23 @@ fn plot_radius(dir: &Path, r0: f64, sph: &[(f64, f64)], reference: &Spherical1dS
             "km" => "Keller-Miksis",
             _ => "Rayleigh-Plesset",
         };
-        series.push(Series::new(label, h.t.iter().zip(&h.r).map(|(&t, &r)| (t * 1e9, r / r0)).collect(), Style::Dashed));
+        series.push(Series::new(
+            label,
+            h.t.iter()
+                .zip(&h.r)
+                .map(|(&t, &r)| (t * 1e9, r / r0))
+                .collect(),
+            Style::Dashed,
+        ));
     }
     let png = dir.join("radius.png");
-    if let Err(e) = line_plot(&png, "Clean vacuum-bubble collapse", "t (ns)", "R / R0", &series) {
+    if let Err(e) = line_plot(
+        &png,
+        "Clean vacuum-bubble collapse",
+        "t (ns)",
+        "R / R0",
+        &series,
+    ) {
         eprintln!("warning: could not draw {}: {e}", png.display());
     }
 }

@@ -1,0 +1,411 @@
+//! Tests of the fluid engine (issue: axisymmetric SPH fluid engine). Each asserts physics
+//! with a stated tolerance and can fail.
+
+use cavisph::geometry::Geometry;
+use cavisph::particles::{Kind, Particles};
+use cavisph::physics::eos::Tait;
+use cavisph::scene::{InitialPressure, SceneBuilder, Shape};
+use cavisph::simulation::{Numerics, Setup, Simulation};
+use glam::DVec2;
+
+const DX: f64 = 1e-6;
+
+fn setup(geometry: Geometry, periodic: [Option<(f64, f64)>; 2], threads: usize) -> Setup {
+    Setup {
+        geometry,
+        dx: DX,
+        tait: Tait::default(),
+        p_min: -10e6,
+        numerics: Numerics::default(),
+        gravity: DVec2::ZERO,
+        periodic,
+        wavemaker: None,
+        piston: None,
+        domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
+        threads,
+    }
+}
+
+/// Axisymmetric lattice r in [0, 20h], z periodic over `lz`, with a pressure-carrying
+/// outer wall (Adami), the pressure field given by `p(x)`.
+fn axis_lattice(p: impl Fn(DVec2) -> f64, lz: f64) -> (Particles, f64) {
+    let h = Numerics::default().h_over_dx * DX;
+    let rmax = (20.0 * h / DX).round() * DX;
+    let tait = Tait::default();
+    let mut sb = SceneBuilder::new(Geometry::Axisymmetric, DX, tait);
+    sb.fill(
+        &Shape::Rectangle {
+            min: [0.0, 0.0],
+            max: [rmax, lz],
+        },
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: 0.0 },
+    );
+    let layers = (2.0 * h / DX).ceil() + 1.0;
+    sb.fill(
+        &Shape::Rectangle {
+            min: [0.0, 0.0],
+            max: [rmax + layers * DX, lz],
+        },
+        Kind::Wall,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: 0.0 },
+    );
+    let mut parts = sb.parts;
+    for i in 0..parts.n_owned {
+        let rho = tait.density(p(parts.x[i]));
+        parts.rho[i] = rho;
+        if parts.kind[i] == Kind::Fluid {
+            parts.mass[i] = Geometry::Axisymmetric.particle_mass(parts.x[i], rho, DX * DX);
+        }
+    }
+    (parts, rmax)
+}
+
+/// physics-notes §2.4 lattice tests: uniform p, p linear in z, p linear in r. The initial
+/// accelerations must be those of -(1/rho) grad p.
+#[test]
+fn axis_lattice_uniform_and_linear_pressure() {
+    let h = Numerics::default().h_over_dx * DX;
+    let rho0 = 1000.0;
+    // uniform p: |a| < 1e-3 p/(rho h) everywhere, also for r < 2h (the notes' signed-ghost
+    // GS09 variant gives 0.027 in the first row; the area-weighted form is exact on a lattice)
+    let p0 = 60e6;
+    let lz = 24.0 * DX;
+    let (parts, rmax) = axis_lattice(|_| p0, lz);
+    let sim = Simulation::new(
+        setup(Geometry::Axisymmetric, [None, Some((0.0, lz))], 2),
+        parts,
+    )
+    .unwrap();
+    for i in 0..sim.parts.n_owned {
+        if sim.parts.kind[i] == Kind::Fluid {
+            let a = sim.acc[i].length() * rho0 * h / p0;
+            assert!(
+                a < 1e-3,
+                "uniform p: |a| rho h / p = {a} at {:?}",
+                sim.parts.x[i] / DX
+            );
+        }
+    }
+    // linear in z (non-periodic z: check the rows away from the z ends): a_z = -G/rho within 1 %
+    let g = 1e12; // Pa/m: 1 MPa per micrometre, 24 MPa over the column
+    let lz = 40.0 * DX;
+    let (parts, _) = axis_lattice(|x| p0 + g * (x.y - 0.5 * lz), lz);
+    let sim = Simulation::new(setup(Geometry::Axisymmetric, [None, None], 2), parts).unwrap();
+    let mut checked = 0;
+    for i in 0..sim.parts.n_owned {
+        let x = sim.parts.x[i];
+        if sim.parts.kind[i] == Kind::Fluid
+            && x.y > 2.5 * h
+            && x.y < lz - 2.5 * h
+            && x.x < rmax - 2.5 * h
+        {
+            let want = -g / sim.parts.rho[i];
+            let az = sim.acc[i].y;
+            assert!(
+                (az / want - 1.0).abs() < 0.01,
+                "linear z: a_z {az} vs {want} at {:?}",
+                x / DX
+            );
+            assert!(
+                sim.acc[i].x.abs() < 0.01 * want.abs(),
+                "linear z: a_r {} at {:?}",
+                sim.acc[i].x,
+                x / DX
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 100);
+    // linear in r: a_r = -G/rho within 2 % for r > 2h (physics-notes: the symmetric form is
+    // 2 % at r = 7.5 dx with h = 1.6 dx; the mirror ghost sees p even in r, so the kink at
+    // r = 0 is real for r < 2h)
+    let lz = 24.0 * DX;
+    let (parts, _) = axis_lattice(|x| p0 + g * x.x, lz);
+    let sim = Simulation::new(
+        setup(Geometry::Axisymmetric, [None, Some((0.0, lz))], 2),
+        parts,
+    )
+    .unwrap();
+    let mut checked = 0;
+    for i in 0..sim.parts.n_owned {
+        let x = sim.parts.x[i];
+        if sim.parts.kind[i] == Kind::Fluid && x.x > 2.0 * h && x.x < rmax - 2.5 * h {
+            let want = -g / sim.parts.rho[i];
+            assert!(
+                (sim.acc[i].x / want - 1.0).abs() < 0.02,
+                "linear r: a_r {} vs {want} at {:?}",
+                sim.acc[i].x,
+                x / DX
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 100);
+}
+
+/// Quiescent liquid at uniform 60 MPa on the axis lattice, periodic in z, pressure-carrying
+/// outer wall, 1000 steps: max |v| < 0.4 m/s (1 % of p/(rho0 c0)) and |rho/rho_init - 1| <
+/// 1e-3 everywhere, also for r < 2h.
+#[test]
+fn quiescent_liquid_at_60_mpa_stays_at_rest() {
+    let p0 = 60e6;
+    let lz = 16.0 * DX;
+    let (parts, _) = axis_lattice(|_| p0, lz);
+    let rho_init = Tait::default().density(p0);
+    let mut sim = Simulation::new(
+        setup(Geometry::Axisymmetric, [None, Some((0.0, lz))], 2),
+        parts,
+    )
+    .unwrap();
+    let (mut vmax, mut drho): (f64, f64) = (0.0, 0.0);
+    for _ in 0..1000 {
+        sim.step().unwrap();
+        for i in 0..sim.parts.n_owned {
+            if sim.parts.kind[i] == Kind::Fluid {
+                vmax = vmax.max(sim.parts.v[i].length());
+                drho = drho.max((sim.parts.rho[i] / rho_init - 1.0).abs());
+            }
+        }
+    }
+    assert!(vmax < 0.4, "max |v| = {vmax} m/s");
+    assert!(drho < 1e-3, "max |rho/rho_init - 1| = {drho}");
+}
+
+/// Density diffusion leaves the clean bubble case's initial field p = p_inf (1 - R0/r)
+/// unchanged to 0.5 % of p_inf over 100 steps with velocities frozen.
+#[test]
+fn density_diffusion_keeps_the_clean_case_field() {
+    let case = cavisph::validate::rayleigh_plesset::clean_case(0.095e-3, 60e6).unwrap();
+    let built = case.build(Some("coarse"), 2).unwrap();
+    let tait = case.tait();
+    let p_init: Vec<f64> = built
+        .particles
+        .rho
+        .iter()
+        .map(|&r| tait.pressure(r))
+        .collect();
+    let ids: Vec<u32> = built.particles.id.clone();
+    let mut sim = Simulation::new(built.setup, built.particles).unwrap();
+    sim.frozen = true;
+    for _ in 0..100 {
+        sim.step().unwrap();
+    }
+    let mut worst: f64 = 0.0;
+    for i in 0..sim.parts.n_owned {
+        if sim.parts.kind[i] == Kind::Fluid {
+            let id = sim.parts.id[i] as usize;
+            assert_eq!(ids[id] as usize, id);
+            let e = (tait.pressure(sim.parts.rho[i]) - p_init[id]).abs() / 60e6;
+            worst = worst.max(e);
+        }
+    }
+    assert!(worst < 0.005, "max |p - p_init| / p_inf = {worst}");
+}
+
+/// Planar strip, periodic in y, with a right-going Gaussian acoustic pulse: the peak
+/// travels at c0 within 1 %.
+#[test]
+fn planar_acoustic_pulse_travels_at_c0() {
+    let tait = Tait::default();
+    let (lx, ly) = (400.0 * DX, 6.0 * DX);
+    let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
+    sb.fill(
+        &Shape::Rectangle {
+            min: [0.0, 0.0],
+            max: [lx, ly],
+        },
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: 0.0 },
+    );
+    let mut parts = sb.parts;
+    let (amp, x0, w) = (0.1e6, 80.0 * DX, 10.0 * DX);
+    for i in 0..parts.n_owned {
+        let p = amp * (-((parts.x[i].x - x0) / w).powi(2)).exp();
+        parts.rho[i] = tait.density(p);
+        parts.mass[i] = parts.rho[i] * DX * DX;
+        parts.v[i] = DVec2::new(p / (tait.rho0 * tait.c0), 0.0);
+    }
+    let mut sim = Simulation::new(
+        setup(Geometry::Planar, [Some((0.0, lx)), Some((0.0, ly))], 2),
+        parts,
+    )
+    .unwrap();
+    let peak = |sim: &Simulation| -> f64 {
+        // pressure-weighted centroid of the pulse (robust to lattice sampling)
+        let (mut s, mut sx) = (0.0, 0.0);
+        for i in 0..sim.parts.n_owned {
+            let p = sim.p[i].max(0.0);
+            if p > 0.2 * amp {
+                s += p;
+                sx += p * sim.parts.x[i].x;
+            }
+        }
+        sx / s
+    };
+    while sim.t < 20e-9 {
+        sim.step().unwrap();
+    }
+    let (t1, x1) = (sim.t, peak(&sim));
+    while sim.t < 170e-9 {
+        sim.step().unwrap();
+    }
+    let (t2, x2) = (sim.t, peak(&sim));
+    let c = (x2 - x1) / (t2 - t1);
+    assert!((c / tait.c0 - 1.0).abs() < 0.01, "pulse speed {c} m/s");
+}
+
+/// Axisymmetric: an outgoing spherical pulse centred on the axis decays as 1/r within 5 %
+/// (peak pressure times distance at 60 and 110 dx from the centre, on the equator and at 45
+/// degrees). The Gaussian is 12 dx wide: SPH dispersion spreads narrower pulses (measured in
+/// planar geometry, a 6 dx pulse loses 26 % of its peak over 170 dx of travel, which would
+/// hide the geometric decay).
+#[test]
+fn spherical_pulse_decays_as_one_over_r() {
+    let tait = Tait::default();
+    let rd = 190.0 * DX;
+    let mut sb = SceneBuilder::new(Geometry::Axisymmetric, DX, tait);
+    sb.fill(
+        &Shape::Disc {
+            center: [0.0, 0.0],
+            radius: rd,
+        },
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: 0.0 },
+    );
+    let mut parts = sb.parts;
+    let (amp, r0, w) = (0.1e6, 35.0 * DX, 12.0 * DX);
+    for i in 0..parts.n_owned {
+        let d = parts.x[i].length();
+        let p = amp * (-((d - r0) / w).powi(2)).exp();
+        parts.rho[i] = tait.density(p);
+        parts.mass[i] = Geometry::Axisymmetric.particle_mass(parts.x[i], parts.rho[i], DX * DX);
+        parts.v[i] = parts.x[i].normalize() * (p / (tait.rho0 * tait.c0));
+    }
+    let mut sim = Simulation::new(setup(Geometry::Axisymmetric, [None, None], 2), parts).unwrap();
+    let dirs = [DVec2::new(1.0, 0.0), DVec2::new(1.0, 1.0).normalize()];
+    let radii = [60.0 * DX, 110.0 * DX];
+    let mut peaks = [[0.0f64; 2]; 2];
+    while sim.t < (115.0 * DX - r0 + 4.0 * w) / tait.c0 {
+        sim.step().unwrap();
+        for (d, dir) in dirs.iter().enumerate() {
+            for (k, &r) in radii.iter().enumerate() {
+                if let Some(p) = sim.sample_pressure(*dir * r) {
+                    peaks[d][k] = peaks[d][k].max(p);
+                }
+            }
+        }
+    }
+    for d in 0..2 {
+        let ratio = (peaks[d][1] * radii[1]) / (peaks[d][0] * radii[0]);
+        assert!(
+            (ratio - 1.0).abs() < 0.05,
+            "direction {d}: p r at 110 dx / at 60 dx = {ratio}"
+        );
+    }
+}
+
+fn random_box(threads: usize) -> Simulation {
+    let tait = Tait::default();
+    let l = 20.0 * DX;
+    let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
+    sb.fill(
+        &Shape::Rectangle {
+            min: [0.0, 0.0],
+            max: [l, l],
+        },
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: 1e6 },
+    );
+    let mut parts = sb.parts;
+    let mut s = 12345u64;
+    let mut rnd = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for i in 0..parts.n_owned {
+        parts.v[i] = DVec2::new(rnd(), rnd()) * 20.0;
+    }
+    Simulation::new(
+        setup(Geometry::Planar, [Some((0.0, l)), Some((0.0, l))], threads),
+        parts,
+    )
+    .unwrap()
+}
+
+/// Fully periodic planar box with random velocities: total momentum is conserved to 1e-12
+/// of sum m|v| over 1000 steps (every pair term is antisymmetric).
+#[test]
+fn momentum_is_conserved_in_a_periodic_box() {
+    let mut sim = random_box(2);
+    let momentum = |s: &Simulation| -> (DVec2, f64) {
+        (0..s.parts.n_owned).fold((DVec2::ZERO, 0.0), |(p, a), i| {
+            (
+                p + s.parts.v[i] * s.parts.mass[i],
+                a + s.parts.v[i].length() * s.parts.mass[i],
+            )
+        })
+    };
+    let (p0, scale) = momentum(&sim);
+    for _ in 0..1000 {
+        sim.step().unwrap();
+    }
+    let (p1, _) = momentum(&sim);
+    let err = (p1 - p0).length() / scale;
+    assert!(err < 1e-12, "momentum drift {err} of sum m|v|");
+}
+
+/// One and two threads give bitwise identical states.
+#[test]
+fn results_are_bitwise_independent_of_thread_count() {
+    let mut a = random_box(1);
+    let mut b = random_box(2);
+    for _ in 0..200 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    assert_eq!(a.t.to_bits(), b.t.to_bits());
+    for i in 0..a.parts.n_owned {
+        assert_eq!(a.parts.id[i], b.parts.id[i]);
+        assert_eq!(a.parts.x[i].x.to_bits(), b.parts.x[i].x.to_bits());
+        assert_eq!(a.parts.x[i].y.to_bits(), b.parts.x[i].y.to_bits());
+        assert_eq!(a.parts.v[i].x.to_bits(), b.parts.v[i].x.to_bits());
+        assert_eq!(a.parts.rho[i].to_bits(), b.parts.rho[i].to_bits());
+    }
+}
+
+/// The coarse clean bubble reaches 0.2 R0 within 6 % of the converged 1-D reference.
+#[test]
+fn coarse_clean_bubble_matches_the_1d_reference() {
+    let case = cavisph::validate::rayleigh_plesset::clean_case(0.095e-3, 60e6).unwrap();
+    let opts = cavisph::run::RunOptions {
+        out: None,
+        threads: 2,
+        resolution: Some("coarse".into()),
+        end_time: None,
+        progress: false,
+    };
+    let res = cavisph::run::run_case(&case, &opts).unwrap();
+    let t02 = res
+        .bubble
+        .as_ref()
+        .unwrap()
+        .time_to(0.2)
+        .expect("reaches 0.2 R0");
+    let cfg = cavisph::validate::spherical_equivalent(&case).unwrap();
+    let reference = cavisph::reference::spherical1d::solve(&cfg.refined(2))
+        .time_to_radius(0.2)
+        .unwrap();
+    let err = t02 / reference - 1.0;
+    assert!(
+        err.abs() < 0.06,
+        "t_02 = {t02:e} s vs 1-D {reference:e} s: error {err}"
+    );
+}
