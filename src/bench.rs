@@ -1,18 +1,61 @@
 //! `cavisph bench`: full time steps (neighbour search, every SPH term, integration) timed on a
-//! built-in case; prints one JSON line.
+//! built-in case; prints one JSON line. Speed is measured here, never by timed tests.
 
 use crate::case::Case;
 use crate::simulation::Simulation;
+use std::time::Instant;
 
-/// Runs the benchmark; returns the JSON line.
-pub fn run(
-    _case: &str,
-    _resolution: Option<&str>,
-    _threads: usize,
-    _steps: u64,
-) -> anyhow::Result<String> {
-    anyhow::bail!("bench: not built yet")
+const BUBBLE: &str = include_str!("../cases/bubble_collapse.toml");
+const DAM_BREAK: &str = include_str!("../cases/dam_break.toml");
+
+/// Peak resident set size of this process, bytes (VmHWM of /proc/self/status; 0 if unknown).
+pub fn peak_rss_bytes() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok()))
+        .map_or(0, |kb| kb * 1024)
 }
 
-#[allow(dead_code)]
-fn _uses(_: &Case, _: &Simulation) {}
+/// The case behind a benchmark name.
+pub fn bench_case(name: &str) -> anyhow::Result<Case> {
+    let case = match name {
+        "bubble" => Case::from_toml(BUBBLE, "cases/bubble_collapse.toml (built in)")?,
+        "dam-break" => Case::from_toml(DAM_BREAK, "cases/dam_break.toml (built in)")?,
+        other => anyhow::bail!("invalid value for `--case` = \"{other}\": use bubble or dam-break"),
+    };
+    Ok(case)
+}
+
+/// Runs `steps` timed steps after 5 warm-up steps; returns the JSON line.
+pub fn run(name: &str, resolution: Option<&str>, threads: usize, steps: u64) -> anyhow::Result<String> {
+    if steps == 0 {
+        anyhow::bail!("invalid value for `--steps` = 0: must be >= 1");
+    }
+    let case = bench_case(name)?;
+    let threads = crate::run::thread_count(threads);
+    let built = case.build(resolution, threads)?;
+    let mut sim = Simulation::new(built.setup, built.particles)?;
+    for _ in 0..5 {
+        sim.step()?;
+    }
+    let n = sim.parts.n_owned;
+    let evals0 = sim.stats.force_evaluations;
+    let start = Instant::now();
+    for _ in 0..steps {
+        sim.step()?;
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let fe = (sim.stats.force_evaluations - evals0) as f64 / steps as f64;
+    let line = serde_json::json!({
+        "case": name,
+        "particles": n,
+        "steps": steps,
+        "threads": threads,
+        "seconds": seconds,
+        "force_evaluations_per_step": fe,
+        "particle_updates_per_s": n as f64 * steps as f64 * fe / seconds,
+        "peak_rss_bytes": peak_rss_bytes(),
+    });
+    Ok(line.to_string())
+}
+

@@ -12,6 +12,9 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
+/// Floor of the radius in the 1/r terms, in units of h.
+pub const AXIS_FLOOR_H: f64 = 0.1;
+
 /// The geometry of a case (case key `geometry`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -41,12 +44,13 @@ impl Geometry {
     }
 
     /// Area V = m / eta of a particle in the computational plane, m^2
-    /// (eta = 2 pi r rho, García-Senz et al. 2009 eq. 6; planar eta = rho).
+    /// (eta = 2 pi r rho, García-Senz et al. 2009 eq. 6; planar eta = rho), with r floored
+    /// at `r_floor` (see `hoop_divergence`).
     #[inline]
-    pub fn particle_area(self, x: DVec2, rho: f64, mass: f64) -> f64 {
+    pub fn particle_area(self, x: DVec2, rho: f64, mass: f64, r_floor: f64) -> f64 {
         match self {
             Geometry::Planar => mass / rho,
-            Geometry::Axisymmetric => mass / (2.0 * PI * x.x * rho),
+            Geometry::Axisymmetric => mass / (2.0 * PI * x.x.max(r_floor) * rho),
         }
     }
 
@@ -90,13 +94,16 @@ impl Geometry {
         }
     }
 
-    /// Hoop part of the velocity divergence, v_r / r (1/s); zero in planar geometry.
-    /// drho/dt = -rho (div_2D v + v_r / r) (physics-notes §2.6).
+    /// Hoop part of the velocity divergence, v_r / max(r, r_floor) (1/s); zero in planar
+    /// geometry. drho/dt = -rho (div_2D v + v_r / r) (physics-notes §2.6). The floor (0.1 h,
+    /// `AXIS_FLOOR_H`) acts only on a particle pushed closer to the axis than a third of the
+    /// first lattice row (r = dx/2 = 0.31 h), like Spheral's safeInv(r, 0.01 h) and
+    /// AxisSPHYNX's 1/(r + 0.2 h), but exact at every lattice row.
     #[inline]
-    pub fn hoop_divergence(self, x: DVec2, v: DVec2) -> f64 {
+    pub fn hoop_divergence(self, x: DVec2, v: DVec2, r_floor: f64) -> f64 {
         match self {
             Geometry::Planar => 0.0,
-            Geometry::Axisymmetric => v.x / x.x,
+            Geometry::Axisymmetric => v.x / x.x.max(r_floor),
         }
     }
 

@@ -111,13 +111,12 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
         write_atomic(&p, case.resolved_toml().as_bytes()).map_err(io_err(&p))?;
     }
     let resolution = built.resolution.clone();
-    let enclosed0 = built.enclosed_volume0;
     let mut sim = Simulation::new(built.setup, built.particles)?;
     let particles = sim.parts.n_owned;
     let mut bubble = case
         .bubble
         .first()
-        .map(|b| BubbleObserver::new(&sim, enclosed0, b.radius));
+        .map(|b| BubbleObserver::new(&sim, b.radius, DVec2::from(b.center)));
     let mut probes = Probes {
         points: case
             .observe

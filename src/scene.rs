@@ -108,12 +108,23 @@ pub enum InitialPressure {
         /// Bubble radius R0, m.
         radius: f64,
     },
+    /// Hydrostatic column p = rho0 g (surface - y) below the free surface y = `surface`
+    /// (0 above), Pa.
+    Hydrostatic {
+        /// Height of the free surface, m.
+        surface: f64,
+        /// Gravity magnitude g, m/s^2.
+        gravity: f64,
+        /// Density rho0, kg/m^3.
+        rho0: f64,
+    },
 }
 
 impl InitialPressure {
     /// Pressure at x, Pa.
     pub fn at(&self, x: DVec2) -> f64 {
         match *self {
+            InitialPressure::Hydrostatic { surface, gravity, rho0 } => (rho0 * gravity * (surface - x.y)).max(0.0),
             InitialPressure::Uniform { pressure } => pressure,
             InitialPressure::BubbleField {
                 p_inf,

@@ -592,6 +592,7 @@ impl Simulation {
         let tait = self.setup.tait;
         let p_min = self.setup.p_min;
         let geom = self.setup.geometry;
+        let r_floor = crate::geometry::AXIS_FLOOR_H * self.h;
         self.c.resize(n, 0.0);
         self.area.resize(n, 0.0);
         let parts = &self.parts;
@@ -606,7 +607,7 @@ impl Simulation {
                 let r = rho[i];
                 *c = tait.sound_speed(r);
                 if parts.kind[i].is_dynamic() {
-                    *area = geom.particle_area(parts.x[i], r, parts.mass[i]);
+                    *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
                     let raw = tait.pressure(r);
                     *p = raw.max(p_min);
                     (raw < p_min) as u64
@@ -756,6 +757,7 @@ impl Simulation {
         let ring = num.momentum_form == MomentumForm::RingWeighted;
         let corrected = num.kernel_correction;
         let corr_div = num.corrected_divergence;
+        let r_floor = crate::geometry::AXIS_FLOOR_H * h;
         let shift = &self.shift;
         let lmat = &self.lmat;
         let (x, kind, rho, p, v, area, c, grad) = (
@@ -858,7 +860,7 @@ impl Simulation {
                 } else {
                     0.0
                 };
-                *drho_a = ra * (div - geom.hoop_divergence(xa, va)) + diff_coef * diff_on * diff;
+                *drho_a = ra * (div - geom.hoop_divergence(xa, va, r_floor)) + diff_coef * diff_on * diff;
             });
     }
 

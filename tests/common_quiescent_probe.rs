@@ -130,7 +130,7 @@ fn probe_quiescent() {
 #[ignore]
 fn probe_bubble() {
     let mut case =
-        cavisph::case::Case::load(std::path::Path::new("cases/bubble_clean.toml")).unwrap();
+        cavisph::case::Case::load(std::path::Path::new(&std::env::var("CASE").unwrap_or("cases/bubble_clean.toml".into()))).unwrap();
     if let Ok(a) = std::env::var("ALPHA") {
         case.numerics.alpha = a.parse().unwrap();
     }
@@ -152,7 +152,7 @@ fn probe_bubble() {
         .map(|s| s.parse().unwrap())
         .unwrap_or(330e-9);
     let enc = built.enclosed_volume0;
-    let mut obs = cavisph::observe::BubbleObserver::new(&sim, enc, 0.095e-3);
+    let mut obs = cavisph::observe::BubbleObserver::new(&sim, 0.095e-3, DVec2::ZERO);
     let mut next = 0.0;
     while sim.t < tend {
         sim.step().unwrap();
@@ -176,6 +176,8 @@ fn probe_bubble() {
                 })
                 .collect();
             println!("   p(1.5R0, theta=0,0.5,1,1.4,1.57) MPa {:.2?}", ps);
+            if let Some(w) = sim.setup.wavemaker { let geom = sim.setup.geometry; let liq: f64 = (0..sim.parts.n_owned).filter(|&i| sim.parts.kind[i]==Kind::Fluid).map(|i| sim.parts.mass[i]/sim.parts.rho[i]).sum();
+              let denc = geom.ball_volume(w.face_radius) - geom.ball_volume(w.spec.radius); let dl = liq - (enc - geom.ball_volume(0.095e-3)); println!("   dV_enc {:.4e} dV_liq {:.4e} diff {:.4e} face {:.4e}", denc, dl, denc + dl, w.face_radius - w.spec.radius); }
             println!(
                 "t {:.1} ns R_eq/R0 {:.4} min|x|/R0 {:.4} vmax {:.1} dt {:.2e}",
                 sim.t * 1e9,
@@ -193,7 +195,7 @@ fn probe_bubble() {
         .iter()
         .map(|&i| (sim.parts.x[i] / 0.095e-3).to_array())
         .collect();
-    let vals: Vec<f64> = sel.iter().map(|&i| sim.parts.v[i].length()).collect();
+    let vals: Vec<f64> = sel.iter().map(|&i| if std::env::var("PRES").is_ok() { sim.p[i].min(1e9) } else { sim.parts.v[i].length() }).collect();
     cavisph::output::scatter_field_plot(
         std::path::Path::new("/tmp/bubble.png"),
         "speed",

@@ -4,51 +4,68 @@ use crate::particles::Kind;
 use crate::simulation::Simulation;
 use glam::DVec2;
 
-/// Equivalent-volume radius of the void (vacuum bubble):
-/// R_eq = (3 V_void / 4 pi)^(1/3), V_void = V_enclosed(t) - sum of particle volumes (true
-/// ring volumes m/rho). V_enclosed(0) is the liquid volume plus the bubble volume at t = 0, so
-/// R_eq(0) = R0 exactly; a wavemaker shell changes V_enclosed by the volume its face sweeps.
+/// Equivalent-volume radius of the void (vacuum bubble): R_eq = (3 V_void / 4 pi)^(1/3).
+///
+/// V_void = V_enclosed - (sum of particle volumes), the particle volumes being true ring
+/// volumes m/rho. The enclosing volume is a control sphere fixed in space around the bubble
+/// centre, with a smooth edge: particle a counts with weight phi(|x_a - c|), phi = 1 inside
+/// `a`, a cosine taper to 0 over `w` (defaults a = 2.5 R0, w = R0, well inside the liquid).
+/// Since the control volume does not move, V_void(t) = V0 - [S(t) - S(0)] with
+/// S = sum_a phi_a m_a/rho_a over the liquid: exact at t = 0, independent of how the outer
+/// boundary (wall, wavemaker shell) moves or compresses, and free of jumps when particles
+/// cross its edge. (With the whole domain as the enclosing volume, the void -- 1/343 of the
+/// domain -- is the difference of two large numbers; at a moving wavemaker shell the
+/// boundary gap compresses with the pressure and drifted V_void by 10 % of V0 at coarse.)
 #[derive(Clone, Debug)]
 pub struct BubbleObserver {
-    /// V_enclosed at t = 0, m^3.
-    pub enclosed0: f64,
     /// Initial radius R0, m.
     pub r0: f64,
+    /// Bubble centre, m.
+    pub center: DVec2,
     /// Samples (t, R_eq).
     pub history: Vec<(f64, f64)>,
     /// Smallest R_eq so far and its time.
     pub r_min: (f64, f64),
-    face0: Option<f64>,
+    /// Control sphere: full-weight radius and taper width, m.
+    pub control: (f64, f64),
+    s0: f64,
 }
 
 impl BubbleObserver {
-    /// Starts observing a bubble of radius r0 in a scene with V_enclosed(0) = enclosed0.
-    pub fn new(sim: &Simulation, enclosed0: f64, r0: f64) -> Self {
-        let face0 = sim.setup.wavemaker.map(|w| w.face_radius);
-        let mut o = BubbleObserver {
-            enclosed0,
-            r0,
-            history: Vec::new(),
-            r_min: (f64::MAX, 0.0),
-            face0,
-        };
+    /// Starts observing a bubble of radius r0 centred at `center`.
+    pub fn new(sim: &Simulation, r0: f64, center: DVec2) -> Self {
+        let mut o = BubbleObserver { r0, center, history: Vec::new(), r_min: (f64::MAX, 0.0), control: (2.5 * r0, r0), s0: 0.0 };
+        o.s0 = o.weighted_liquid_volume(sim);
         o.sample(sim);
         o
     }
 
-    /// Void volume now, m^3.
-    pub fn void_volume(&self, sim: &Simulation) -> f64 {
+    /// Control-sphere weight phi(d).
+    #[inline]
+    fn weight(&self, d: f64) -> f64 {
+        let (a, w) = self.control;
+        if d <= a {
+            1.0
+        } else if d >= a + w {
+            0.0
+        } else {
+            0.5 * (1.0 + (std::f64::consts::PI * (d - a) / w).cos())
+        }
+    }
+
+    /// S = sum over liquid particles of phi m / rho, m^3.
+    fn weighted_liquid_volume(&self, sim: &Simulation) -> f64 {
         let geom = sim.setup.geometry;
         let p = &sim.parts;
-        let liquid: f64 = (0..p.n_owned)
+        (0..p.n_owned)
             .filter(|&i| p.kind[i] == Kind::Fluid)
-            .map(|i| geom.particle_volume(p.rho[i], p.mass[i]))
-            .sum();
-        let mut enclosed = self.enclosed0;
-        if let (Some(f0), Some(w)) = (self.face0, sim.setup.wavemaker) {
-            enclosed += geom.ball_volume(w.face_radius) - geom.ball_volume(f0);
-        }
-        enclosed - liquid
+            .map(|i| self.weight(p.x[i].distance(self.center)) * geom.particle_volume(p.rho[i], p.mass[i]))
+            .sum()
+    }
+
+    /// Void volume now, m^3.
+    pub fn void_volume(&self, sim: &Simulation) -> f64 {
+        sim.setup.geometry.ball_volume(self.r0) - (self.weighted_liquid_volume(sim) - self.s0)
     }
 
     /// Records R_eq at the current time and returns it, m.

@@ -113,9 +113,13 @@ pub fn run_with_reference(case: &Case, opts: &RunOptions) -> Result<RunResult, R
                 "t_02_rp_from_start",
                 time_to_radius(&rp, 0.2 * b.r0).unwrap_or(f64::NAN),
             );
+            // peaks over the reference's window (it stops at 0.05 R0, before the collapse's
+            // own emitted shock, which the SPH run also records up to the rebound)
+            let t_window = sol.t.last().copied().unwrap_or(f64::INFINITY);
+            s.set("probe_peak_window_end", t_window);
             let mut worst: f64 = 0.0;
             for (k, peak) in sol.probe_peak.iter().enumerate() {
-                let sph = res.probes.peak(k);
+                let sph = res.probes.peak_until(k, t_window);
                 s.set(format!("probe{k}_peak_reference"), peak.1);
                 s.set(format!("probe{k}_peak_error"), sph / peak.1 - 1.0);
                 worst = worst.max((sph / peak.1 - 1.0).abs());
