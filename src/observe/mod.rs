@@ -124,10 +124,11 @@ impl Probes {
 
     /// Peak pressure of probe k over the run, Pa.
     pub fn peak(&self, k: usize) -> f64 {
-        self.history
-            .iter()
-            .map(|h| h.1[k])
-            .filter(|v| v.is_finite())
-            .fold(f64::NAN, f64::max)
+        self.peak_until(k, f64::INFINITY)
+    }
+
+    /// Peak pressure of probe k over t <= t_end, Pa.
+    pub fn peak_until(&self, k: usize, t_end: f64) -> f64 {
+        self.history.iter().filter(|h| h.0 <= t_end).map(|h| h.1[k]).filter(|v| v.is_finite()).fold(f64::NAN, f64::max)
     }
 }
