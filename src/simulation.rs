@@ -458,27 +458,34 @@ impl Simulation {
         }
     }
 
-    /// Stops the run on NaN/Inf or an escaped particle, naming the first offender.
+    /// Stops the run on NaN/Inf or an escaped particle, naming the first offender. Checked
+    /// quantity by quantity (positions first), so the particle where a NaN entered is named
+    /// rather than a neighbour it has already spread to.
     fn check_finite(&self) -> Result<(), SimError> {
+        let n = self.parts.n_owned;
+        let p = &self.parts;
+        let first = |bad: &dyn Fn(usize) -> bool| (0..n).find(|&i| bad(i));
+        if let Some(i) = first(&|i| !p.x[i].is_finite()) {
+            let x = p.x[i];
+            return Err(self.diverged(i, "position", if x.x.is_finite() { x.y } else { x.x }));
+        }
+        if let Some(i) = first(&|i| !p.v[i].is_finite()) {
+            let v = p.v[i];
+            return Err(self.diverged(i, "velocity", if v.x.is_finite() { v.y } else { v.x }));
+        }
+        if let Some(i) = first(&|i| !(p.rho[i].is_finite() && p.rho[i] > 0.0)) {
+            return Err(self.diverged(i, "density", p.rho[i]));
+        }
+        if let Some(i) = first(&|i| !(self.acc[i].is_finite() && self.drho[i].is_finite())) {
+            return Err(self.diverged(i, "acceleration", self.acc[i].length()));
+        }
         let (lo, hi) = self.setup.domain;
-        for i in 0..self.parts.n_owned {
-            let (x, v, rho) = (self.parts.x[i], self.parts.v[i], self.parts.rho[i]);
-            if !x.is_finite() {
-                return Err(self.diverged(i, "position", if x.x.is_finite() { x.y } else { x.x }));
-            }
-            if !v.is_finite() {
-                return Err(self.diverged(i, "velocity", if v.x.is_finite() { v.y } else { v.x }));
-            }
-            if !rho.is_finite() || rho <= 0.0 {
-                return Err(self.diverged(i, "density", rho));
-            }
-            if !(self.acc[i].is_finite() && self.drho[i].is_finite()) {
-                return Err(self.diverged(i, "acceleration", self.acc[i].length()));
-            }
-            if x.x < lo.x || x.y < lo.y || x.x > hi.x || x.y > hi.y {
-                let d = (x - x.clamp(lo, hi)).length();
-                return Err(self.diverged(i, "distance outside the domain (m)", d));
-            }
+        if let Some(i) = first(&|i| {
+            let x = p.x[i];
+            x.x < lo.x || x.y < lo.y || x.x > hi.x || x.y > hi.y
+        }) {
+            let x = p.x[i];
+            return Err(self.diverged(i, "distance outside the domain (m)", (x - x.clamp(lo, hi)).length()));
         }
         Ok(())
     }

@@ -639,28 +639,20 @@ fn nonneg(key: &str, v: f64) -> Result<(), CaseError> {
     }
 }
 
-/// toml's messages span several lines (with a caret under the error); keep the first line
-/// with its position and the explanation, on one line.
+/// toml's messages span several lines (position, the source line, a caret, the reason); keep
+/// them on one line: "TOML parse error at line L, column C: `source line`: reason".
 fn flatten_toml_error(msg: &str) -> String {
-    let lines: Vec<&str> = msg
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect();
-    let mut out = Vec::new();
-    for l in &lines {
-        if l.starts_with('|') || l.chars().all(|c| c == '^' || c == '|' || c.is_whitespace()) {
-            continue;
+    let mut out: Vec<String> = Vec::new();
+    for l in msg.lines().map(str::trim).filter(|l| !l.is_empty()) {
+        if let Some((num, src)) = l.split_once('|') {
+            let num = num.trim();
+            let src = src.trim();
+            if !num.is_empty() && num.chars().all(|c| c.is_ascii_digit()) && !src.is_empty() {
+                out.push(format!("`{src}`"));
+            }
+            continue; // gutter and caret lines
         }
-        if l.contains('|')
-            && l.split('|')
-                .next()
-                .map(|s| s.trim().chars().all(|c| c.is_ascii_digit()))
-                .unwrap_or(false)
-        {
-            continue;
-        }
-        out.push(*l);
+        out.push(l.to_string());
     }
     out.join(": ")
 }

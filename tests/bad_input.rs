@@ -1,0 +1,116 @@
+//! Bad input gets one clear line naming the key and value, exit code 2, and no output
+//! directory; a diverging run stops with a diagnosis.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const CLEAN: &str = include_str!("../cases/bubble_clean.toml");
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cavisph-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `cavisph run CASE --out OUT` and returns (exit code, stderr).
+fn run_case_text(name: &str, text: &str) -> (i32, String, PathBuf) {
+    let dir = tmpdir(name);
+    let case = dir.join("case.toml");
+    std::fs::write(&case, text).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_cavisph"))
+        .args(["run", case.to_str().unwrap(), "--out", out.to_str().unwrap(), "--end-time", "1e-9"])
+        .output()
+        .unwrap();
+    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned(), out)
+}
+
+fn assert_rejected(name: &str, text: &str, must_contain: &[&str]) {
+    let (code, err, out) = run_case_text(name, text);
+    assert_eq!(code, 2, "{name}: exit code {code}, stderr: {err}");
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "{name}: expected one line, got: {err}");
+    for s in must_contain {
+        assert!(lines[0].contains(s), "{name}: '{}' does not name '{s}'", lines[0]);
+    }
+    assert!(!Path::new(&out).exists(), "{name}: output directory was created");
+}
+
+#[test]
+fn unknown_key_is_named_with_its_line() {
+    let text = CLEAN.replace("[run]\n", "[run]\nend_tme = 3.0\n");
+    assert_rejected("unknown", &text, &["end_tme", "line"]);
+}
+
+#[test]
+fn wrong_type_is_named() {
+    let text = CLEAN.replace("end_time = 600e-9", "end_time = \"soon\"");
+    assert_rejected("type", &text, &["end_time"]);
+}
+
+#[test]
+fn negative_and_zero_sizes_are_rejected() {
+    let text = CLEAN.replacen("radius = 0.095e-3", "radius = -0.095e-3", 1);
+    assert_rejected("negative-radius", &text, &["bubble[0].radius", "-0.000095"]);
+    let text = CLEAN.replace("coarse = 4.75e-6", "coarse = 0.0");
+    assert_rejected("zero-dx", &text, &["resolution.dx.coarse", "0"]);
+}
+
+#[test]
+fn bubble_outside_the_liquid_is_rejected() {
+    let text = CLEAN.replacen("center = [0.0, 0.0]\nradius = 0.095e-3", "center = [0.0, 0.64e-3]\nradius = 0.095e-3", 1);
+    assert_rejected("outside", &text, &["bubble[0]", "outside the liquid"]);
+}
+
+#[test]
+fn missing_file_is_named() {
+    let o = Command::new(env!("CARGO_BIN_EXE_cavisph")).args(["run", "/nonexistent/case.toml"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("/nonexistent/case.toml") && err.lines().count() == 1, "{err}");
+}
+
+#[test]
+fn unknown_resolution_is_named() {
+    let dir = tmpdir("res");
+    let case = dir.join("case.toml");
+    std::fs::write(&case, CLEAN).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_cavisph"))
+        .args(["run", case.to_str().unwrap(), "--resolution", "ultra", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--resolution") && err.contains("ultra") && err.contains("coarse"), "{err}");
+    assert!(!out.exists());
+}
+
+/// A NaN injected into one particle stops the run at the next step with a diagnosis naming
+/// step, time, particle id, position and quantity.
+#[test]
+fn nan_is_diagnosed_with_particle_and_step() {
+    let case = cavisph::case::Case::from_toml(CLEAN, "clean").unwrap();
+    let built = case.build(Some("coarse"), 1).unwrap();
+    let mut sim = cavisph::simulation::Simulation::new(built.setup, built.particles).unwrap();
+    sim.step().unwrap();
+    let victim = (0..sim.parts.n_owned).find(|&i| sim.parts.kind[i] == cavisph::particles::Kind::Fluid).unwrap();
+    let id = sim.parts.id[victim];
+    sim.parts.v[victim].x = f64::NAN;
+    let err = sim.step().unwrap_err().to_string();
+    assert!(err.contains("step 2") && err.contains(&format!("particle id {id}")) && err.contains("NaN"), "{err}");
+}
+
+/// A particle leaving the domain is diagnosed as escaped.
+#[test]
+fn escaping_particle_is_diagnosed() {
+    let case = cavisph::case::Case::from_toml(CLEAN, "clean").unwrap();
+    let built = case.build(Some("coarse"), 1).unwrap();
+    let mut sim = cavisph::simulation::Simulation::new(built.setup, built.particles).unwrap();
+    let victim = (0..sim.parts.n_owned).find(|&i| sim.parts.kind[i] == cavisph::particles::Kind::Fluid).unwrap();
+    let id = sim.parts.id[victim];
+    sim.parts.x[victim].y += 1.0; // one metre away
+    let err = sim.step().unwrap_err().to_string();
+    assert!(err.contains("outside the domain") && err.contains(&format!("particle id {id}")), "{err}");
+}
