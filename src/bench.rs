@@ -12,7 +12,11 @@ const DAM_BREAK: &str = include_str!("../cases/dam_break.toml");
 pub fn peak_rss_bytes() -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+        })
         .map_or(0, |kb| kb * 1024)
 }
 
@@ -27,7 +31,12 @@ pub fn bench_case(name: &str) -> anyhow::Result<Case> {
 }
 
 /// Runs `steps` timed steps after 5 warm-up steps; returns the JSON line.
-pub fn run(name: &str, resolution: Option<&str>, threads: usize, steps: u64) -> anyhow::Result<String> {
+pub fn run(
+    name: &str,
+    resolution: Option<&str>,
+    threads: usize,
+    steps: u64,
+) -> anyhow::Result<String> {
     if steps == 0 {
         anyhow::bail!("invalid value for `--steps` = 0: must be >= 1");
     }
@@ -58,4 +67,3 @@ pub fn run(name: &str, resolution: Option<&str>, threads: usize, steps: u64) -> 
     });
     Ok(line.to_string())
 }
-

@@ -3,6 +3,9 @@
 //! One particle system carries the liquid (Tait, weakly compressible with the real sound speed)
 //! and, in later modules, the elastic–plastic solid. See README.md for the code map.
 
+// Input validation writes `!(x > 0.0)` on purpose: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod bench;
 pub mod boundary;
 pub mod case;

@@ -376,7 +376,7 @@ impl Progress {
 
     fn update(&mut self, sim: &Simulation, bubble: Option<&BubbleObserver>) {
         if let Some(b) = &self.bar {
-            if sim.step % 10 == 0 {
+            if sim.step.is_multiple_of(10) {
                 b.set_position((1000.0 * sim.t / self.end).min(1000.0) as u64);
                 b.set_message(self.message(sim, bubble));
             }

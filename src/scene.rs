@@ -124,7 +124,11 @@ impl InitialPressure {
     /// Pressure at x, Pa.
     pub fn at(&self, x: DVec2) -> f64 {
         match *self {
-            InitialPressure::Hydrostatic { surface, gravity, rho0 } => (rho0 * gravity * (surface - x.y)).max(0.0),
+            InitialPressure::Hydrostatic {
+                surface,
+                gravity,
+                rho0,
+            } => (rho0 * gravity * (surface - x.y)).max(0.0),
             InitialPressure::Uniform { pressure } => pressure,
             InitialPressure::BubbleField {
                 p_inf,

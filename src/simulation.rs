@@ -485,7 +485,11 @@ impl Simulation {
             x.x < lo.x || x.y < lo.y || x.x > hi.x || x.y > hi.y
         }) {
             let x = p.x[i];
-            return Err(self.diverged(i, "distance outside the domain (m)", (x - x.clamp(lo, hi)).length()));
+            return Err(self.diverged(
+                i,
+                "distance outside the domain (m)",
+                (x - x.clamp(lo, hi)).length(),
+            ));
         }
         Ok(())
     }
@@ -867,7 +871,8 @@ impl Simulation {
                 } else {
                     0.0
                 };
-                *drho_a = ra * (div - geom.hoop_divergence(xa, va, r_floor)) + diff_coef * diff_on * diff;
+                *drho_a =
+                    ra * (div - geom.hoop_divergence(xa, va, r_floor)) + diff_coef * diff_on * diff;
             });
     }
 

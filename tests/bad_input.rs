@@ -20,10 +20,21 @@ fn run_case_text(name: &str, text: &str) -> (i32, String, PathBuf) {
     std::fs::write(&case, text).unwrap();
     let out = dir.join("out");
     let o = Command::new(env!("CARGO_BIN_EXE_cavisph"))
-        .args(["run", case.to_str().unwrap(), "--out", out.to_str().unwrap(), "--end-time", "1e-9"])
+        .args([
+            "run",
+            case.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--end-time",
+            "1e-9",
+        ])
         .output()
         .unwrap();
-    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned(), out)
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out,
+    )
 }
 
 fn assert_rejected(name: &str, text: &str, must_contain: &[&str]) {
@@ -32,9 +43,16 @@ fn assert_rejected(name: &str, text: &str, must_contain: &[&str]) {
     let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
     assert_eq!(lines.len(), 1, "{name}: expected one line, got: {err}");
     for s in must_contain {
-        assert!(lines[0].contains(s), "{name}: '{}' does not name '{s}'", lines[0]);
+        assert!(
+            lines[0].contains(s),
+            "{name}: '{}' does not name '{s}'",
+            lines[0]
+        );
     }
-    assert!(!Path::new(&out).exists(), "{name}: output directory was created");
+    assert!(
+        !Path::new(&out).exists(),
+        "{name}: output directory was created"
+    );
 }
 
 #[test]
@@ -59,16 +77,26 @@ fn negative_and_zero_sizes_are_rejected() {
 
 #[test]
 fn bubble_outside_the_liquid_is_rejected() {
-    let text = CLEAN.replacen("center = [0.0, 0.0]\nradius = 0.095e-3", "center = [0.0, 0.64e-3]\nradius = 0.095e-3", 1);
+    let text = CLEAN.replacen(
+        "center = [0.0, 0.0]\nradius = 0.095e-3",
+        "center = [0.0, 0.64e-3]\nradius = 0.095e-3",
+        1,
+    );
     assert_rejected("outside", &text, &["bubble[0]", "outside the liquid"]);
 }
 
 #[test]
 fn missing_file_is_named() {
-    let o = Command::new(env!("CARGO_BIN_EXE_cavisph")).args(["run", "/nonexistent/case.toml"]).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_cavisph"))
+        .args(["run", "/nonexistent/case.toml"])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("/nonexistent/case.toml") && err.lines().count() == 1, "{err}");
+    assert!(
+        err.contains("/nonexistent/case.toml") && err.lines().count() == 1,
+        "{err}"
+    );
 }
 
 #[test]
@@ -78,12 +106,22 @@ fn unknown_resolution_is_named() {
     std::fs::write(&case, CLEAN).unwrap();
     let out = dir.join("out");
     let o = Command::new(env!("CARGO_BIN_EXE_cavisph"))
-        .args(["run", case.to_str().unwrap(), "--resolution", "ultra", "--out", out.to_str().unwrap()])
+        .args([
+            "run",
+            case.to_str().unwrap(),
+            "--resolution",
+            "ultra",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("--resolution") && err.contains("ultra") && err.contains("coarse"), "{err}");
+    assert!(
+        err.contains("--resolution") && err.contains("ultra") && err.contains("coarse"),
+        "{err}"
+    );
     assert!(!out.exists());
 }
 
@@ -95,11 +133,16 @@ fn nan_is_diagnosed_with_particle_and_step() {
     let built = case.build(Some("coarse"), 1).unwrap();
     let mut sim = cavisph::simulation::Simulation::new(built.setup, built.particles).unwrap();
     sim.step().unwrap();
-    let victim = (0..sim.parts.n_owned).find(|&i| sim.parts.kind[i] == cavisph::particles::Kind::Fluid).unwrap();
+    let victim = (0..sim.parts.n_owned)
+        .find(|&i| sim.parts.kind[i] == cavisph::particles::Kind::Fluid)
+        .unwrap();
     let id = sim.parts.id[victim];
     sim.parts.v[victim].x = f64::NAN;
     let err = sim.step().unwrap_err().to_string();
-    assert!(err.contains("step 2") && err.contains(&format!("particle id {id}")) && err.contains("NaN"), "{err}");
+    assert!(
+        err.contains("step 2") && err.contains(&format!("particle id {id}")) && err.contains("NaN"),
+        "{err}"
+    );
 }
 
 /// A particle leaving the domain is diagnosed as escaped.
@@ -108,9 +151,14 @@ fn escaping_particle_is_diagnosed() {
     let case = cavisph::case::Case::from_toml(CLEAN, "clean").unwrap();
     let built = case.build(Some("coarse"), 1).unwrap();
     let mut sim = cavisph::simulation::Simulation::new(built.setup, built.particles).unwrap();
-    let victim = (0..sim.parts.n_owned).find(|&i| sim.parts.kind[i] == cavisph::particles::Kind::Fluid).unwrap();
+    let victim = (0..sim.parts.n_owned)
+        .find(|&i| sim.parts.kind[i] == cavisph::particles::Kind::Fluid)
+        .unwrap();
     let id = sim.parts.id[victim];
     sim.parts.x[victim].y += 1.0; // one metre away
     let err = sim.step().unwrap_err().to_string();
-    assert!(err.contains("outside the domain") && err.contains(&format!("particle id {id}")), "{err}");
+    assert!(
+        err.contains("outside the domain") && err.contains(&format!("particle id {id}")),
+        "{err}"
+    );
 }

@@ -34,7 +34,14 @@ pub struct BubbleObserver {
 impl BubbleObserver {
     /// Starts observing a bubble of radius r0 centred at `center`.
     pub fn new(sim: &Simulation, r0: f64, center: DVec2) -> Self {
-        let mut o = BubbleObserver { r0, center, history: Vec::new(), r_min: (f64::MAX, 0.0), control: (2.5 * r0, r0), s0: 0.0 };
+        let mut o = BubbleObserver {
+            r0,
+            center,
+            history: Vec::new(),
+            r_min: (f64::MAX, 0.0),
+            control: (2.5 * r0, r0),
+            s0: 0.0,
+        };
         o.s0 = o.weighted_liquid_volume(sim);
         o.sample(sim);
         o
@@ -59,7 +66,10 @@ impl BubbleObserver {
         let p = &sim.parts;
         (0..p.n_owned)
             .filter(|&i| p.kind[i] == Kind::Fluid)
-            .map(|i| self.weight(p.x[i].distance(self.center)) * geom.particle_volume(p.rho[i], p.mass[i]))
+            .map(|i| {
+                self.weight(p.x[i].distance(self.center))
+                    * geom.particle_volume(p.rho[i], p.mass[i])
+            })
             .sum()
     }
 
@@ -129,6 +139,11 @@ impl Probes {
 
     /// Peak pressure of probe k over t <= t_end, Pa.
     pub fn peak_until(&self, k: usize, t_end: f64) -> f64 {
-        self.history.iter().filter(|h| h.0 <= t_end).map(|h| h.1[k]).filter(|v| v.is_finite()).fold(f64::NAN, f64::max)
+        self.history
+            .iter()
+            .filter(|h| h.0 <= t_end)
+            .map(|h| h.1[k])
+            .filter(|v| v.is_finite())
+            .fold(f64::NAN, f64::max)
     }
 }

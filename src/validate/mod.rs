@@ -20,7 +20,7 @@ pub fn spherical_equivalent(case: &Case) -> Option<Spherical1dConfig> {
     let c = DVec2::from(bubble.center);
     let fluid = case.particles.iter().find(|s| s.kind == Kind::Fluid)?;
     let initial = match fluid.pressure {
-        InitialPressure::Uniform { pressure } if pressure == 0.0 => Initial::Rest,
+        InitialPressure::Uniform { pressure: 0.0 } => Initial::Rest,
         InitialPressure::BubbleField { p_inf, .. } => Initial::IncompressibleField { p_inf },
         _ => return None,
     };
