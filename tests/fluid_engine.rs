@@ -300,8 +300,8 @@ fn spherical_pulse_decays_as_one_over_r() {
             }
         }
     }
-    for d in 0..2 {
-        let ratio = (peaks[d][1] * radii[1]) / (peaks[d][0] * radii[0]);
+    for (d, pk) in peaks.iter().enumerate() {
+        let ratio = (pk[1] * radii[1]) / (pk[0] * radii[0]);
         assert!(
             (ratio - 1.0).abs() < 0.05,
             "direction {d}: p r at 110 dx / at 60 dx = {ratio}"
