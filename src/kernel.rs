@@ -122,6 +122,24 @@ mod tests {
         }
     }
 
+    /// The folded evaluation equals the reference functions.
+    #[test]
+    fn kernel_eval_matches() {
+        for kernel in [Kernel::WendlandC2, Kernel::CubicSpline] {
+            let h = 1.3e-6;
+            let ke = KernelEval::new(kernel, h);
+            for i in 0..300 {
+                let r = i as f64 * 0.01 * h;
+                let (w, f) = ke.w_and_f(r);
+                assert!((w - kernel.w(r, h)).abs() <= 1e-12 * kernel.w(0.0, h));
+                assert!(
+                    (f - kernel.grad_factor(r, h)).abs()
+                        <= 1e-12 * kernel.grad_factor(0.0, h).abs()
+                );
+            }
+        }
+    }
+
     /// The continuous 2-D integral of W is exactly 1 and F matches a finite difference of W.
     #[test]
     fn exact_normalisation_and_derivative() {
@@ -144,6 +162,64 @@ mod tests {
                     (fd - f).abs() <= 1e-6 * f.abs().max(1e-3),
                     "{kernel:?} r={r}: {fd} vs {f}"
                 );
+            }
+        }
+    }
+}
+
+/// A kernel with its smoothing length and normalisations folded in, for the pair loops:
+/// value and gradient factor from one evaluation of the shared polynomial.
+#[derive(Clone, Copy, Debug)]
+pub struct KernelEval {
+    kernel: Kernel,
+    inv_h: f64,
+    w_norm: f64,
+    f_norm: f64,
+}
+
+impl KernelEval {
+    /// Prepares `kernel` at smoothing length h.
+    pub fn new(kernel: Kernel, h: f64) -> Self {
+        let (w_norm, f_norm) = match kernel {
+            Kernel::WendlandC2 => (7.0 / (4.0 * PI * h * h), -35.0 / (4.0 * PI * h.powi(4))),
+            Kernel::CubicSpline => (10.0 / (7.0 * PI * h * h), 10.0 / (7.0 * PI * h.powi(4))),
+        };
+        KernelEval {
+            kernel,
+            inv_h: 1.0 / h,
+            w_norm,
+            f_norm,
+        }
+    }
+
+    /// (W(r), F(r)) with grad W = F x_ab; identical to `Kernel::w` and `Kernel::grad_factor`.
+    #[inline(always)]
+    pub fn w_and_f(&self, r: f64) -> (f64, f64) {
+        let q = r * self.inv_h;
+        match self.kernel {
+            Kernel::WendlandC2 => {
+                if q >= 2.0 {
+                    return (0.0, 0.0);
+                }
+                let s = 1.0 - 0.5 * q;
+                let s3 = s * s * s;
+                (self.w_norm * s3 * s * (1.0 + 2.0 * q), self.f_norm * s3)
+            }
+            Kernel::CubicSpline => {
+                if q < 1.0 {
+                    (
+                        self.w_norm * (1.0 - 1.5 * q * q + 0.75 * q * q * q),
+                        self.f_norm * (-3.0 + 2.25 * q),
+                    )
+                } else if q < 2.0 {
+                    let s = 2.0 - q;
+                    (
+                        self.w_norm * 0.25 * s * s * s,
+                        -self.f_norm * 0.75 * s * s / q,
+                    )
+                } else {
+                    (0.0, 0.0)
+                }
             }
         }
     }

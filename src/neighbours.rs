@@ -1,8 +1,10 @@
 //! Cell-linked list (Hockney & Eastwood 1988; Monaghan & Lattanzio 1985), rebuilt every step.
 //!
-//! Cells are squares of side >= the kernel support, so the neighbours of a particle lie in the
-//! 3 x 3 block of cells around it. The grid has a one-cell margin, and the three cells of a
-//! row are consecutive in the cell order, so one row is one contiguous range of `order`.
+//! Cells are squares of side >= half the search radius, so the neighbours of a particle lie
+//! in the 5 x 5 block of cells around it (25 cells of side h cover 25 h^2 against 36 h^2 for
+//! 3 x 3 cells of side 2h: a third fewer candidates for the same neighbours). The grid has a
+//! two-cell margin, and the five cells of a row are consecutive in the cell order, so one row
+//! is one contiguous range of `order`.
 //! Building is a stable counting sort (sequential, deterministic); queries are read-only and
 //! are called from parallel gather loops.
 
@@ -25,15 +27,17 @@ pub struct CellGrid {
 }
 
 impl CellGrid {
-    /// Sets the grid to cover [lo, hi] with square cells of side >= `cell` and a one-cell margin.
-    pub fn set_bounds(&mut self, lo: DVec2, hi: DVec2, cell: f64) {
-        assert!(cell > 0.0 && cell.is_finite());
+    /// Sets the grid to cover [lo, hi] for neighbours within `radius`: square cells of side
+    /// radius/2 and a two-cell margin.
+    pub fn set_bounds(&mut self, lo: DVec2, hi: DVec2, radius: f64) {
+        assert!(radius > 0.0 && radius.is_finite());
+        let cell = 0.5 * radius;
         let ext = (hi - lo).max(DVec2::splat(cell));
         self.cell = cell;
         self.inv_cell = 1.0 / cell;
-        self.origin = lo - DVec2::splat(cell);
-        self.nx = (ext.x * self.inv_cell).ceil() as usize + 3;
-        self.ny = (ext.y * self.inv_cell).ceil() as usize + 3;
+        self.origin = lo - DVec2::splat(2.0 * cell);
+        self.nx = (ext.x * self.inv_cell).ceil() as usize + 5;
+        self.ny = (ext.y * self.inv_cell).ceil() as usize + 5;
     }
 
     /// Number of cells.
@@ -52,8 +56,8 @@ impl CellGrid {
     #[inline]
     fn cell_coords(&self, x: DVec2) -> (usize, usize) {
         let f = (x - self.origin) * self.inv_cell;
-        let ix = (f.x.max(0.0) as usize).clamp(1, self.nx - 2);
-        let iy = (f.y.max(0.0) as usize).clamp(1, self.ny - 2);
+        let ix = (f.x.max(0.0) as usize).clamp(2, self.nx - 3);
+        let iy = (f.y.max(0.0) as usize).clamp(2, self.ny - 3);
         (ix, iy)
     }
 
@@ -97,14 +101,14 @@ impl CellGrid {
         perm.extend_from_slice(&self.order);
     }
 
-    /// Calls `f(j)` for every particle j in the 3 x 3 cells around x (a superset of the
-    /// neighbours within one cell side), in a fixed order.
+    /// Calls `f(j)` for every particle j in the 5 x 5 cells around x (a superset of the
+    /// neighbours within the search radius), in a fixed order.
     #[inline]
     pub fn for_each_candidate(&self, x: DVec2, mut f: impl FnMut(usize)) {
         let (ix, iy) = self.cell_coords(x);
-        for jy in iy - 1..=iy + 1 {
-            let c0 = jy * self.nx + ix - 1;
-            let (a, b) = (self.start[c0] as usize, self.start[c0 + 3] as usize);
+        for jy in iy - 2..=iy + 2 {
+            let c0 = jy * self.nx + ix - 2;
+            let (a, b) = (self.start[c0] as usize, self.start[c0 + 5] as usize);
             for &j in &self.order[a..b] {
                 f(j as usize);
             }
@@ -166,7 +170,7 @@ mod tests {
             .map(|_| DVec2::new(rng(&mut seed), rng(&mut seed)))
             .collect();
         let mut g = CellGrid::default();
-        g.set_bounds(DVec2::ZERO, DVec2::ONE, 0.1);
+        g.set_bounds(DVec2::ZERO, DVec2::ONE, 0.2);
         let mut perm = Vec::new();
         g.sort_permutation(&x, &mut perm);
         let mut seen = perm.clone();

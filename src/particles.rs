@@ -184,6 +184,8 @@ pub struct PermuteScratch {
     pub u: Vec<u32>,
     /// Shifting state (concentration gradient, eigenvalue).
     pub shift: Vec<(DVec2, f64)>,
+    /// Symmetric 2x2 matrices (xx, xy, yy).
+    pub sym: Vec<[f64; 3]>,
 }
 
 /// Applies `perm` to the first perm.len() entries of `data` through `buf`.

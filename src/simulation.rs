@@ -268,7 +268,10 @@ impl Simulation {
                 sim.p[i] = sim.setup.tait.pressure(sim.parts.rho[i]);
             }
         }
+        // twice: the second evaluation uses the renormalisation data of the first
         sim.with_pool(|s| s.evaluate());
+        sim.with_pool(|s| s.evaluate());
+        sim.stats.force_evaluations = 1;
         sim.check_finite()?;
         sim.dt = sim.stable_dt();
         sim.dt_floor = 1e-4 * sim.dt;
@@ -508,6 +511,11 @@ impl Simulation {
         permute(&mut self.acc, &perm, &mut self.scratch.v2);
         permute(&mut self.xsph_dv, &perm, &mut self.scratch.v2);
         permute(&mut self.grad_rho, &perm, &mut self.scratch.v2);
+        self.scratch.sym.clear();
+        self.scratch
+            .sym
+            .extend(perm.iter().map(|&p| self.lmat[p as usize]));
+        self.lmat[..n].copy_from_slice(&self.scratch.sym);
         self.scratch.shift.clear();
         self.scratch
             .shift
@@ -591,7 +599,7 @@ impl Simulation {
         self.grid.build(&self.parts.x);
         self.equation_of_state();
         self.refresh_halo();
-        self.gradient_pass();
+        self.boundary_pass();
         self.refresh_halo();
         self.force_pass();
         self.stats.force_evaluations += 1;
@@ -631,9 +639,10 @@ impl Simulation {
         self.stats.pressure_clippings += clipped;
     }
 
-    /// Pass 1: renormalisation matrix and density gradient (delta-SPH), boundary pressures
-    /// (Adami walls, pistons) and the wavemaker shell state.
-    fn gradient_pass(&mut self) {
+    /// Pass 1 (boundary particles only): pressures of walls and pistons (Adami et al. 2012)
+    /// and the wavemaker shell state; with `kernel_correction` also the boundary particles'
+    /// renormalisation matrices.
+    fn boundary_pass(&mut self) {
         let n = self.parts.n_owned;
         let h = self.h;
         let kernel = self.setup.numerics.kernel;
@@ -648,66 +657,50 @@ impl Simulation {
             .map(|p| p.acceleration_at(t))
             .unwrap_or(DVec2::ZERO);
         let wm = self.setup.wavemaker;
-        let (x, kind, rho, p, v, area) = (
+        let with_l = self.setup.numerics.kernel_correction;
+        let (x, kind, rho, p, v, area, c) = (
             &self.parts.x,
             &self.parts.kind,
             &self.rho_eval,
             &self.p,
             &self.v_eval,
             &self.area,
+            &self.c,
         );
         let grid = &self.grid;
-        let shifting = self.setup.numerics.shifting > 0.0;
-        let num = self.setup.numerics;
-        let want_grad =
-            num.delta > 0.0 || num.kernel_correction || num.corrected_divergence || shifting;
-        let w_dx = kernel.w(self.setup.dx, h);
-        self.pass1[..n]
+        self.bnd[..n]
             .par_iter_mut()
-            .zip(self.bnd[..n].par_iter_mut())
+            .zip(self.lmat[..n].par_iter_mut())
             .enumerate()
-            .with_min_len(256)
-            .for_each(|(a, (out, bnd))| {
+            .with_min_len(64)
+            .for_each(|(a, (bnd, lm))| {
                 let xa = x[a];
-                if want_grad {
-                    let mut m = [0.0; 3];
-                    let mut gr = DVec2::ZERO;
-                    let mut gc = DVec2::ZERO;
-                    let ra = rho[a];
-                    grid.for_each_candidate(xa, |b| {
-                        let xab = xa - x[b];
-                        let r2 = xab.length_squared();
-                        if r2 >= s2 || b == a {
-                            return;
-                        }
-                        let r = r2.sqrt();
-                        let f = kernel.grad_factor(r, h) * area[b];
-                        m[0] -= f * xab.x * xab.x;
-                        m[1] -= f * xab.x * xab.y;
-                        m[2] -= f * xab.y * xab.y;
-                        gr += xab * (f * (rho[b] - ra));
-                        if shifting {
-                            let q = kernel.w(r, h) / w_dx;
-                            gc += xab * (f * (1.0 + 0.2 * q * q * q * q));
-                        }
-                    });
-                    let l = renormalisation_matrix(m);
-                    *out = (l, sym_apply(l, gr), gc, smallest_eigenvalue(m));
-                }
                 match kind[a] {
                     Kind::Fluid => {}
                     Kind::Wall | Kind::Piston => {
                         let mut sums = WallSums::default();
+                        let mut m = [0.0; 3];
                         grid.for_each_candidate(xa, |b| {
-                            if kind[b] != Kind::Fluid {
-                                return;
-                            }
                             let xab = xa - x[b];
                             let r2 = xab.length_squared();
-                            if r2 < s2 {
+                            if r2 >= s2 || b == a {
+                                return;
+                            }
+                            if with_l {
+                                let f = kernel.grad_factor(r2.sqrt(), h) * area[b];
+                                m = [
+                                    m[0] - f * xab.x * xab.x,
+                                    m[1] - f * xab.x * xab.y,
+                                    m[2] - f * xab.y * xab.y,
+                                ];
+                            }
+                            if kind[b] == Kind::Fluid {
                                 sums.add(p[b], rho[b], xab, kernel.w(r2.sqrt(), h));
                             }
                         });
+                        if with_l {
+                            *lm = renormalisation_matrix(m);
+                        }
                         let aw = if kind[a] == Kind::Piston {
                             piston_a
                         } else {
@@ -727,7 +720,7 @@ impl Simulation {
                             let r2 = (xs - x[b]).length_squared();
                             if r2 < s2 {
                                 let w = kernel.w(r2.sqrt(), h) * area[b];
-                                jp += w * (v[b].dot(nrm) + tait.riemann_f(p[b]));
+                                jp += w * (v[b].dot(nrm) + tait.riemann_f_from_sound_speed(c[b]));
                                 sw += w;
                             }
                         });
@@ -747,13 +740,15 @@ impl Simulation {
                 self.c[a] = tait.sound_speed(self.rho_eval[a]);
                 self.v_eval[a] = vb;
             }
-            let (l, g, gc, lam) = self.pass1[a];
-            (self.lmat[a], self.grad_rho[a]) = (l, g);
-            self.shift[a] = (gc, lam);
         }
     }
 
-    /// Pass 2: accelerations and density rates of the dynamic particles.
+    /// Pass 2: accelerations and density rates of the dynamic particles. The same pair loop
+    /// also gathers, for the NEXT evaluation, each liquid particle's renormalisation matrix
+    /// L = M^-1, its renormalised density gradient, the shifting concentration gradient and
+    /// the free-surface indicator (smallest eigenvalue of M). Using them one step late (their
+    /// positions differ by < 0.1 dx) halves the neighbour loops per step; the first
+    /// evaluation is done twice so that no step uses the identity start values.
     fn force_pass(&mut self) {
         let n = self.parts.n_owned;
         let h = self.h;
@@ -761,6 +756,7 @@ impl Simulation {
         let kernel = num.kernel;
         let s2 = self.support().powi(2);
         let geom = self.setup.geometry;
+        let axi = geom.is_axisymmetric();
         let c0 = self.setup.tait.c0;
         let g = self.setup.gravity;
         let diff_coef = num.delta * h * c0;
@@ -769,9 +765,12 @@ impl Simulation {
         let corrected = num.kernel_correction;
         let corr_div = num.corrected_divergence;
         let r_floor = crate::geometry::AXIS_FLOOR_H * h;
-        let shift = &self.shift;
-        let lmat = &self.lmat;
-        let (x, kind, rho, p, v, area, c, grad) = (
+        let eps_xsph = num.xsph;
+        let shifting = num.shifting > 0.0;
+        let inv_w_dx = 1.0 / kernel.w(self.setup.dx, h);
+        let ke = crate::kernel::KernelEval::new(kernel, h);
+        let (alpha, beta) = (num.alpha, num.beta);
+        let (x, kind, rho, p, v, area, c, grad, lmat, shift) = (
             &self.parts.x,
             &self.parts.kind,
             &self.rho_eval,
@@ -780,58 +779,56 @@ impl Simulation {
             &self.area,
             &self.c,
             &self.grad_rho,
+            &self.lmat,
+            &self.shift,
         );
         let grid = &self.grid;
-        let eps_xsph = num.xsph;
         self.acc[..n]
             .par_iter_mut()
             .zip(self.drho[..n].par_iter_mut())
             .zip(self.xsph_dv[..n].par_iter_mut())
+            .zip(self.pass1[..n].par_iter_mut())
             .enumerate()
             .with_min_len(256)
-            .for_each(|(a, ((acc_a, drho_a), xsph_a))| {
+            .for_each(|(a, (((acc_a, drho_a), xsph_a), next_a))| {
                 if !kind[a].is_dynamic() {
                     *acc_a = DVec2::ZERO;
                     *drho_a = 0.0;
                     *xsph_a = DVec2::ZERO;
                     return;
                 }
-                let mut smooth = DVec2::ZERO;
-                let (xa, va, ra, pa, ca, ga) = (x[a], v[a], rho[a], p[a], c[a], grad[a]);
-                let la = lmat[a];
-                let wa = geom.radius_weight(xa);
-                let inv_wa = 1.0 / wa;
-                let mut force = DVec2::ZERO; // sum of coefficient * grad W * V_b
+                let (xa, va, ra, pa, ca, ga, la) =
+                    (x[a], v[a], rho[a], p[a], c[a], grad[a], lmat[a]);
+                let inv_ra_abs = 1.0 / xa.x.abs();
+                let inv_wa = 1.0 / geom.radius_weight(xa);
+                let mut force = DVec2::ZERO; // sum_b V_b (coefficient) grad W
                 let mut div = 0.0;
                 let mut diff = 0.0;
+                let mut smooth = DVec2::ZERO;
+                let mut m = [0.0; 3];
+                let mut gr = DVec2::ZERO;
+                let mut gc = DVec2::ZERO;
                 grid.for_each_candidate(xa, |b| {
                     let xab = xa - x[b];
                     let r2 = xab.length_squared();
                     if r2 >= s2 || b == a {
                         return;
                     }
-                    let f = kernel.grad_factor(r2.sqrt(), h);
+                    let (wk, f) = ke.w_and_f(r2.sqrt());
                     let gw = xab * f;
                     let vb = area[b];
                     let vab = va - v[b];
-                    let coef = if symmetric {
-                        let wr = if ring {
-                            geom.radius_weight(x[b]) * inv_wa
-                        } else {
-                            1.0
-                        };
-                        symmetric_pressure_coefficient(pa, p[b], wr)
-                    } else {
-                        difference_pressure_coefficient(pa, p[b])
-                    };
+                    let pb = p[b];
+                    let rb = rho[b];
+                    // pressure (and viscous pressure) term
                     let q = monaghan_viscous_pressure(
                         vab.dot(xab),
                         r2,
                         h,
                         0.5 * (ca + c[b]),
-                        0.5 * (ra + rho[b]),
-                        num.alpha,
-                        num.beta,
+                        0.5 * (ra + rb),
+                        alpha,
+                        beta,
                     );
                     if corrected && symmetric {
                         let wb = if ring {
@@ -839,23 +836,51 @@ impl Simulation {
                         } else {
                             1.0
                         };
-                        force += sym_apply(lmat[a], gw) * (vb * pa)
-                            + sym_apply(lmat[b], gw) * (vb * p[b] * wb)
+                        force += sym_apply(la, gw) * (vb * pa)
+                            + sym_apply(lmat[b], gw) * (vb * pb * wb)
                             + gw * (vb * q);
                     } else {
+                        let coef = if !symmetric {
+                            difference_pressure_coefficient(pa, pb)
+                        } else if ring {
+                            symmetric_pressure_coefficient(
+                                pa,
+                                pb,
+                                geom.radius_weight(x[b]) * inv_wa,
+                            )
+                        } else {
+                            symmetric_pressure_coefficient(pa, pb, 1.0)
+                        };
                         force += gw * (vb * (coef + q));
                     }
+                    // continuity
                     div += velocity_divergence_pair(
                         vb,
                         vab,
                         if corr_div { sym_apply(la, gw) } else { gw },
                     );
+                    // renormalisation data for the next evaluation
+                    let fv = f * vb;
+                    m[0] -= fv * xab.x * xab.x;
+                    m[1] -= fv * xab.x * xab.y;
+                    m[2] -= fv * xab.y * xab.y;
+                    gr += xab * (fv * (rb - ra));
+                    if shifting {
+                        let qw = wk * inv_w_dx;
+                        let q2 = qw * qw;
+                        gc += xab * (fv * (1.0 + 0.2 * q2 * q2));
+                    }
                     if kind[b] == Kind::Fluid {
                         if eps_xsph > 0.0 {
-                            smooth -= vab * (vb * kernel.w(r2.sqrt(), h));
+                            smooth -= vab * (vb * wk);
                         }
-                        let fw = geom.flux_weight(xa, x[b]);
-                        diff += vb * fw * f * antuono_psi_dot_x(ra, rho[b], ga, grad[b], xab);
+                        // flux weight (|r_a| + |r_b|) / (2 |r_a|) in axisymmetric geometry
+                        let fw = if axi {
+                            0.5 * (1.0 + x[b].x.abs() * inv_ra_abs)
+                        } else {
+                            1.0
+                        };
+                        diff += vb * fw * f * antuono_psi_dot_x(ra, rb, ga, grad[b], xab);
                     }
                 });
                 let mut acc = -force / ra + g;
@@ -873,7 +898,17 @@ impl Simulation {
                 };
                 *drho_a =
                     ra * (div - geom.hoop_divergence(xa, va, r_floor)) + diff_coef * diff_on * diff;
+                let l = renormalisation_matrix(m);
+                *next_a = (l, sym_apply(l, gr), gc, smallest_eigenvalue(m));
             });
+        for a in 0..n {
+            if self.parts.kind[a].is_dynamic() {
+                let (l, g, gc, lam) = self.pass1[a];
+                self.lmat[a] = l;
+                self.grad_rho[a] = g;
+                self.shift[a] = (gc, lam);
+            }
+        }
     }
 
     /// Shepard-interpolated liquid pressure at a point, Pa (None if no liquid within reach).

@@ -36,9 +36,16 @@ impl Tait {
     }
 
     /// Pressure p(rho) = B [(rho/rho0)^gamma - 1], Pa (Monaghan 1994, eq. 3.3).
+    /// gamma = 7 (water) takes the exact integer power.
     #[inline]
     pub fn pressure(&self, rho: f64) -> f64 {
-        self.b() * ((rho / self.rho0).powf(self.gamma) - 1.0)
+        let x = rho / self.rho0;
+        let xg = if self.gamma == 7.0 {
+            x.powi(7)
+        } else {
+            x.powf(self.gamma)
+        };
+        self.b() * (xg - 1.0)
     }
 
     /// Density for a pressure, rho(p) = rho0 (1 + p/B)^(1/gamma), kg/m^3 (inverse of Tait).
@@ -50,7 +57,19 @@ impl Tait {
     /// Sound speed c(rho) = c0 (rho/rho0)^((gamma-1)/2), m/s (c^2 = dp/drho).
     #[inline]
     pub fn sound_speed(&self, rho: f64) -> f64 {
-        self.c0 * (rho / self.rho0).powf(0.5 * (self.gamma - 1.0))
+        let x = rho / self.rho0;
+        let xe = if self.gamma == 7.0 {
+            x * x * x
+        } else {
+            x.powf(0.5 * (self.gamma - 1.0))
+        };
+        self.c0 * xe
+    }
+
+    /// Riemann variable from a sound speed, F = 2 (c - c0)/(gamma - 1), m/s.
+    #[inline]
+    pub fn riemann_f_from_sound_speed(&self, c: f64) -> f64 {
+        2.0 * (c - self.c0) / (self.gamma - 1.0)
     }
 
     /// Sound speed at pressure p, m/s.
