@@ -269,11 +269,13 @@ impl Simulation {
             }
         }
         // twice: the second evaluation uses the renormalisation data of the first
-        sim.with_pool(|s| s.evaluate());
-        sim.with_pool(|s| s.evaluate());
+        sim.with_pool(|s| {
+            s.evaluate();
+            s.evaluate()
+        });
         sim.stats.force_evaluations = 1;
-        sim.check_finite()?;
-        sim.dt = sim.stable_dt();
+        sim.with_pool(|s| s.check_finite())?;
+        sim.dt = sim.with_pool(|s| s.stable_dt());
         sim.dt_floor = 1e-4 * sim.dt;
         Ok(sim)
     }
@@ -293,42 +295,65 @@ impl Simulation {
 
     /// Advances one time step.
     pub fn step(&mut self) -> Result<(), SimError> {
+        self.with_pool(|s| s.step_in_pool())
+    }
+
+    /// The step, inside this simulation's thread pool (every parallel loop is a gather over
+    /// owned particles writing only its own slot: deterministic for any thread count).
+    fn step_in_pool(&mut self) -> Result<(), SimError> {
         let dt = self.dt;
         let t_mid = self.t + 0.5 * dt;
         let geom = self.setup.geometry;
         let n = self.parts.n_owned;
-        let piston_v = self.setup.piston.map(|p| p.velocity_at(t_mid));
-        // kick and drift
-        let mut reflections = 0u64;
+        let piston_v = self
+            .setup
+            .piston
+            .map(|p| p.velocity_at(t_mid))
+            .unwrap_or(DVec2::ZERO);
+        let frozen = self.frozen;
         let shift_scale = self.shift_scale();
         let cap = 0.1 * self.setup.dx;
-        for i in 0..n {
-            if self.frozen {
-                self.parts.rho[i] += 0.5 * dt * self.drho[i];
-                continue;
-            }
-            match self.parts.kind[i] {
-                Kind::Fluid => {
-                    self.parts.v[i] += 0.5 * dt * self.acc[i];
-                    self.parts.rho[i] += 0.5 * dt * self.drho[i];
+        let periodic = self.setup.periodic;
+        // kick and drift
+        let (acc, drho, xsph, shift, grad) = (
+            &self.acc,
+            &self.drho,
+            &self.xsph_dv,
+            &self.shift,
+            &self.grad_rho,
+        );
+        let kind = &self.parts.kind;
+        let reflections: u64 = self.parts.x[..n]
+            .par_iter_mut()
+            .zip(self.parts.v[..n].par_iter_mut())
+            .zip(self.parts.rho[..n].par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .map(|(i, ((x, v), rho))| {
+                if frozen {
+                    *rho += 0.5 * dt * drho[i];
+                    return 0;
                 }
-                Kind::Piston => self.parts.v[i] = piston_v.unwrap_or(DVec2::ZERO),
-                Kind::Wall => self.parts.v[i] = DVec2::ZERO,
-                Kind::Wavemaker => {}
-            }
-            let mut x = self.parts.x[i] + dt * (self.parts.v[i] + self.xsph_dv[i]);
-            if shift_scale > 0.0 && self.parts.kind[i] == Kind::Fluid {
-                let dr = shifting_displacement(self.shift[i].0, self.shift[i].1, shift_scale, cap);
-                x += dr;
-                self.parts.rho[i] += dr.dot(self.grad_rho[i]);
-            }
-            let mut v = self.parts.v[i];
-            if geom.reflect_at_axis(&mut x, &mut v) {
-                reflections += 1;
-            }
-            self.parts.x[i] = self.wrap_periodic(x);
-            self.parts.v[i] = v;
-        }
+                match kind[i] {
+                    Kind::Fluid => {
+                        *v += 0.5 * dt * acc[i];
+                        *rho += 0.5 * dt * drho[i];
+                    }
+                    Kind::Piston => *v = piston_v,
+                    Kind::Wall => *v = DVec2::ZERO,
+                    Kind::Wavemaker => {}
+                }
+                let mut xn = *x + dt * (*v + xsph[i]);
+                if shift_scale > 0.0 && kind[i] == Kind::Fluid {
+                    let dr = shifting_displacement(shift[i].0, shift[i].1, shift_scale, cap);
+                    xn += dr;
+                    *rho += dr.dot(grad[i]);
+                }
+                let reflected = geom.reflect_at_axis(&mut xn, v);
+                *x = wrap_periodic(xn, &periodic);
+                reflected as u64
+            })
+            .sum();
         self.stats.axis_reflections += reflections;
         let u_face = self.wavemaker_mean_u();
         if let Some(wm) = self.setup.wavemaker.as_mut() {
@@ -336,33 +361,47 @@ impl Simulation {
         }
         self.t += dt;
         // predicted state for the evaluation
-        for i in 0..n {
-            if self.frozen {
-                self.rho_eval[i] = self.parts.rho[i] + 0.5 * dt * self.drho[i];
-                continue;
-            }
-            if self.parts.kind[i].is_dynamic() {
-                self.v_eval[i] = self.parts.v[i] + 0.5 * dt * self.acc[i];
-                self.rho_eval[i] = self.parts.rho[i] + 0.5 * dt * self.drho[i];
-            } else if self.parts.kind[i] != Kind::Wavemaker {
-                self.v_eval[i] = self.parts.v[i];
-            }
-        }
-        self.with_pool(|s| s.evaluate());
+        let (v, rho, kind) = (&self.parts.v, &self.parts.rho, &self.parts.kind);
+        self.v_eval[..n]
+            .par_iter_mut()
+            .zip(self.rho_eval[..n].par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, (ve, re))| {
+                if frozen {
+                    *re = rho[i] + 0.5 * dt * drho[i];
+                } else if kind[i].is_dynamic() {
+                    *ve = v[i] + 0.5 * dt * acc[i];
+                    *re = rho[i] + 0.5 * dt * drho[i];
+                } else if kind[i] != Kind::Wavemaker {
+                    *ve = v[i];
+                }
+            });
+        self.evaluate();
         // second kick
-        for i in 0..n {
-            if self.frozen {
-                self.parts.rho[i] += 0.5 * dt * self.drho[i];
-                continue;
-            }
-            if self.parts.kind[i].is_dynamic() {
-                self.parts.v[i] += 0.5 * dt * self.acc[i];
-                self.parts.rho[i] += 0.5 * dt * self.drho[i];
-            } else {
-                self.parts.v[i] = self.v_eval[i];
-                self.parts.rho[i] = self.rho_eval[i];
-            }
-        }
+        let (acc, drho, v_eval, rho_eval, kind) = (
+            &self.acc,
+            &self.drho,
+            &self.v_eval,
+            &self.rho_eval,
+            &self.parts.kind,
+        );
+        self.parts.v[..n]
+            .par_iter_mut()
+            .zip(self.parts.rho[..n].par_iter_mut())
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, (v, rho))| {
+                if frozen {
+                    *rho += 0.5 * dt * drho[i];
+                } else if kind[i].is_dynamic() {
+                    *v += 0.5 * dt * acc[i];
+                    *rho += 0.5 * dt * drho[i];
+                } else {
+                    *v = v_eval[i];
+                    *rho = rho_eval[i];
+                }
+            });
         self.step += 1;
         self.check_finite()?;
         self.dt = self.stable_dt();
@@ -411,27 +450,15 @@ impl Simulation {
         }
     }
 
-    fn wrap_periodic(&self, mut x: DVec2) -> DVec2 {
-        for (d, per) in self.setup.periodic.iter().enumerate() {
-            if let Some((lo, hi)) = *per {
-                let l = hi - lo;
-                if x[d] < lo {
-                    x[d] += l;
-                } else if x[d] >= hi {
-                    x[d] -= l;
-                }
-            }
-        }
-        x
-    }
-
     /// Stable time step from the current state (acoustic CFL and force criterion).
     fn stable_dt(&mut self) -> f64 {
         let n = self.parts.n_owned;
         let (sig, amax) = (0..n)
+            .into_par_iter()
+            .with_min_len(1024)
             .filter(|&i| self.parts.kind[i].is_dynamic())
             .map(|i| (self.c[i] + self.parts.v[i].length(), self.acc[i].length()))
-            .fold((0.0f64, 0.0f64), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+            .reduce(|| (0.0f64, 0.0f64), |a, b| (a.0.max(b.0), a.1.max(b.1)));
         let sig = sig.max(self.setup.tait.c0);
         let dt_cfl = self.setup.numerics.cfl * self.h / sig;
         let dt_f = if amax > 0.0 {
@@ -467,7 +494,12 @@ impl Simulation {
     fn check_finite(&self) -> Result<(), SimError> {
         let n = self.parts.n_owned;
         let p = &self.parts;
-        let first = |bad: &dyn Fn(usize) -> bool| (0..n).find(|&i| bad(i));
+        let first = |bad: &(dyn Fn(usize) -> bool + Sync)| {
+            (0..n)
+                .into_par_iter()
+                .with_min_len(1024)
+                .find_first(|&i| bad(i))
+        };
         if let Some(i) = first(&|i| !p.x[i].is_finite()) {
             let x = p.x[i];
             return Err(self.diverged(i, "position", if x.x.is_finite() { x.y } else { x.x }));
@@ -933,6 +965,22 @@ impl Simulation {
     pub fn eval_velocity(&self) -> &[DVec2] {
         &self.v_eval
     }
+}
+
+/// Wraps a position into the periodic intervals.
+#[inline]
+fn wrap_periodic(mut x: DVec2, periodic: &[Option<(f64, f64)>; 2]) -> DVec2 {
+    for (d, per) in periodic.iter().enumerate() {
+        if let Some((lo, hi)) = *per {
+            let l = hi - lo;
+            if x[d] < lo {
+                x[d] += l;
+            } else if x[d] >= hi {
+                x[d] -= l;
+            }
+        }
+    }
+    x
 }
 
 /// A particle whose moment matrix has its smallest eigenvalue below this is at a free
