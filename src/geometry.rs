@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// Floor of the radius in the 1/r terms, in units of h.
-pub const AXIS_FLOOR_H: f64 = 0.1;
+pub const AXIS_FLOOR_H: f64 = 1e-3;
 
 /// The geometry of a case (case key `geometry`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -95,10 +95,13 @@ impl Geometry {
     }
 
     /// Hoop part of the velocity divergence, v_r / max(r, r_floor) (1/s); zero in planar
-    /// geometry. drho/dt = -rho (div_2D v + v_r / r) (physics-notes §2.6). The floor (0.1 h,
-    /// `AXIS_FLOOR_H`) acts only on a particle pushed closer to the axis than a third of the
-    /// first lattice row (r = dx/2 = 0.31 h), like Spheral's safeInv(r, 0.01 h) and
-    /// AxisSPHYNX's 1/(r + 0.2 h), but exact at every lattice row.
+    /// geometry. drho/dt = -rho (div_2D v + v_r / r) (physics-notes §2.6). The floor
+    /// (`AXIS_FLOOR_H` = 1e-3 h) only prevents a division by zero. A larger floor (0.1 h, as
+    /// Spheral's safeInv(r, 0.01 h) or AxisSPHYNX's 1/(r + 0.2 h) regularise) starves the
+    /// hoop compression of liquid converging on the axis, which a collapsing bubble's polar
+    /// liquid legitimately does (r = s sin(theta) shrinks with s): measured, it left a
+    /// low-pressure column on the axis and an axial jet. Positivity of the density is kept by
+    /// integrating the continuity equation in ln rho (simulation.rs) instead.
     #[inline]
     pub fn hoop_divergence(self, x: DVec2, v: DVec2, r_floor: f64) -> f64 {
         match self {

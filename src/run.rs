@@ -2,8 +2,9 @@
 //!
 //! Output in the run directory: `case.resolved.toml` (every default filled in), VTU
 //! snapshots `particles_NNNN.vtu` with `particles.pvd`, `radius.csv` (if the case has a
-//! bubble), `probes.csv` (if it has probes), `summary.json`, PNG plots. Every file is written
-//! under a temporary name and renamed when complete.
+//! bubble), `probes.csv` (if it has probes), `summary.json`, PNG plots, and `checkpoint.bin`
+//! (the final particle state, loadable by a later case's `[[particles]] from`). Every file is
+//! written under a temporary name and renamed when complete.
 
 use crate::case::{Case, CaseError, StopRule};
 use crate::observe::{BubbleObserver, Probes};
@@ -177,6 +178,11 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
             write_snapshot(&sim, dir, pvd)?;
         }
         write_series(dir, bubble.as_ref(), &probes)?;
+    }
+    if let (Some(dir), None) = (&out, &failure) {
+        let p = dir.join("checkpoint.bin");
+        crate::output::checkpoint::write_state(&p, sim.setup.geometry, sim.t, sim.step, &sim.parts)
+            .map_err(io_err(&p))?;
     }
     if let Some(e) = failure {
         summary.set_value("error", e.to_string());

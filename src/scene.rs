@@ -167,6 +167,39 @@ impl SceneBuilder {
         }
     }
 
+    /// Adds particles loaded from an earlier run's state (their mass, density, velocity and
+    /// area are kept) and claims the lattice points they occupy, so that sets generated
+    /// afterwards do not overlap them. Returns the number added.
+    pub fn add_loaded(
+        &mut self,
+        from: &Particles,
+        keep: impl Fn(Kind) -> bool,
+        keep_velocity: bool,
+    ) -> usize {
+        let dx = self.dx;
+        let mut added = 0;
+        for i in 0..from.n_owned {
+            if !keep(from.kind[i]) {
+                continue;
+            }
+            let x = from.x[i];
+            let key = (
+                (x.x / dx - 0.5).round() as i64,
+                (x.y / dx - 0.5).round() as i64,
+            );
+            self.claimed.insert(key);
+            let v = if keep_velocity {
+                from.v[i]
+            } else {
+                DVec2::ZERO
+            };
+            self.parts
+                .push(x, v, from.rho[i], from.mass[i], from.kind[i], from.area0[i]);
+            added += 1;
+        }
+        added
+    }
+
     /// Fills `shape` with particles of `kind`, velocity v, pressure from `initial`
     /// (density by the inverse Tait law). Returns the number added.
     pub fn fill(

@@ -331,13 +331,13 @@ impl Simulation {
             .with_min_len(1024)
             .map(|(i, ((x, v), rho))| {
                 if frozen {
-                    *rho += 0.5 * dt * drho[i];
+                    *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                     return 0;
                 }
                 match kind[i] {
                     Kind::Fluid => {
                         *v += 0.5 * dt * acc[i];
-                        *rho += 0.5 * dt * drho[i];
+                        *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                     }
                     Kind::Piston => *v = piston_v,
                     Kind::Wall => *v = DVec2::ZERO,
@@ -369,10 +369,10 @@ impl Simulation {
             .with_min_len(1024)
             .for_each(|(i, (ve, re))| {
                 if frozen {
-                    *re = rho[i] + 0.5 * dt * drho[i];
+                    *re = continuity_update(rho[i], drho[i], 0.5 * dt);
                 } else if kind[i].is_dynamic() {
                     *ve = v[i] + 0.5 * dt * acc[i];
-                    *re = rho[i] + 0.5 * dt * drho[i];
+                    *re = continuity_update(rho[i], drho[i], 0.5 * dt);
                 } else if kind[i] != Kind::Wavemaker {
                     *ve = v[i];
                 }
@@ -393,10 +393,10 @@ impl Simulation {
             .with_min_len(1024)
             .for_each(|(i, (v, rho))| {
                 if frozen {
-                    *rho += 0.5 * dt * drho[i];
+                    *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                 } else if kind[i].is_dynamic() {
                     *v += 0.5 * dt * acc[i];
-                    *rho += 0.5 * dt * drho[i];
+                    *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                 } else {
                     *v = v_eval[i];
                     *rho = rho_eval[i];
@@ -965,6 +965,15 @@ impl Simulation {
     pub fn eval_velocity(&self) -> &[DVec2] {
         &self.v_eval
     }
+}
+
+/// Density after a (half) step tau of the continuity equation, integrated in ln rho:
+/// rho exp(tau drho/rho). Exact for the -rho div v part over the step, second-order
+/// equivalent to rho + tau drho, and never negative: a particle close to the axis with a
+/// large hoop strain rate v_r/r cannot be driven through zero density in one step.
+#[inline]
+fn continuity_update(rho: f64, drho: f64, tau: f64) -> f64 {
+    rho * (tau * drho / rho).exp()
 }
 
 /// Wraps a position into the periodic intervals.

@@ -162,3 +162,63 @@ fn escaping_particle_is_diagnosed() {
         "{err}"
     );
 }
+
+/// Scene composition: a case loads the walls of an earlier run's final state by kind and
+/// generates new liquid beside them; the loaded particles keep their state bitwise.
+#[test]
+fn particle_sets_load_by_kind_from_an_earlier_run() {
+    let dir = tmpdir("compose");
+    let first = dir.join("first");
+    let o = Command::new(env!("CARGO_BIN_EXE_cavisph"))
+        .args([
+            "run",
+            "cases/bubble_clean.toml",
+            "--out",
+            first.to_str().unwrap(),
+            "--end-time",
+            "3e-9",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let ckpt = first.join("checkpoint.bin");
+    let state = cavisph::output::checkpoint::read_state(&ckpt).unwrap();
+    let walls: Vec<usize> = (0..state.particles.n_owned)
+        .filter(|&i| state.particles.kind[i] == cavisph::particles::Kind::Wall)
+        .collect();
+    let text = CLEAN.replace(
+        "[[particles]]\nname = \"outer wall\"\nkind = \"wall\"\nshape = { type = \"annulus\", center = [0.0, 0.0], r_inner = 0.665e-3, r_outer = 0.665e-3 }\nlayers = \"auto\"\n",
+        &format!("[[particles]]\nname = \"outer wall\"\nkind = \"wall\"\nfrom = {{ file = \"{}\" }}\n", ckpt.display()),
+    );
+    assert!(text.contains("from = {"), "the replacement must apply");
+    let case = cavisph::case::Case::from_toml(&text, "composed").unwrap();
+    let built = case.build(Some("coarse"), 1).unwrap();
+    let p = &built.particles;
+    let loaded: Vec<usize> = (0..p.n_owned)
+        .filter(|&i| p.kind[i] == cavisph::particles::Kind::Wall)
+        .collect();
+    assert_eq!(loaded.len(), walls.len());
+    for (a, b) in loaded.iter().zip(&walls) {
+        assert_eq!(p.x[*a].x.to_bits(), state.particles.x[*b].x.to_bits());
+        assert_eq!(p.rho[*a].to_bits(), state.particles.rho[*b].to_bits());
+    }
+    // no liquid particle sits on a loaded wall particle
+    let dx = built.setup.dx;
+    for i in (0..p.n_owned).filter(|&i| p.kind[i] == cavisph::particles::Kind::Fluid) {
+        assert!(loaded.iter().all(|&w| p.x[w].distance(p.x[i]) > 0.5 * dx));
+    }
+    // a missing file is a named input error
+    let bad = text.replace(&ckpt.display().to_string(), "/nonexistent/checkpoint.bin");
+    let err = cavisph::case::Case::from_toml(&bad, "bad")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("particles[1].from.file") && err.contains("/nonexistent/checkpoint.bin"),
+        "{err}"
+    );
+}

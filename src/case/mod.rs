@@ -148,10 +148,14 @@ pub struct ParticleSetSpec {
     /// Optional label used in messages.
     #[serde(default)]
     pub name: Option<String>,
-    /// Particle kind: fluid, wall, wavemaker, piston.
+    /// Particle kind: fluid, wall, wavemaker, piston (with `from`: the kind loaded).
     pub kind: Kind,
-    /// Region filled on the lattice.
-    pub shape: Shape,
+    /// Region filled on the lattice (exactly one of `shape` and `from`).
+    #[serde(default)]
+    pub shape: Option<Shape>,
+    /// Particles of `kind` loaded from an earlier run's `checkpoint.bin` instead.
+    #[serde(default)]
+    pub from: Option<FromState>,
     /// For an annulus: replace r_outer by r_inner + layers dx ("auto" or a count).
     #[serde(default)]
     pub layers: Option<Layers>,
@@ -165,6 +169,17 @@ pub struct ParticleSetSpec {
 
 fn default_pressure() -> InitialPressure {
     InitialPressure::Uniform { pressure: 0.0 }
+}
+
+/// Particles loaded from an earlier run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FromState {
+    /// Path of a `checkpoint.bin` written by `cavisph run`.
+    pub file: String,
+    /// Keep the loaded velocities (default false: start at rest).
+    #[serde(default)]
+    pub keep_velocity: bool,
 }
 
 /// A vacuum bubble: a void with no particles.
@@ -372,16 +387,50 @@ impl Case {
         let axi = self.geometry.is_axisymmetric();
         for (i, set) in self.particles.iter().enumerate() {
             let key = format!("particles[{i}].shape");
-            match (set.layers, set.shape) {
+            let shape = match (&set.shape, &set.from) {
+                (Some(s), None) => *s,
+                (None, Some(f)) => {
+                    if !Path::new(&f.file).is_file() {
+                        return Err(invalid(
+                            format!("particles[{i}].from.file"),
+                            format!("\"{}\"", f.file),
+                            "no such file",
+                        ));
+                    }
+                    if set.layers.is_some() {
+                        return Err(invalid(
+                            format!("particles[{i}].layers"),
+                            "set",
+                            "a loaded set takes no `layers`",
+                        ));
+                    }
+                    continue;
+                }
+                (Some(_), Some(_)) => {
+                    return Err(invalid(
+                        format!("particles[{i}]"),
+                        "shape and from",
+                        "give one of `shape` and `from`, not both",
+                    ))
+                }
+                (None, None) => {
+                    return Err(invalid(
+                        format!("particles[{i}]"),
+                        "{}",
+                        "needs a `shape` or a `from`",
+                    ))
+                }
+            };
+            match (set.layers, shape) {
                 (Some(_), Shape::Annulus { r_inner, .. }) => {
                     nonneg(&format!("{key}.r_inner"), r_inner)?
                 }
-                _ => set.shape.validate().map_err(|(k, v)| {
+                _ => shape.validate().map_err(|(k, v)| {
                     invalid(format!("{key}.{k}"), v, "must be positive (and max > min)")
                 })?,
             }
             if axi {
-                if let Shape::Disc { center, .. } | Shape::Annulus { center, .. } = set.shape {
+                if let Shape::Disc { center, .. } | Shape::Annulus { center, .. } = shape {
                     if center[0] != 0.0 {
                         return Err(invalid(
                             format!("{key}.center[0]"),
@@ -390,7 +439,7 @@ impl Case {
                         ));
                     }
                 }
-                if let Shape::Rectangle { min, .. } = set.shape {
+                if let Shape::Rectangle { min, .. } = shape {
                     if min[0] < 0.0 {
                         return Err(invalid(
                             format!("{key}.min[0]"),
@@ -407,7 +456,7 @@ impl Case {
                     "must be >= 1 or \"auto\"",
                 ));
             }
-            if set.layers.is_some() && !matches!(set.shape, Shape::Annulus { .. }) {
+            if set.layers.is_some() && !matches!(shape, Shape::Annulus { .. }) {
                 return Err(invalid(
                     format!("particles[{i}].layers"),
                     "set",
@@ -467,7 +516,7 @@ impl Case {
                     !self
                         .particles
                         .iter()
-                        .any(|s| s.kind == Kind::Fluid && s.shape.contains(p))
+                        .any(|s| s.kind == Kind::Fluid && s.shape.is_some_and(|sh| sh.contains(p)))
                 });
             if let Some(p) = outside {
                 return Err(invalid(
@@ -561,7 +610,45 @@ impl Case {
             })
             .collect();
         for (i, set) in self.particles.iter().enumerate() {
-            let mut shape = set.shape;
+            if let Some(from) = &set.from {
+                let key = format!("particles[{i}].from.file");
+                let state = crate::output::checkpoint::read_state(Path::new(&from.file))
+                    .map_err(|e| invalid(&key, format!("\"{}\"", from.file), e.to_string()))?;
+                if state.geometry != self.geometry {
+                    return Err(invalid(
+                        &key,
+                        format!("\"{}\"", from.file),
+                        format!("was written by a {:?} run", state.geometry),
+                    ));
+                }
+                if (state
+                    .particles
+                    .area0
+                    .iter()
+                    .find(|&&a| a > 0.0)
+                    .copied()
+                    .unwrap_or(dx * dx)
+                    - dx * dx)
+                    .abs()
+                    > 1e-9 * dx * dx
+                {
+                    return Err(invalid(
+                        &key,
+                        format!("\"{}\"", from.file),
+                        format!("was written at another particle spacing than dx = {dx:e} m"),
+                    ));
+                }
+                let added = sb.add_loaded(&state.particles, |k| k == set.kind, from.keep_velocity);
+                if added == 0 {
+                    return Err(invalid(
+                        &key,
+                        format!("\"{}\"", from.file),
+                        format!("holds no {:?} particles", set.kind),
+                    ));
+                }
+                continue;
+            }
+            let Some(mut shape) = set.shape else { continue };
             if let (
                 Some(layers),
                 Shape::Annulus {

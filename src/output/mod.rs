@@ -1,6 +1,7 @@
 //! Writers: VTU/PVD particle snapshots, CSV time series, summary JSON, PNG plots.
 
 pub mod atomic;
+pub mod checkpoint;
 pub mod csv;
 pub mod plot;
 pub mod summary;

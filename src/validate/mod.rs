@@ -37,7 +37,7 @@ pub fn spherical_equivalent(case: &Case) -> Option<Spherical1dConfig> {
             .particles
             .iter()
             .find_map(|s| match (s.kind, s.shape) {
-                (Kind::Wall, Shape::Annulus { r_inner, .. }) => Some(r_inner),
+                (Kind::Wall, Some(Shape::Annulus { r_inner, .. })) => Some(r_inner),
                 _ => None,
             })?;
         (r_inner, Outer::RigidWall)

@@ -48,14 +48,15 @@ pub fn clean_case(r0: f64, p_inf: f64) -> Result<Case, CaseError> {
     case.bubble[0].radius = r0;
     for set in &mut case.particles {
         match &mut set.shape {
-            Shape::Disc { radius, .. } => *radius *= k,
-            Shape::Annulus {
+            None => {}
+            Some(Shape::Disc { radius, .. }) => *radius *= k,
+            Some(Shape::Annulus {
                 r_inner, r_outer, ..
-            } => {
+            }) => {
                 *r_inner *= k;
                 *r_outer *= k;
             }
-            Shape::Rectangle { .. } => {}
+            Some(Shape::Rectangle { .. }) => {}
         }
         set.pressure = InitialPressure::BubbleField {
             p_inf,
