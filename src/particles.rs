@@ -161,36 +161,58 @@ impl Particles {
     /// `scratch` buffers so that nothing is allocated after the first call.
     pub fn permute_owned(&mut self, perm: &[u32], scratch: &mut PermuteScratch) {
         debug_assert!(self.halo_src.is_empty());
-        permute(&mut self.x, perm, &mut scratch.v2);
-        permute(&mut self.v, perm, &mut scratch.v2);
-        permute(&mut self.rho, perm, &mut scratch.f);
-        permute(&mut self.mass, perm, &mut scratch.f);
-        permute(&mut self.area0, perm, &mut scratch.f);
-        permute(&mut self.kind, perm, &mut scratch.k);
-        permute(&mut self.id, perm, &mut scratch.u);
+        permute(&mut self.x, perm, scratch);
+        permute(&mut self.v, perm, scratch);
+        permute(&mut self.rho, perm, scratch);
+        permute(&mut self.mass, perm, scratch);
+        permute(&mut self.area0, perm, scratch);
+        permute(&mut self.kind, perm, scratch);
+        permute(&mut self.id, perm, scratch);
     }
 }
 
-/// Reusable buffers for permutations.
+/// Reusable buffer for in-place permutations (one flag per particle: no array is copied).
 #[derive(Default, Debug, Clone)]
 pub struct PermuteScratch {
-    /// 2-vectors.
-    pub v2: Vec<DVec2>,
-    /// Scalars.
-    pub f: Vec<f64>,
-    /// Kinds.
-    pub k: Vec<Kind>,
-    /// Integers.
-    pub u: Vec<u32>,
-    /// Shifting state (concentration gradient, eigenvalue).
-    pub shift: Vec<(DVec2, f64)>,
-    /// Symmetric 2x2 matrices (xx, xy, yy).
-    pub sym: Vec<[f64; 3]>,
+    visited: Vec<bool>,
 }
 
-/// Applies `perm` to the first perm.len() entries of `data` through `buf`.
-pub fn permute<T: Copy>(data: &mut [T], perm: &[u32], buf: &mut Vec<T>) {
-    buf.clear();
-    buf.extend(perm.iter().map(|&p| data[p as usize]));
-    data[..perm.len()].copy_from_slice(buf);
+/// Applies `perm` in place to the first perm.len() entries of `data` (new index i takes old
+/// index perm[i]) by following its cycles; `scratch` holds the visited flags, so nothing is
+/// allocated after the first call.
+pub fn permute<T: Copy>(data: &mut [T], perm: &[u32], scratch: &mut PermuteScratch) {
+    let n = perm.len();
+    let visited = &mut scratch.visited;
+    visited.clear();
+    visited.resize(n, false);
+    for start in 0..n {
+        if visited[start] {
+            continue;
+        }
+        let tmp = data[start];
+        let mut j = start;
+        loop {
+            visited[j] = true;
+            let k = perm[j] as usize;
+            if k == start {
+                data[j] = tmp;
+                break;
+            }
+            data[j] = data[k];
+            j = k;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn in_place_permutation_gathers() {
+        let perm = [3u32, 0, 4, 1, 2, 5];
+        let mut d = [10, 11, 12, 13, 14, 15, 99];
+        permute(&mut d, &perm, &mut PermuteScratch::default());
+        assert_eq!(d, [13, 10, 14, 11, 12, 15, 99]);
+    }
 }

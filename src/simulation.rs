@@ -539,23 +539,16 @@ impl Simulation {
         let mut perm = std::mem::take(&mut self.perm);
         self.grid.sort_permutation(&self.parts.x[..n], &mut perm);
         self.parts.permute_owned(&perm, &mut self.scratch);
-        permute(&mut self.v_eval, &perm, &mut self.scratch.v2);
-        permute(&mut self.acc, &perm, &mut self.scratch.v2);
-        permute(&mut self.xsph_dv, &perm, &mut self.scratch.v2);
-        permute(&mut self.grad_rho, &perm, &mut self.scratch.v2);
-        self.scratch.sym.clear();
-        self.scratch
-            .sym
-            .extend(perm.iter().map(|&p| self.lmat[p as usize]));
-        self.lmat[..n].copy_from_slice(&self.scratch.sym);
-        self.scratch.shift.clear();
-        self.scratch
-            .shift
-            .extend(perm.iter().map(|&p| self.shift[p as usize]));
-        self.shift[..n].copy_from_slice(&self.scratch.shift);
-        permute(&mut self.rho_eval, &perm, &mut self.scratch.f);
-        permute(&mut self.drho, &perm, &mut self.scratch.f);
-        permute(&mut self.p, &perm, &mut self.scratch.f);
+        let sc = &mut self.scratch;
+        permute(&mut self.v_eval, &perm, sc);
+        permute(&mut self.acc, &perm, sc);
+        permute(&mut self.xsph_dv, &perm, sc);
+        permute(&mut self.grad_rho, &perm, sc);
+        permute(&mut self.lmat, &perm, sc);
+        permute(&mut self.shift, &perm, sc);
+        permute(&mut self.rho_eval, &perm, sc);
+        permute(&mut self.drho, &perm, sc);
+        permute(&mut self.p, &perm, sc);
         self.perm = perm;
     }
 
