@@ -88,11 +88,13 @@ impl BubbleObserver {
         r
     }
 
-    /// First rebound: the radius went below 0.5 R0 and has since grown by more than
-    /// 0.02 R0 above its minimum (a margin above the measurement noise of R_eq).
+    /// First rebound or closure: the radius went below 0.5 R0 and has since grown by more
+    /// than 0.02 R0 above its minimum (a margin above the measurement noise of R_eq), or the
+    /// void has closed (R_eq <= 0.01 R0: nothing is left to measure, and the collapse shock
+    /// then drives the time step down by orders of magnitude).
     pub fn rebounded(&self) -> bool {
         let last = self.history.last().map(|h| h.1).unwrap_or(self.r0);
-        self.r_min.0 < 0.5 * self.r0 && last > self.r_min.0 + 0.02 * self.r0
+        self.r_min.0 < 0.5 * self.r0 && (last > self.r_min.0 + 0.02 * self.r0 || last <= 0.01 * self.r0)
     }
 
     /// Time at which R_eq first reaches `fraction` R0 (linear interpolation), s.
