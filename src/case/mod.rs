@@ -290,8 +290,6 @@ pub struct Built {
     pub particles: Particles,
     /// Resolution name.
     pub resolution: String,
-    /// Initial void volume of the bubbles plus particle volumes: V_enclosed(0), m^3.
-    pub enclosed_volume0: f64,
 }
 
 impl Case {
@@ -672,16 +670,6 @@ impl Case {
             }
         }
         let parts = sb.parts;
-        let n = parts.n_owned;
-        let fluid_volume: f64 = (0..n)
-            .filter(|&i| parts.kind[i] == Kind::Fluid)
-            .map(|i| self.geometry.particle_volume(parts.rho[i], parts.mass[i]))
-            .sum();
-        let void0: f64 = self
-            .bubble
-            .iter()
-            .map(|b| self.geometry.ball_volume(b.radius))
-            .sum();
         let (lo, hi) = crate::simulation::bounds(&parts.x);
         let margin = DVec2::splat(0.5 * (hi - lo).max_element() + 10.0 * dx);
         let periodic = [
@@ -705,7 +693,6 @@ impl Case {
             setup,
             particles: parts,
             resolution: res_name,
-            enclosed_volume0: fluid_volume + void0,
         })
     }
 }
