@@ -25,59 +25,17 @@ impl Kernel {
         2.0 * h
     }
 
-    /// Kernel value W(r, h), 1/m^2.
+    /// Kernel value W(r, h), 1/m^2 (formulas in `KernelEval::w_and_f`).
     #[inline]
     pub fn w(&self, r: f64, h: f64) -> f64 {
-        let q = r / h;
-        match self {
-            Kernel::WendlandC2 => {
-                if q >= 2.0 {
-                    return 0.0;
-                }
-                let s = 1.0 - 0.5 * q;
-                let s2 = s * s;
-                7.0 / (4.0 * PI * h * h) * s2 * s2 * (1.0 + 2.0 * q)
-            }
-            Kernel::CubicSpline => {
-                let norm = 10.0 / (7.0 * PI * h * h);
-                if q < 1.0 {
-                    norm * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
-                } else if q < 2.0 {
-                    let s = 2.0 - q;
-                    norm * 0.25 * s * s * s
-                } else {
-                    0.0
-                }
-            }
-        }
+        KernelEval::new(*self, h).w_and_f(r).0
     }
 
     /// Gradient factor F(r, h) = (dW/dr)/r, 1/m^4, so that grad_a W_ab = F x_ab.
     /// Finite at r = 0 for both kernels.
     #[inline]
     pub fn grad_factor(&self, r: f64, h: f64) -> f64 {
-        let q = r / h;
-        match self {
-            Kernel::WendlandC2 => {
-                if q >= 2.0 {
-                    return 0.0;
-                }
-                // dW/dq = 7/(4 pi h^2) * (-5 q (1 - q/2)^3); divide by h and by r = q h.
-                let s = 1.0 - 0.5 * q;
-                -35.0 / (4.0 * PI * h * h * h * h) * s * s * s
-            }
-            Kernel::CubicSpline => {
-                let norm = 10.0 / (7.0 * PI * h * h);
-                if q < 1.0 {
-                    norm * (-3.0 + 2.25 * q) / (h * h)
-                } else if q < 2.0 {
-                    let s = 2.0 - q;
-                    -norm * 0.75 * s * s / (q * h * h)
-                } else {
-                    0.0
-                }
-            }
-        }
+        KernelEval::new(*self, h).w_and_f(r).1
     }
 }
 
@@ -117,24 +75,6 @@ mod tests {
                 assert!(
                     mxy.abs() < tol && (gx * h).abs() < gtol,
                     "{kernel:?} {hdx}: mxy {mxy} gx {gx}"
-                );
-            }
-        }
-    }
-
-    /// The folded evaluation equals the reference functions.
-    #[test]
-    fn kernel_eval_matches() {
-        for kernel in [Kernel::WendlandC2, Kernel::CubicSpline] {
-            let h = 1.3e-6;
-            let ke = KernelEval::new(kernel, h);
-            for i in 0..300 {
-                let r = i as f64 * 0.01 * h;
-                let (w, f) = ke.w_and_f(r);
-                assert!((w - kernel.w(r, h)).abs() <= 1e-12 * kernel.w(0.0, h));
-                assert!(
-                    (f - kernel.grad_factor(r, h)).abs()
-                        <= 1e-12 * kernel.grad_factor(0.0, h).abs()
                 );
             }
         }

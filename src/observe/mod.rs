@@ -94,7 +94,8 @@ impl BubbleObserver {
     /// then drives the time step down by orders of magnitude).
     pub fn rebounded(&self) -> bool {
         let last = self.history.last().map(|h| h.1).unwrap_or(self.r0);
-        self.r_min.0 < 0.5 * self.r0 && (last > self.r_min.0 + 0.02 * self.r0 || last <= 0.01 * self.r0)
+        self.r_min.0 < 0.5 * self.r0
+            && (last > self.r_min.0 + 0.02 * self.r0 || last <= 0.01 * self.r0)
     }
 
     /// Time at which R_eq first reaches `fraction` R0 (linear interpolation), s.
