@@ -3,6 +3,7 @@
 //! into place, so a crash never leaves a truncated image under the final name.
 
 use super::atomic::{commit_temp, temp_path_for};
+use plotters::chart::SeriesLabelPosition;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
@@ -193,6 +194,7 @@ pub fn line_plot(
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 16))
