@@ -58,6 +58,10 @@ pub struct Numerics {
     pub alpha: f64,
     /// Monaghan artificial viscosity beta (default 0).
     pub beta: f64,
+    /// Shock switch (Morris & Monaghan 1997, J. Comput. Phys. 136, eq. 9): each particle's
+    /// alpha evolves as d alpha/dt = -(alpha - alpha_min)/tau + max(-div v, 0)(alpha_max -
+    /// alpha), tau = h/(0.1 c), alpha_min = `alpha`, pairs use the mean. 0 turns it off.
+    pub alpha_max: f64,
     /// delta-SPH density diffusion coefficient (default 0.1; 0 turns it off).
     pub delta: f64,
     /// XSPH velocity smoothing epsilon for the particle drift (Monaghan 1989, J. Comput.
@@ -90,6 +94,7 @@ impl Default for Numerics {
             cfl: 0.25,
             alpha: 0.1,
             beta: 0.0,
+            alpha_max: 1.0,
             delta: 0.1,
             xsph: 0.0,
             shifting: 1.0,
@@ -210,6 +215,10 @@ pub struct Simulation {
     /// Density rate of owned particles at the last evaluation, kg/m^3/s.
     pub drho: Vec<f64>,
     xsph_dv: Vec<DVec2>,
+    /// Artificial-viscosity alpha per particle (owned + halo) and 3-D velocity divergence of
+    /// the owned particles at the last evaluation (1/s).
+    alpha: Vec<f64>,
+    divv: Vec<f64>,
     shift: Vec<(DVec2, f64)>,
     bnd: Vec<(f64, DVec2)>,
     pass1: Vec<([f64; 3], DVec2, DVec2, f64)>,
@@ -246,6 +255,8 @@ impl Simulation {
             grad_rho: vec![DVec2::ZERO; n],
             bnd: vec![(0.0, DVec2::ZERO); n],
             xsph_dv: vec![DVec2::ZERO; n],
+            alpha: vec![setup.numerics.alpha; n],
+            divv: vec![0.0; n],
             shift: vec![(DVec2::ZERO, 1.0); n],
             pass1: vec![([1.0, 0.0, 1.0], DVec2::ZERO, DVec2::ZERO, 1.0); n],
             parts,
@@ -402,6 +413,7 @@ impl Simulation {
                     *rho = rho_eval[i];
                 }
             });
+        self.evolve_alpha(dt);
         self.step += 1;
         self.check_finite()?;
         self.dt = self.stable_dt();
@@ -415,6 +427,29 @@ impl Simulation {
             });
         }
         Ok(())
+    }
+
+    /// Shock switch: advances each liquid particle's alpha over dt (Morris & Monaghan 1997),
+    /// decay implicit (exact for the linear decay), source from the last evaluation.
+    fn evolve_alpha(&mut self, dt: f64) {
+        let num = self.setup.numerics;
+        if num.alpha_max <= num.alpha {
+            return;
+        }
+        let n = self.parts.n_owned;
+        let (h, divv, c, kind) = (self.h, &self.divv, &self.c, &self.parts.kind);
+        self.alpha[..n]
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, al)| {
+                if kind[i].is_dynamic() {
+                    let tau = h / (0.1 * c[i]);
+                    let src = (-divv[i]).max(0.0) * (num.alpha_max - *al);
+                    let a = num.alpha + (*al - num.alpha + dt * src) / (1.0 + dt / tau);
+                    *al = a.clamp(num.alpha, num.alpha_max);
+                }
+            });
     }
 
     /// Shifting prefactor shifting CFL Ma (2h)^2 from the current state (0 when off).
@@ -543,6 +578,8 @@ impl Simulation {
         permute(&mut self.v_eval, &perm, sc);
         permute(&mut self.acc, &perm, sc);
         permute(&mut self.xsph_dv, &perm, sc);
+        permute(&mut self.alpha, &perm, sc);
+        permute(&mut self.divv, &perm, sc);
         permute(&mut self.grad_rho, &perm, sc);
         permute(&mut self.lmat, &perm, sc);
         permute(&mut self.shift, &perm, sc);
@@ -593,7 +630,13 @@ impl Simulation {
     fn refresh_halo(&mut self) {
         let n = self.parts.n_owned;
         let total = self.parts.len();
-        for buf in [&mut self.rho_eval, &mut self.p, &mut self.c, &mut self.area] {
+        for buf in [
+            &mut self.rho_eval,
+            &mut self.p,
+            &mut self.c,
+            &mut self.area,
+            &mut self.alpha,
+        ] {
             buf.resize(total, 0.0);
         }
         self.v_eval.resize(total, DVec2::ZERO);
@@ -606,6 +649,7 @@ impl Simulation {
             self.p[k] = self.p[src];
             self.c[k] = self.c[src];
             self.area[k] = self.area[src];
+            self.alpha[k] = self.alpha[src];
             self.v_eval[k] = map.vector(self.v_eval[src]);
             self.lmat[k] = map.sym_tensor(self.lmat[src]);
             self.grad_rho[k] = map.vector(self.grad_rho[src]);
@@ -619,6 +663,7 @@ impl Simulation {
         self.v_eval.truncate(n);
         self.rho_eval.truncate(n);
         self.p.truncate(n);
+        self.alpha.truncate(n);
         self.sort_owned();
         self.build_halo();
         self.grid.build(&self.parts.x);
@@ -794,7 +839,8 @@ impl Simulation {
         let shifting = num.shifting > 0.0;
         let inv_w_dx = 1.0 / kernel.w(self.setup.dx, h);
         let ke = crate::kernel::KernelEval::new(kernel, h);
-        let (alpha, beta) = (num.alpha, num.beta);
+        let beta = num.beta;
+        let alpha = &self.alpha;
         let (x, kind, rho, p, v, area, c, grad, lmat, shift) = (
             &self.parts.x,
             &self.parts.kind,
@@ -813,15 +859,18 @@ impl Simulation {
             .zip(self.drho[..n].par_iter_mut())
             .zip(self.xsph_dv[..n].par_iter_mut())
             .zip(self.pass1[..n].par_iter_mut())
+            .zip(self.divv[..n].par_iter_mut())
             .enumerate()
             .with_min_len(256)
-            .for_each(|(a, (((acc_a, drho_a), xsph_a), next_a))| {
+            .for_each(|(a, ((((acc_a, drho_a), xsph_a), next_a), divv_a))| {
                 if !kind[a].is_dynamic() {
                     *acc_a = DVec2::ZERO;
                     *drho_a = 0.0;
                     *xsph_a = DVec2::ZERO;
+                    *divv_a = 0.0;
                     return;
                 }
+                let alpha_a = alpha[a];
                 let (xa, va, ra, pa, ca, ga, la) =
                     (x[a], v[a], rho[a], p[a], c[a], grad[a], lmat[a]);
                 let inv_ra_abs = 1.0 / xa.x.abs();
@@ -852,7 +901,7 @@ impl Simulation {
                         h,
                         0.5 * (ca + c[b]),
                         0.5 * (ra + rb),
-                        alpha,
+                        0.5 * (alpha_a + alpha[b]),
                         beta,
                     );
                     if corrected && symmetric {
@@ -921,8 +970,10 @@ impl Simulation {
                 } else {
                     0.0
                 };
-                *drho_a =
-                    ra * (div - geom.hoop_divergence(xa, va, r_floor)) + diff_coef * diff_on * diff;
+                // 3-D velocity divergence: div_2D v + v_r/r = -(div - hoop)
+                let div3 = -(div - geom.hoop_divergence(xa, va, r_floor));
+                *divv_a = div3;
+                *drho_a = -ra * div3 + diff_coef * diff_on * diff;
                 let l = renormalisation_matrix(m);
                 *next_a = (l, sym_apply(l, gr), gc, smallest_eigenvalue(m));
             });
