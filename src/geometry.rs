@@ -72,14 +72,14 @@ impl Geometry {
         }
     }
 
-    /// Weight of a dissipative (viscous, diffusive) flux between a and b relative to a:
-    /// (|w_a| + |w_b|) / (2 |w_a|) in axisymmetric geometry (flux through the mean ring),
-    /// 1 in planar geometry. Symmetric in the ring sense, so z-momentum is conserved.
-    #[inline]
-    pub fn flux_weight(self, xa: DVec2, xb: DVec2) -> f64 {
+    /// Weight of a diffusive flux between a and b relative to a: (|r_a| + |r_b|) / (2 |r_a|)
+    /// in axisymmetric geometry (flux through the mean ring, the SPH form of (1/r) d(r F)/dr),
+    /// 1 in planar geometry. Takes 1/|r_a| precomputed, since a pair loop needs it per pair.
+    #[inline(always)]
+    pub fn flux_weight(self, inv_abs_ra: f64, xb: DVec2) -> f64 {
         match self {
             Geometry::Planar => 1.0,
-            Geometry::Axisymmetric => 0.5 * (xa.x.abs() + xb.x.abs()) / xa.x.abs(),
+            Geometry::Axisymmetric => 0.5 * (1.0 + xb.x.abs() * inv_abs_ra),
         }
     }
 

@@ -114,11 +114,6 @@ impl CellGrid {
             }
         }
     }
-
-    /// Particle indices in cell order (valid after `build`).
-    pub fn order(&self) -> &[u32] {
-        &self.order
-    }
 }
 
 #[cfg(test)]

@@ -728,6 +728,7 @@ impl Simulation {
             .unwrap_or(DVec2::ZERO);
         let wm = self.setup.wavemaker;
         let with_l = self.setup.numerics.kernel_correction;
+        let ke = crate::kernel::KernelEval::new(kernel, h);
         let (x, kind, rho, p, v, area, c) = (
             &self.parts.x,
             &self.parts.kind,
@@ -757,7 +758,7 @@ impl Simulation {
                                 return;
                             }
                             if with_l {
-                                let f = kernel.grad_factor(r2.sqrt(), h) * area[b];
+                                let f = ke.w_and_f(r2.sqrt()).1 * area[b];
                                 m = [
                                     m[0] - f * xab.x * xab.x,
                                     m[1] - f * xab.x * xab.y,
@@ -765,7 +766,7 @@ impl Simulation {
                                 ];
                             }
                             if kind[b] == Kind::Fluid {
-                                sums.add(p[b], rho[b], xab, kernel.w(r2.sqrt(), h));
+                                sums.add(p[b], rho[b], xab, ke.w_and_f(r2.sqrt()).0);
                             }
                         });
                         if with_l {
@@ -789,7 +790,7 @@ impl Simulation {
                             }
                             let r2 = (xs - x[b]).length_squared();
                             if r2 < s2 {
-                                let w = kernel.w(r2.sqrt(), h) * area[b];
+                                let w = ke.w_and_f(r2.sqrt()).0 * area[b];
                                 jp += w * (v[b].dot(nrm) + tait.riemann_f_from_sound_speed(c[b]));
                                 sw += w;
                             }
@@ -826,7 +827,6 @@ impl Simulation {
         let kernel = num.kernel;
         let s2 = self.support().powi(2);
         let geom = self.setup.geometry;
-        let axi = geom.is_axisymmetric();
         let c0 = self.setup.tait.c0;
         let g = self.setup.gravity;
         let diff_coef = num.delta * h * c0;
@@ -948,12 +948,7 @@ impl Simulation {
                         if eps_xsph > 0.0 {
                             smooth -= vab * (vb * wk);
                         }
-                        // flux weight (|r_a| + |r_b|) / (2 |r_a|) in axisymmetric geometry
-                        let fw = if axi {
-                            0.5 * (1.0 + x[b].x.abs() * inv_ra_abs)
-                        } else {
-                            1.0
-                        };
+                        let fw = geom.flux_weight(inv_ra_abs, x[b]);
                         diff += vb * fw * f * antuono_psi_dot_x(ra, rb, ga, grad[b], xab);
                     }
                 });
@@ -989,7 +984,8 @@ impl Simulation {
 
     /// Shepard-interpolated liquid pressure at a point, Pa (None if no liquid within reach).
     pub fn sample_pressure(&self, xs: DVec2) -> Option<f64> {
-        let (kernel, h, s2) = (self.setup.numerics.kernel, self.h, self.support().powi(2));
+        let ke = crate::kernel::KernelEval::new(self.setup.numerics.kernel, self.h);
+        let s2 = self.support().powi(2);
         let (mut sp, mut sw) = (0.0, 0.0);
         self.grid.for_each_candidate(xs, |b| {
             if self.parts.kind[b] != Kind::Fluid {
@@ -997,17 +993,12 @@ impl Simulation {
             }
             let r2 = (xs - self.parts.x[b]).length_squared();
             if r2 < s2 {
-                let w = kernel.w(r2.sqrt(), h) * self.area[b];
+                let w = ke.w_and_f(r2.sqrt()).0 * self.area[b];
                 sp += w * self.p[b];
                 sw += w;
             }
         });
         (sw > 0.0).then(|| sp / sw)
-    }
-
-    /// Velocity used at the last evaluation (owned + halo), m/s.
-    pub fn eval_velocity(&self) -> &[DVec2] {
-        &self.v_eval
     }
 }
 

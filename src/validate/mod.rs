@@ -141,6 +141,32 @@ pub fn run_with_reference(case: &Case, opts: &RunOptions) -> Result<RunResult, R
     Ok(res)
 }
 
+/// An R(t)/R0 curve in ns, shifted in time by `t_shift` (s).
+pub fn radius_curve(
+    label: impl Into<String>,
+    t: &[f64],
+    r: &[f64],
+    r0: f64,
+    t_shift: f64,
+    style: Style,
+) -> Series {
+    Series::new(
+        label,
+        t.iter()
+            .zip(r)
+            .map(|(&t, &r)| ((t + t_shift) * 1e9, r / r0))
+            .collect(),
+        style,
+    )
+}
+
+/// Writes an R(t)/R0 plot, reporting (not failing on) a drawing error.
+pub fn write_radius_plot(path: &std::path::Path, title: &str, series: &[Series]) {
+    if let Err(e) = line_plot(path, title, "t (ns)", "R / R0", series) {
+        eprintln!("warning: could not draw {}: {e}", path.display());
+    }
+}
+
 /// R(t)/R0 of SPH against the 1-D reference (and RP, started at the front's arrival).
 pub fn plot_against_reference(
     dir: &std::path::Path,
@@ -150,42 +176,34 @@ pub fn plot_against_reference(
     t_arrival: f64,
     rp: Option<(&crate::reference::bubble_odes::BubbleHistory, f64)>,
 ) {
+    let (ts, rs): (Vec<f64>, Vec<f64>) = sph.iter().copied().unzip();
     let mut series = vec![
-        Series::new(
-            "SPH",
-            sph.iter().map(|&(t, r)| (t * 1e9, r / r0)).collect(),
-            Style::Line,
-        ),
-        Series::new(
+        radius_curve("SPH", &ts, &rs, r0, 0.0, Style::Line),
+        radius_curve(
             "1-D compressible (same problem)",
-            sol.t
-                .iter()
-                .zip(&sol.r)
-                .map(|(&t, &r)| (t * 1e9, r / r0))
-                .collect(),
+            &sol.t,
+            &sol.r,
+            r0,
+            0.0,
             Style::Dashed,
         ),
     ];
     if let Some((h, p)) = rp {
-        series.push(Series::new(
-            format!("Rayleigh-Plesset {:.0} MPa from front arrival", p / 1e6),
-            h.t.iter()
-                .zip(&h.r)
-                .map(|(&t, &r)| ((t + t_arrival) * 1e9, r / r0))
-                .collect(),
+        let label = format!("Rayleigh-Plesset {:.0} MPa from front arrival", p / 1e6);
+        series.push(radius_curve(
+            label,
+            &h.t,
+            &h.r,
+            r0,
+            t_arrival,
             Style::Dashed,
         ));
     }
-    let png = dir.join("radius_vs_reference.png");
-    if let Err(e) = line_plot(
-        &png,
+    write_radius_plot(
+        &dir.join("radius_vs_reference.png"),
         "Bubble radius: SPH and references",
-        "t (ns)",
-        "R / R0",
         &series,
-    ) {
-        eprintln!("warning: could not draw {}: {e}", png.display());
-    }
+    );
 }
 
 fn write_probe_reference(dir: &std::path::Path, sol: &Spherical1dSolution) {

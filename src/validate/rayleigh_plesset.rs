@@ -3,8 +3,9 @@
 //! solution of the same problem (THE reference), with Gilmore, Keller–Miksis and
 //! Rayleigh–Plesset as model comparisons.
 
+use super::{radius_curve, write_radius_plot};
 use crate::case::{Case, CaseError};
-use crate::output::{line_plot, Series, Style, Summary};
+use crate::output::{Style, Summary};
 use crate::reference::bubble_odes::{integrate_bubble, time_to_radius, BubbleHistory, BubbleModel};
 use crate::reference::spherical1d::{converged_reference, Spherical1dSolution};
 use crate::run::{run_case, RunError, RunOptions};
@@ -264,20 +265,15 @@ fn plot_radius(
     reference: &Spherical1dSolution,
     models: &[(&str, BubbleHistory)],
 ) {
+    let (ts, rs): (Vec<f64>, Vec<f64>) = sph.iter().copied().unzip();
     let mut series = vec![
-        Series::new(
-            "SPH",
-            sph.iter().map(|&(t, r)| (t * 1e9, r / r0)).collect(),
-            Style::Line,
-        ),
-        Series::new(
+        radius_curve("SPH", &ts, &rs, r0, 0.0, Style::Line),
+        radius_curve(
             "1-D compressible",
-            reference
-                .t
-                .iter()
-                .zip(&reference.r)
-                .map(|(&t, &r)| (t * 1e9, r / r0))
-                .collect(),
+            &reference.t,
+            &reference.r,
+            r0,
+            0.0,
             Style::Dashed,
         ),
     ];
@@ -287,23 +283,11 @@ fn plot_radius(
             "km" => "Keller-Miksis",
             _ => "Rayleigh-Plesset",
         };
-        series.push(Series::new(
-            label,
-            h.t.iter()
-                .zip(&h.r)
-                .map(|(&t, &r)| (t * 1e9, r / r0))
-                .collect(),
-            Style::Dashed,
-        ));
+        series.push(radius_curve(label, &h.t, &h.r, r0, 0.0, Style::Dashed));
     }
-    let png = dir.join("radius.png");
-    if let Err(e) = line_plot(
-        &png,
+    write_radius_plot(
+        &dir.join("radius.png"),
         "Clean vacuum-bubble collapse",
-        "t (ns)",
-        "R / R0",
         &series,
-    ) {
-        eprintln!("warning: could not draw {}: {e}", png.display());
-    }
+    );
 }
