@@ -110,6 +110,33 @@ impl Geometry {
         }
     }
 
+    /// Hoop terms of the stress divergence per unit mass, ((S_rr - S_tt)/(rho r),
+    /// S_rz/(rho r)), m/s^2 (physics-notes §3.1: the axisymmetric momentum equation; -p
+    /// cancels in sigma_rr - sigma_tt); zero in planar geometry (plane strain).
+    #[inline]
+    pub fn hoop_stress_acceleration(
+        self,
+        x: DVec2,
+        s: &crate::material::SymTensor,
+        rho: f64,
+        r_floor: f64,
+    ) -> DVec2 {
+        match self {
+            Geometry::Planar => DVec2::ZERO,
+            Geometry::Axisymmetric => {
+                let k = 1.0 / (rho * x.x.max(r_floor));
+                DVec2::new((s.rr - s.tt) * k, s.rz * k)
+            }
+        }
+    }
+
+    /// Hoop strain rate D_tt = v_r / r, 1/s (physics-notes §3.1); zero in planar geometry
+    /// (plane strain).
+    #[inline]
+    pub fn hoop_strain_rate(self, x: DVec2, v: DVec2, r_floor: f64) -> f64 {
+        self.hoop_divergence(x, v, r_floor)
+    }
+
     /// Whether a particle at x needs a mirror ghost across the axis (within `support` of r = 0).
     #[inline]
     pub fn needs_axis_ghost(self, x: DVec2, support: f64) -> bool {

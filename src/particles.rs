@@ -5,6 +5,7 @@
 //! The particle kind selects the constitutive law and the boundary behaviour, never a
 //! different code path for the pair loop.
 
+use crate::material::SymTensor;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
@@ -22,18 +23,52 @@ pub enum Kind {
     Wavemaker = 2,
     /// Moving rigid wall with a prescribed velocity (planar velocity piston).
     Piston = 3,
+    /// Elastic–plastic solid (hypoelastic deviatoric stress, Johnson–Cook yield).
+    Solid = 4,
+    /// Solid layer whose normal velocity v_z follows the indenter law (`[indenter]`); v_r
+    /// follows the forces (frictionless) unless the indenter sticks.
+    Indenter = 5,
+    /// Solid layer with v_z = 0 and v_r free: a roller support (FEM u_z = 0).
+    Roller = 6,
 }
 
 impl Kind {
-    /// True for particles whose motion follows from the SPH forces.
+    /// True for particles whose motion follows (at least in part) from the SPH forces.
     #[inline]
     pub fn is_dynamic(self) -> bool {
-        matches!(self, Kind::Fluid)
+        matches!(
+            self,
+            Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller
+        )
     }
-    /// True for boundary particles (pressure set from the liquid or from a boundary law).
+    /// True for boundary particles of the liquid (pressure set from the liquid or from a
+    /// boundary law).
     #[inline]
     pub fn is_boundary(self) -> bool {
         !self.is_dynamic()
+    }
+    /// True for particles carrying solid stress (the solid and its constrained layers).
+    #[inline]
+    pub fn is_solid(self) -> bool {
+        matches!(self, Kind::Solid | Kind::Indenter | Kind::Roller)
+    }
+    /// True for solid layers whose normal velocity component is prescribed.
+    #[inline]
+    pub fn is_constrained_solid(self) -> bool {
+        matches!(self, Kind::Indenter | Kind::Roller)
+    }
+    /// Decodes `code()`.
+    pub fn from_code(code: u8) -> Option<Kind> {
+        Some(match code {
+            0 => Kind::Fluid,
+            1 => Kind::Wall,
+            2 => Kind::Wavemaker,
+            3 => Kind::Piston,
+            4 => Kind::Solid,
+            5 => Kind::Indenter,
+            6 => Kind::Roller,
+            _ => return None,
+        })
     }
     /// Integer code written to output files.
     #[inline]
@@ -97,6 +132,10 @@ pub struct Particles {
     pub id: Vec<u32>,
     /// Boundary particles: fixed area V (m^2) in the plane; unused for fluid.
     pub area0: Vec<f64>,
+    /// Solid: deviatoric stress S (rr, zz, rz, tt), Pa; zero for other kinds.
+    pub stress: Vec<SymTensor>,
+    /// Solid: equivalent plastic strain.
+    pub eps_p: Vec<f64>,
     /// Halo only: index of the owned source and the map applied (empty for owned).
     pub halo_src: Vec<(u32, HaloMap)>,
 }
@@ -127,6 +166,8 @@ impl Particles {
         self.mass.push(mass);
         self.kind.push(kind);
         self.area0.push(area0);
+        self.stress.push(SymTensor::default());
+        self.eps_p.push(0.0);
         self.n_owned += 1;
     }
 
@@ -140,6 +181,8 @@ impl Particles {
         self.kind.truncate(n);
         self.id.truncate(n);
         self.area0.truncate(n);
+        self.stress.truncate(n);
+        self.eps_p.truncate(n);
         self.halo_src.clear();
     }
 
@@ -154,6 +197,9 @@ impl Particles {
         self.kind.push(self.kind[src]);
         self.id.push(self.id[src]);
         self.area0.push(self.area0[src]);
+        let s = self.stress[src];
+        self.stress.push(if map.mirror { s.mirrored() } else { s });
+        self.eps_p.push(self.eps_p[src]);
         self.halo_src.push((src as u32, map));
     }
 
@@ -168,6 +214,37 @@ impl Particles {
         permute(&mut self.area0, perm, scratch);
         permute(&mut self.kind, perm, scratch);
         permute(&mut self.id, perm, scratch);
+        permute(&mut self.stress, perm, scratch);
+        permute(&mut self.eps_p, perm, scratch);
+    }
+
+    /// Removes the owned particles for which `remove(i)` is true, keeping the order of the
+    /// rest (only outside an evaluation: the halo must be empty). Returns how many went.
+    pub fn remove_owned(&mut self, remove: impl Fn(usize) -> bool) -> usize {
+        debug_assert!(self.halo_src.is_empty());
+        let n = self.n_owned;
+        let keep: Vec<bool> = (0..n).map(|i| !remove(i)).collect();
+        fn compact<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = 0;
+            for i in 0..keep.len() {
+                if keep[i] {
+                    v[k] = v[i];
+                    k += 1;
+                }
+            }
+            v.truncate(k);
+        }
+        compact(&mut self.x, &keep);
+        compact(&mut self.v, &keep);
+        compact(&mut self.rho, &keep);
+        compact(&mut self.mass, &keep);
+        compact(&mut self.kind, &keep);
+        compact(&mut self.id, &keep);
+        compact(&mut self.area0, &keep);
+        compact(&mut self.stress, &keep);
+        compact(&mut self.eps_p, &keep);
+        self.n_owned = self.x.len();
+        n - self.n_owned
     }
 }
 

@@ -195,6 +195,9 @@ impl SceneBuilder {
             };
             self.parts
                 .push(x, v, from.rho[i], from.mass[i], from.kind[i], from.area0[i]);
+            // a solid keeps its residual stress and plastic strain
+            *self.parts.stress.last_mut().expect("pushed") = from.stress[i];
+            *self.parts.eps_p.last_mut().expect("pushed") = from.eps_p[i];
             added += 1;
         }
         added
@@ -208,6 +211,19 @@ impl SceneBuilder {
         kind: Kind,
         v: DVec2,
         initial: &InitialPressure,
+    ) -> usize {
+        let tait = self.tait;
+        self.fill_with_density(shape, kind, v, |x| tait.density(initial.at(x)))
+    }
+
+    /// Fills `shape` with particles of `kind`, velocity v and the density rho(x) (a solid:
+    /// its reference density). Returns the number added.
+    pub fn fill_with_density(
+        &mut self,
+        shape: &Shape,
+        kind: Kind,
+        v: DVec2,
+        density: impl Fn(DVec2) -> f64,
     ) -> usize {
         let dx = self.dx;
         let (lo, hi) = shape.bounds();
@@ -230,7 +246,7 @@ impl SceneBuilder {
                 if !self.claimed.insert((i, j)) {
                     continue;
                 }
-                let rho = self.tait.density(initial.at(x));
+                let rho = density(x);
                 let area = dx * dx;
                 let m = self.geometry.particle_mass(x, rho, area);
                 self.parts.push(x, v, rho, m, kind, area);

@@ -14,17 +14,24 @@
 //! Every gather loop sums each particle's neighbours in a fixed order, so results are bitwise
 //! independent of the number of threads.
 
+use crate::boundary::indenter::{IndentPhase, Indenter};
 use crate::boundary::piston::Piston;
 use crate::boundary::wall::WallSums;
 use crate::boundary::wavemaker::Wavemaker;
 use crate::geometry::Geometry;
 use crate::kernel::Kernel;
+use crate::material::{
+    deviatoric_stress_rate, ReturnResult, SolidMaterial, SymTensor, VelocityGradient,
+};
 use crate::neighbours::CellGrid;
 use crate::particles::{permute, HaloMap, Kind, Particles, PermuteScratch};
 use crate::physics::continuity::velocity_divergence_pair;
 use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_apply};
 use crate::physics::eos::Tait;
 use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
+use crate::physics::solid::{
+    artificial_stress, artificial_stress_weight, stress_dot, velocity_gradient_pair,
+};
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
 use rayon::prelude::*;
@@ -105,6 +112,87 @@ impl Default for Numerics {
     }
 }
 
+/// Numerical parameters of the solid (case table `[solid.numerics]`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolidNumerics {
+    /// Monaghan artificial viscosity alpha of solid pairs, with c = c_L (default 0.2).
+    /// physics-notes §3.8 suggests alpha = beta = 1; measured on the longitudinal-wave test
+    /// (tests/solid_engine.rs, a 60 dx sin^2 pulse over 100 dx) that loses 7.9 % of the peak,
+    /// above the 5 % bar, while alpha = 0.2, beta = 0 loses 2.1 % and keeps c_L within 0.4 %.
+    pub alpha: f64,
+    /// Monaghan artificial viscosity beta of solid pairs (default 0).
+    pub beta: f64,
+    /// Gray–Monaghan–Swift artificial stress epsilon (default 0.3; 0 turns it off).
+    pub artificial_stress: f64,
+    /// Exponent n of the artificial-stress pair weight (W/W(dx))^n (default 4).
+    pub artificial_stress_power: i32,
+}
+
+impl Default for SolidNumerics {
+    fn default() -> Self {
+        SolidNumerics {
+            alpha: 0.2,
+            beta: 0.0,
+            artificial_stress: 0.3,
+            artificial_stress_power: 4,
+        }
+    }
+}
+
+/// The solid of a case: its material, numerics and prescribed-motion layers.
+#[derive(Clone, Debug)]
+pub struct SolidSetup {
+    /// Material (strength, equation of state).
+    pub material: SolidMaterial,
+    /// Numerical parameters.
+    pub numerics: SolidNumerics,
+    /// Motion of the `indenter` layer, if any.
+    pub indenter: Option<Indenter>,
+}
+
+impl SolidSetup {
+    /// Phase of the indenter schedule at time t (always driving without an indenter).
+    #[inline]
+    pub fn phase(&self, t: f64) -> IndentPhase {
+        self.indenter
+            .map(|l| l.phase(t))
+            .unwrap_or(IndentPhase::Driving)
+    }
+
+    /// J2 radial return of a trial deviator with the material's strength law at the room
+    /// temperature (the thermal term is off by default, physics-notes §3.5-5).
+    #[inline]
+    pub fn return_map(&self, s_trial: SymTensor, eps_p: f64, dt: f64) -> ReturnResult {
+        let m = &self.material;
+        m.strength
+            .return_map(s_trial, eps_p, dt, m.shear_modulus(), room_temperature(m))
+    }
+
+    /// Applies the prescribed components of a constrained layer's velocity at time t.
+    #[inline]
+    pub fn constrain(&self, kind: Kind, x: DVec2, v: &mut DVec2, t: f64) {
+        match kind {
+            Kind::Roller => v.y = 0.0,
+            Kind::Indenter => {
+                let Some(law) = self.indenter.as_ref() else {
+                    return;
+                };
+                match law.phase(t) {
+                    IndentPhase::Driving => {
+                        v.y = law.velocity_z(x.x, t);
+                        if law.sticking {
+                            v.x = 0.0;
+                        }
+                    }
+                    _ => *v = DVec2::ZERO,
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
 /// A run that cannot go on, with a diagnosis.
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
@@ -179,6 +267,8 @@ pub struct Setup {
     pub wavemaker: Option<Wavemaker>,
     /// Piston motion for `Kind::Piston` particles, if any.
     pub piston: Option<Piston>,
+    /// The solid, if the case has solid particles.
+    pub solid: Option<SolidSetup>,
     /// Box outside which a particle is reported as escaped.
     pub domain: (DVec2, DVec2),
     /// Worker threads (1 = serial).
@@ -221,6 +311,16 @@ pub struct Simulation {
     divv: Vec<f64>,
     shift: Vec<(DVec2, f64)>,
     bnd: Vec<(f64, DVec2)>,
+    /// Solid: predicted deviatoric stress of the evaluation (owned + halo), Pa.
+    stress_eval: Vec<SymTensor>,
+    /// Solid: total stress -p I + S of the evaluation (owned + halo), Pa.
+    pub sigma: Vec<SymTensor>,
+    /// Solid: Gray–Monaghan–Swift artificial stress (owned + halo), Pa.
+    astress: Vec<SymTensor>,
+    /// Solid: deviatoric stress rate of the owned particles at the last evaluation, Pa/s.
+    pub dstress: Vec<SymTensor>,
+    /// The indenter layer has been removed after its release.
+    layer_removed: bool,
     pass1: Vec<([f64; 3], DVec2, DVec2, f64)>,
     grid: CellGrid,
     perm: Vec<u32>,
@@ -254,6 +354,11 @@ impl Simulation {
             lmat: vec![[1.0, 0.0, 1.0]; n],
             grad_rho: vec![DVec2::ZERO; n],
             bnd: vec![(0.0, DVec2::ZERO); n],
+            stress_eval: parts.stress.clone(),
+            sigma: vec![SymTensor::default(); n],
+            astress: vec![SymTensor::default(); n],
+            dstress: vec![SymTensor::default(); n],
+            layer_removed: false,
             xsph_dv: vec![DVec2::ZERO; n],
             alpha: vec![setup.numerics.alpha; n],
             divv: vec![0.0; n],
@@ -334,13 +439,15 @@ impl Simulation {
             &self.grad_rho,
         );
         let kind = &self.parts.kind;
+        let (dstress, solid) = (&self.dstress, self.setup.solid.as_ref());
         let reflections: u64 = self.parts.x[..n]
             .par_iter_mut()
             .zip(self.parts.v[..n].par_iter_mut())
             .zip(self.parts.rho[..n].par_iter_mut())
+            .zip(self.parts.stress[..n].par_iter_mut())
             .enumerate()
             .with_min_len(1024)
-            .map(|(i, ((x, v), rho))| {
+            .map(|(i, (((x, v), rho), st))| {
                 if frozen {
                     *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                     return 0;
@@ -349,6 +456,14 @@ impl Simulation {
                     Kind::Fluid => {
                         *v += 0.5 * dt * acc[i];
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
+                    }
+                    Kind::Solid | Kind::Indenter | Kind::Roller => {
+                        *v += 0.5 * dt * acc[i];
+                        *rho = continuity_update(*rho, drho[i], 0.5 * dt);
+                        *st += dstress[i] * (0.5 * dt);
+                        if let Some(sd) = solid {
+                            sd.constrain(kind[i], *x, v, t_mid);
+                        }
                     }
                     Kind::Piston => *v = piston_v,
                     Kind::Wall => *v = DVec2::ZERO,
@@ -373,17 +488,26 @@ impl Simulation {
         self.t += dt;
         // predicted state for the evaluation
         let (v, rho, kind) = (&self.parts.v, &self.parts.rho, &self.parts.kind);
+        let (stress, eps_p, t1) = (&self.parts.stress, &self.parts.eps_p, self.t);
         self.v_eval[..n]
             .par_iter_mut()
             .zip(self.rho_eval[..n].par_iter_mut())
+            .zip(self.stress_eval[..n].par_iter_mut())
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(i, (ve, re))| {
+            .for_each(|(i, ((ve, re), se))| {
                 if frozen {
                     *re = continuity_update(rho[i], drho[i], 0.5 * dt);
                 } else if kind[i].is_dynamic() {
                     *ve = v[i] + 0.5 * dt * acc[i];
                     *re = continuity_update(rho[i], drho[i], 0.5 * dt);
+                    if let (true, Some(sd)) = (kind[i].is_solid(), solid) {
+                        sd.constrain(kind[i], self.parts.x[i], ve, t1);
+                        // predicted trial stress, projected on the yield surface (the
+                        // plastic strain is updated only at the end of the step)
+                        let trial = stress[i] + dstress[i] * (0.5 * dt);
+                        *se = sd.return_map(trial, eps_p[i], dt).s;
+                    }
                 } else if kind[i] != Kind::Wavemaker {
                     *ve = v[i];
                 }
@@ -397,22 +521,33 @@ impl Simulation {
             &self.rho_eval,
             &self.parts.kind,
         );
+        let (dstress, solid, x) = (&self.dstress, self.setup.solid.as_ref(), &self.parts.x);
         self.parts.v[..n]
             .par_iter_mut()
             .zip(self.parts.rho[..n].par_iter_mut())
+            .zip(self.parts.stress[..n].par_iter_mut())
+            .zip(self.parts.eps_p[..n].par_iter_mut())
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(i, (v, rho))| {
+            .for_each(|(i, (((v, rho), st), ep))| {
                 if frozen {
                     *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                 } else if kind[i].is_dynamic() {
                     *v += 0.5 * dt * acc[i];
                     *rho = continuity_update(*rho, drho[i], 0.5 * dt);
+                    if let (true, Some(sd)) = (kind[i].is_solid(), solid) {
+                        sd.constrain(kind[i], x[i], v, t1);
+                        // Heun (trapezoid) deviatoric update, then the J2 radial return
+                        let rr = sd.return_map(*st + dstress[i] * (0.5 * dt), *ep, dt);
+                        *st = rr.s;
+                        *ep += rr.d_eps_p;
+                    }
                 } else {
                     *v = v_eval[i];
                     *rho = rho_eval[i];
                 }
             });
+        self.remove_released_layer();
         self.evolve_alpha(dt);
         self.step += 1;
         self.check_finite()?;
@@ -429,6 +564,61 @@ impl Simulation {
         Ok(())
     }
 
+    /// Removes the indenter layer once its release is complete (issue 3: the surface is then
+    /// traction-free). The owned per-particle buffers are compacted with the particles, and
+    /// the rates are re-evaluated at the current state.
+    fn remove_released_layer(&mut self) {
+        if self.layer_removed {
+            return;
+        }
+        let Some(sd) = self.setup.solid.as_ref() else {
+            return;
+        };
+        if sd.phase(self.t) != IndentPhase::Released {
+            return;
+        }
+        self.layer_removed = true;
+        let n = self.parts.n_owned;
+        let keep: Vec<bool> = (0..n)
+            .map(|i| self.parts.kind[i] != Kind::Indenter)
+            .collect();
+        if keep.iter().all(|&k| k) {
+            return;
+        }
+        fn compact<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = 0;
+            for i in 0..keep.len().min(v.len()) {
+                if keep[i] {
+                    v[k] = v[i];
+                    k += 1;
+                }
+            }
+            v.truncate(k);
+        }
+        compact(&mut self.acc, &keep);
+        compact(&mut self.drho, &keep);
+        compact(&mut self.xsph_dv, &keep);
+        compact(&mut self.alpha, &keep);
+        compact(&mut self.divv, &keep);
+        compact(&mut self.grad_rho, &keep);
+        compact(&mut self.lmat, &keep);
+        compact(&mut self.shift, &keep);
+        compact(&mut self.dstress, &keep);
+        compact(&mut self.p, &keep);
+        let kind = self.parts.kind.clone();
+        self.parts.remove_owned(|i| kind[i] == Kind::Indenter);
+        let n = self.parts.n_owned;
+        self.v_eval.clear();
+        self.v_eval.extend_from_slice(&self.parts.v);
+        self.rho_eval.clear();
+        self.rho_eval.extend_from_slice(&self.parts.rho);
+        self.stress_eval.clear();
+        self.stress_eval.extend_from_slice(&self.parts.stress);
+        self.c.truncate(n);
+        self.area.truncate(n);
+        self.evaluate();
+    }
+
     /// Shock switch: advances each liquid particle's alpha over dt (Morris & Monaghan 1997),
     /// decay implicit (exact for the linear decay), source from the last evaluation.
     fn evolve_alpha(&mut self, dt: f64) {
@@ -443,7 +633,7 @@ impl Simulation {
             .enumerate()
             .with_min_len(1024)
             .for_each(|(i, al)| {
-                if kind[i].is_dynamic() {
+                if kind[i] == Kind::Fluid {
                     let tau = h / (0.1 * c[i]);
                     let src = (-divv[i]).max(0.0) * (num.alpha_max - *al);
                     let a = num.alpha + (*al - num.alpha + dt * src) / (1.0 + dt / tau);
@@ -549,6 +739,12 @@ impl Simulation {
         if let Some(i) = first(&|i| !(self.acc[i].is_finite() && self.drho[i].is_finite())) {
             return Err(self.diverged(i, "acceleration", self.acc[i].length()));
         }
+        if let Some(i) = first(&|i| {
+            let s = p.stress[i];
+            !(s.rr.is_finite() && s.zz.is_finite() && s.rz.is_finite() && s.tt.is_finite())
+        }) {
+            return Err(self.diverged(i, "deviatoric stress", p.stress[i].von_mises()));
+        }
         let (lo, hi) = self.setup.domain;
         if let Some(i) = first(&|i| {
             let x = p.x[i];
@@ -586,6 +782,8 @@ impl Simulation {
         permute(&mut self.rho_eval, &perm, sc);
         permute(&mut self.drho, &perm, sc);
         permute(&mut self.p, &perm, sc);
+        permute(&mut self.stress_eval, &perm, sc);
+        permute(&mut self.dstress, &perm, sc);
         self.perm = perm;
     }
 
@@ -640,6 +838,9 @@ impl Simulation {
             buf.resize(total, 0.0);
         }
         self.v_eval.resize(total, DVec2::ZERO);
+        for buf in [&mut self.stress_eval, &mut self.sigma, &mut self.astress] {
+            buf.resize(total, SymTensor::default());
+        }
         self.lmat.resize(total, [1.0, 0.0, 1.0]);
         self.grad_rho.resize(total, DVec2::ZERO);
         for k in n..total {
@@ -653,6 +854,10 @@ impl Simulation {
             self.v_eval[k] = map.vector(self.v_eval[src]);
             self.lmat[k] = map.sym_tensor(self.lmat[src]);
             self.grad_rho[k] = map.vector(self.grad_rho[src]);
+            let mirror = |t: SymTensor| if map.mirror { t.mirrored() } else { t };
+            self.stress_eval[k] = mirror(self.stress_eval[src]);
+            self.sigma[k] = mirror(self.sigma[src]);
+            self.astress[k] = mirror(self.astress[src]);
         }
     }
 
@@ -664,6 +869,7 @@ impl Simulation {
         self.rho_eval.truncate(n);
         self.p.truncate(n);
         self.alpha.truncate(n);
+        self.stress_eval.truncate(n);
         self.sort_owned();
         self.build_halo();
         self.grid.build(&self.parts.x);
@@ -684,18 +890,48 @@ impl Simulation {
         let r_floor = crate::geometry::AXIS_FLOOR_H * self.h;
         self.c.resize(n, 0.0);
         self.area.resize(n, 0.0);
+        self.sigma.resize(n, SymTensor::default());
+        self.astress.resize(n, SymTensor::default());
         let parts = &self.parts;
         let rho = &self.rho_eval;
+        let (solid, s_eval) = (self.setup.solid.as_ref(), &self.stress_eval);
+        let layer_factor = solid.map_or(1.0, |sd| match sd.phase(self.t) {
+            IndentPhase::Releasing(f) => f,
+            IndentPhase::Driving => 1.0,
+            IndentPhase::Released => 0.0,
+        });
         let clipped: u64 = self.p[..n]
             .par_iter_mut()
             .zip(self.c[..n].par_iter_mut())
             .zip(self.area[..n].par_iter_mut())
+            .zip(self.sigma[..n].par_iter_mut())
+            .zip(self.astress[..n].par_iter_mut())
             .enumerate()
             .with_min_len(512)
-            .map(|(i, ((p, c), area))| {
+            .map(|(i, ((((p, c), area), sig), ast))| {
                 let r = rho[i];
+                let kind = parts.kind[i];
+                if let (true, Some(sd)) = (kind.is_solid(), solid) {
+                    let m = &sd.material;
+                    *c = m.longitudinal_speed();
+                    *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
+                    *p = m.pressure(r);
+                    let s = s_eval[i];
+                    let mut total = SymTensor {
+                        rr: s.rr - *p,
+                        zz: s.zz - *p,
+                        rz: s.rz,
+                        tt: s.tt - *p,
+                    };
+                    if kind == Kind::Indenter {
+                        total = total * layer_factor;
+                    }
+                    *sig = total;
+                    *ast = artificial_stress(&total, sd.numerics.artificial_stress);
+                    return 0;
+                }
                 *c = tait.sound_speed(r);
-                if parts.kind[i].is_dynamic() {
+                if kind.is_dynamic() {
                     *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
                     let raw = tait.pressure(r);
                     *p = raw.max(p_min);
@@ -747,7 +983,7 @@ impl Simulation {
             .for_each(|(a, (bnd, lm))| {
                 let xa = x[a];
                 match kind[a] {
-                    Kind::Fluid => {}
+                    Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller => {}
                     Kind::Wall | Kind::Piston => {
                         let mut sums = WallSums::default();
                         let mut m = [0.0; 3];
@@ -854,124 +1090,162 @@ impl Simulation {
             &self.shift,
         );
         let grid = &self.grid;
+        let solid_pairs = self.setup.solid.as_ref().map(|sd| SolidPairs {
+            x,
+            v,
+            kind,
+            rho,
+            area,
+            sigma: &self.sigma,
+            astress: &self.astress,
+            stress: &self.stress_eval,
+            lmat,
+            grid,
+            ke,
+            s2,
+            h,
+            geom,
+            r_floor,
+            inv_w_dx,
+            num: sd.numerics,
+            shear_modulus: sd.material.shear_modulus(),
+            c_l: sd.material.longitudinal_speed(),
+            exclude_layer: !matches!(sd.phase(self.t), IndentPhase::Driving),
+            damping: sd.indenter.map_or(0.0, |l| l.damping_at(self.t)),
+        });
+        self.dstress.resize(n, SymTensor::default());
         self.acc[..n]
             .par_iter_mut()
             .zip(self.drho[..n].par_iter_mut())
             .zip(self.xsph_dv[..n].par_iter_mut())
             .zip(self.pass1[..n].par_iter_mut())
             .zip(self.divv[..n].par_iter_mut())
+            .zip(self.dstress[..n].par_iter_mut())
             .enumerate()
             .with_min_len(256)
-            .for_each(|(a, ((((acc_a, drho_a), xsph_a), next_a), divv_a))| {
-                if !kind[a].is_dynamic() {
-                    *acc_a = DVec2::ZERO;
-                    *drho_a = 0.0;
-                    *xsph_a = DVec2::ZERO;
-                    *divv_a = 0.0;
-                    return;
-                }
-                let alpha_a = alpha[a];
-                let (xa, va, ra, pa, ca, ga, la) =
-                    (x[a], v[a], rho[a], p[a], c[a], grad[a], lmat[a]);
-                let inv_ra_abs = 1.0 / xa.x.abs();
-                let inv_wa = 1.0 / geom.radius_weight(xa);
-                let mut force = DVec2::ZERO; // sum_b V_b (coefficient) grad W
-                let mut div = 0.0;
-                let mut diff = 0.0;
-                let mut smooth = DVec2::ZERO;
-                let mut m = [0.0; 3];
-                let mut gr = DVec2::ZERO;
-                let mut gc = DVec2::ZERO;
-                grid.for_each_candidate(xa, |b| {
-                    let xab = xa - x[b];
-                    let r2 = xab.length_squared();
-                    if r2 >= s2 || b == a {
+            .for_each(
+                |(a, (((((acc_a, drho_a), xsph_a), next_a), divv_a), ds_a))| {
+                    if let (true, Some(sp)) = (kind[a].is_solid(), solid_pairs.as_ref()) {
+                        let out = sp.rates(a);
+                        *acc_a = out.acc;
+                        *drho_a = out.drho;
+                        *xsph_a = DVec2::ZERO;
+                        *divv_a = out.div;
+                        *ds_a = out.dstress;
+                        *next_a = (out.lmat, DVec2::ZERO, DVec2::ZERO, out.lambda);
                         return;
                     }
-                    let (wk, f) = ke.w_and_f(r2.sqrt());
-                    let gw = xab * f;
-                    let vb = area[b];
-                    let vab = va - v[b];
-                    let pb = p[b];
-                    let rb = rho[b];
-                    // pressure (and viscous pressure) term
-                    let q = monaghan_viscous_pressure(
-                        vab.dot(xab),
-                        r2,
-                        h,
-                        0.5 * (ca + c[b]),
-                        0.5 * (ra + rb),
-                        0.5 * (alpha_a + alpha[b]),
-                        beta,
-                    );
-                    if corrected && symmetric {
-                        let wb = if ring {
-                            geom.radius_weight(x[b]) * inv_wa
-                        } else {
-                            1.0
-                        };
-                        force += sym_apply(la, gw) * (vb * pa)
-                            + sym_apply(lmat[b], gw) * (vb * pb * wb)
-                            + gw * (vb * q);
-                    } else {
-                        let coef = if !symmetric {
-                            difference_pressure_coefficient(pa, pb)
-                        } else if ring {
-                            symmetric_pressure_coefficient(
-                                pa,
-                                pb,
-                                geom.radius_weight(x[b]) * inv_wa,
-                            )
-                        } else {
-                            symmetric_pressure_coefficient(pa, pb, 1.0)
-                        };
-                        force += gw * (vb * (coef + q));
+                    if !kind[a].is_dynamic() {
+                        *acc_a = DVec2::ZERO;
+                        *drho_a = 0.0;
+                        *xsph_a = DVec2::ZERO;
+                        *divv_a = 0.0;
+                        return;
                     }
-                    // continuity
-                    div += velocity_divergence_pair(
-                        vb,
-                        vab,
-                        if corr_div { sym_apply(la, gw) } else { gw },
-                    );
-                    // renormalisation data for the next evaluation
-                    let fv = f * vb;
-                    m[0] -= fv * xab.x * xab.x;
-                    m[1] -= fv * xab.x * xab.y;
-                    m[2] -= fv * xab.y * xab.y;
-                    gr += xab * (fv * (rb - ra));
-                    if shifting {
-                        let qw = wk * inv_w_dx;
-                        let q2 = qw * qw;
-                        gc += xab * (fv * (1.0 + 0.2 * q2 * q2));
-                    }
-                    if kind[b] == Kind::Fluid {
-                        if eps_xsph > 0.0 {
-                            smooth -= vab * (vb * wk);
+                    let alpha_a = alpha[a];
+                    let (xa, va, ra, pa, ca, ga, la) =
+                        (x[a], v[a], rho[a], p[a], c[a], grad[a], lmat[a]);
+                    let inv_ra_abs = 1.0 / xa.x.abs();
+                    let inv_wa = 1.0 / geom.radius_weight(xa);
+                    let mut force = DVec2::ZERO; // sum_b V_b (coefficient) grad W
+                    let mut div = 0.0;
+                    let mut diff = 0.0;
+                    let mut smooth = DVec2::ZERO;
+                    let mut m = [0.0; 3];
+                    let mut gr = DVec2::ZERO;
+                    let mut gc = DVec2::ZERO;
+                    grid.for_each_candidate(xa, |b| {
+                        let xab = xa - x[b];
+                        let r2 = xab.length_squared();
+                        // liquid–solid pairs: the coupling issue (5) adds them
+                        if r2 >= s2 || b == a || kind[b].is_solid() {
+                            return;
                         }
-                        let fw = geom.flux_weight(inv_ra_abs, x[b]);
-                        diff += vb * fw * f * antuono_psi_dot_x(ra, rb, ga, grad[b], xab);
+                        let (wk, f) = ke.w_and_f(r2.sqrt());
+                        let gw = xab * f;
+                        let vb = area[b];
+                        let vab = va - v[b];
+                        let pb = p[b];
+                        let rb = rho[b];
+                        // pressure (and viscous pressure) term
+                        let q = monaghan_viscous_pressure(
+                            vab.dot(xab),
+                            r2,
+                            h,
+                            0.5 * (ca + c[b]),
+                            0.5 * (ra + rb),
+                            0.5 * (alpha_a + alpha[b]),
+                            beta,
+                        );
+                        if corrected && symmetric {
+                            let wb = if ring {
+                                geom.radius_weight(x[b]) * inv_wa
+                            } else {
+                                1.0
+                            };
+                            force += sym_apply(la, gw) * (vb * pa)
+                                + sym_apply(lmat[b], gw) * (vb * pb * wb)
+                                + gw * (vb * q);
+                        } else {
+                            let coef = if !symmetric {
+                                difference_pressure_coefficient(pa, pb)
+                            } else if ring {
+                                symmetric_pressure_coefficient(
+                                    pa,
+                                    pb,
+                                    geom.radius_weight(x[b]) * inv_wa,
+                                )
+                            } else {
+                                symmetric_pressure_coefficient(pa, pb, 1.0)
+                            };
+                            force += gw * (vb * (coef + q));
+                        }
+                        // continuity
+                        div += velocity_divergence_pair(
+                            vb,
+                            vab,
+                            if corr_div { sym_apply(la, gw) } else { gw },
+                        );
+                        // renormalisation data for the next evaluation
+                        let fv = f * vb;
+                        m[0] -= fv * xab.x * xab.x;
+                        m[1] -= fv * xab.x * xab.y;
+                        m[2] -= fv * xab.y * xab.y;
+                        gr += xab * (fv * (rb - ra));
+                        if shifting {
+                            let qw = wk * inv_w_dx;
+                            let q2 = qw * qw;
+                            gc += xab * (fv * (1.0 + 0.2 * q2 * q2));
+                        }
+                        if kind[b] == Kind::Fluid {
+                            if eps_xsph > 0.0 {
+                                smooth -= vab * (vb * wk);
+                            }
+                            let fw = geom.flux_weight(inv_ra_abs, x[b]);
+                            diff += vb * fw * f * antuono_psi_dot_x(ra, rb, ga, grad[b], xab);
+                        }
+                    });
+                    let mut acc = -force / ra + g;
+                    if ring {
+                        acc += geom.hoop_pressure_acceleration(xa, pa, ra);
                     }
-                });
-                let mut acc = -force / ra + g;
-                if ring {
-                    acc += geom.hoop_pressure_acceleration(xa, pa, ra);
-                }
-                *acc_a = acc;
-                *xsph_a = smooth * eps_xsph;
-                // the one-sided sum at a free surface (lambda < 0.75) is inconsistent: there it
-                // acts like half a Laplacian on the steep near-wall field, so it is off
-                let diff_on = if shift[a].1 >= FREE_SURFACE_LAMBDA {
-                    1.0
-                } else {
-                    0.0
-                };
-                // 3-D velocity divergence: div_2D v + v_r/r = -(div - hoop)
-                let div3 = -(div - geom.hoop_divergence(xa, va, r_floor));
-                *divv_a = div3;
-                *drho_a = -ra * div3 + diff_coef * diff_on * diff;
-                let l = renormalisation_matrix(m);
-                *next_a = (l, sym_apply(l, gr), gc, smallest_eigenvalue(m));
-            });
+                    *acc_a = acc;
+                    *xsph_a = smooth * eps_xsph;
+                    // the one-sided sum at a free surface (lambda < 0.75) is inconsistent: there it
+                    // acts like half a Laplacian on the steep near-wall field, so it is off
+                    let diff_on = if shift[a].1 >= FREE_SURFACE_LAMBDA {
+                        1.0
+                    } else {
+                        0.0
+                    };
+                    // 3-D velocity divergence: div_2D v + v_r/r = -(div - hoop)
+                    let div3 = -(div - geom.hoop_divergence(xa, va, r_floor));
+                    *divv_a = div3;
+                    *drho_a = -ra * div3 + diff_coef * diff_on * diff;
+                    let l = renormalisation_matrix(m);
+                    *next_a = (l, sym_apply(l, gr), gc, smallest_eigenvalue(m));
+                },
+            );
         for a in 0..n {
             if self.parts.kind[a].is_dynamic() {
                 let (l, g, gc, lam) = self.pass1[a];
@@ -999,6 +1273,125 @@ impl Simulation {
             }
         });
         (sw > 0.0).then(|| sp / sw)
+    }
+}
+
+/// Temperature at which the strength law is evaluated, K (the Johnson–Cook room temperature;
+/// the thermal term is off by default, so it only matters when a case turns it on).
+fn room_temperature(m: &SolidMaterial) -> f64 {
+    m.strength.johnson_cook().map_or(293.0, |jc| jc.t_room)
+}
+
+/// What one solid particle's pair sums give.
+struct SolidRates {
+    acc: DVec2,
+    drho: f64,
+    div: f64,
+    dstress: SymTensor,
+    lmat: [f64; 3],
+    lambda: f64,
+}
+
+/// Read-only view of the evaluation fields that the solid pair sums need.
+struct SolidPairs<'a> {
+    x: &'a [DVec2],
+    v: &'a [DVec2],
+    kind: &'a [Kind],
+    rho: &'a [f64],
+    area: &'a [f64],
+    sigma: &'a [SymTensor],
+    astress: &'a [SymTensor],
+    stress: &'a [SymTensor],
+    lmat: &'a [[f64; 3]],
+    grid: &'a CellGrid,
+    ke: crate::kernel::KernelEval,
+    s2: f64,
+    h: f64,
+    geom: Geometry,
+    r_floor: f64,
+    inv_w_dx: f64,
+    num: SolidNumerics,
+    shear_modulus: f64,
+    c_l: f64,
+    /// The released indenter layer no longer enters the specimen's velocity gradient.
+    exclude_layer: bool,
+    /// Mass-proportional damping rate, 1/s.
+    damping: f64,
+}
+
+impl SolidPairs<'_> {
+    /// Acceleration, density rate, Jaumann stress rate and next renormalisation matrix of
+    /// solid particle a, from its solid neighbours only (physics::solid for the equations).
+    fn rates(&self, a: usize) -> SolidRates {
+        let (xa, va, ra) = (self.x[a], self.v[a], self.rho[a]);
+        let (sa, ra_st, la) = (self.sigma[a], self.astress[a], self.lmat[a]);
+        let own_layer = self.kind[a] == Kind::Indenter;
+        let n_pow = self.num.artificial_stress_power;
+        let with_as = self.num.artificial_stress > 0.0;
+        let mut force = DVec2::ZERO;
+        let mut l = [[0.0; 2]; 2];
+        let mut m = [0.0; 3];
+        self.grid.for_each_candidate(xa, |b| {
+            let kb = self.kind[b];
+            let xab = xa - self.x[b];
+            let r2 = xab.length_squared();
+            if r2 >= self.s2 || b == a || !kb.is_solid() {
+                return;
+            }
+            let (wk, f) = self.ke.w_and_f(r2.sqrt());
+            let gw = xab * f;
+            let vb = self.area[b];
+            let vab = va - self.v[b];
+            let mut st = sa + self.sigma[b];
+            if with_as {
+                st +=
+                    (ra_st + self.astress[b]) * artificial_stress_weight(wk, self.inv_w_dx, n_pow);
+            }
+            let q = monaghan_viscous_pressure(
+                vab.dot(xab),
+                r2,
+                self.h,
+                self.c_l,
+                0.5 * (ra + self.rho[b]),
+                self.num.alpha,
+                self.num.beta,
+            );
+            force += (stress_dot(&st, gw) - gw * q) * vb;
+            if self.exclude_layer && kb == Kind::Indenter && !own_layer {
+                return;
+            }
+            velocity_gradient_pair(&mut l, vb, vab, sym_apply(la, gw));
+            let fv = f * vb;
+            m[0] -= fv * xab.x * xab.x;
+            m[1] -= fv * xab.x * xab.y;
+            m[2] -= fv * xab.y * xab.y;
+        });
+        let acc = force / ra
+            + self
+                .geom
+                .hoop_stress_acceleration(xa, &sa, ra, self.r_floor)
+            - va * self.damping;
+        let grad = VelocityGradient {
+            l,
+            d_tt: self.geom.hoop_strain_rate(xa, va, self.r_floor),
+        };
+        let div = grad.divergence();
+        let (drho, dstress) = if own_layer && self.exclude_layer {
+            (0.0, SymTensor::default())
+        } else {
+            (
+                -ra * div,
+                deviatoric_stress_rate(self.stress[a], &grad, self.shear_modulus),
+            )
+        };
+        SolidRates {
+            acc,
+            drho,
+            div,
+            dstress,
+            lmat: renormalisation_matrix(m),
+            lambda: smallest_eigenvalue(m),
+        }
     }
 }
 

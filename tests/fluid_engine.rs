@@ -21,6 +21,7 @@ fn setup(geometry: Geometry, periodic: [Option<(f64, f64)>; 2], threads: usize) 
         periodic,
         wavemaker: None,
         piston: None,
+        solid: None,
         domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
         threads,
     }

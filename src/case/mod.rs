@@ -4,13 +4,15 @@
 //! Every key, its unit, default and meaning is documented in docs/case-keys.md; the fully
 //! resolved case (every default filled in) is written next to the results.
 
+use crate::boundary::indenter::Indenter;
 use crate::boundary::piston::Piston;
 use crate::boundary::wavemaker::{Wavemaker, WavemakerSpec};
 use crate::geometry::Geometry;
+use crate::material::{MaterialLibrary, SolidMaterial};
 use crate::particles::{Kind, Particles};
 use crate::physics::eos::Tait;
 use crate::scene::{InitialPressure, SceneBuilder, Shape};
-use crate::simulation::{Numerics, Setup};
+use crate::simulation::{Numerics, Setup, SolidNumerics, SolidSetup};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -81,6 +83,48 @@ impl Default for FluidSpec {
             gamma: 7.0,
             p_min: -10e6,
         }
+    }
+}
+
+/// The solid (case table `[solid]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolidSpec {
+    /// Material name in the library (built-in `materials/library.toml`, plus `library`).
+    pub material: String,
+    /// Optional user material file (TOML, same format) whose entries add to or replace the
+    /// built-in ones by name.
+    #[serde(default)]
+    pub library: Option<String>,
+    /// Numerical parameters of the solid.
+    #[serde(default)]
+    pub numerics: SolidNumerics,
+}
+
+impl SolidSpec {
+    /// The material this spec names, from the built-in library merged with the user's file.
+    pub fn resolve_material(&self) -> Result<SolidMaterial, CaseError> {
+        let mut lib = MaterialLibrary::builtin();
+        if let Some(path) = &self.library {
+            let user = MaterialLibrary::from_file(Path::new(path))
+                .map_err(|e| invalid("solid.library", format!("\"{path}\""), e.to_string()))?;
+            lib = lib.merged(user);
+        }
+        let m = lib.get(&self.material).map_err(|e| {
+            invalid(
+                "solid.material",
+                format!("\"{}\"", self.material),
+                e.to_string(),
+            )
+        })?;
+        m.validate().map_err(|e| {
+            invalid(
+                "solid.material",
+                format!("\"{}\"", self.material),
+                e.to_string(),
+            )
+        })?;
+        Ok(m.clone())
     }
 }
 
@@ -271,6 +315,12 @@ pub struct Case {
     /// Piston motion (needed by `piston` particles).
     #[serde(default)]
     pub piston: Option<Piston>,
+    /// The solid (needed by `solid`, `indenter` and `roller` particles).
+    #[serde(default)]
+    pub solid: Option<SolidSpec>,
+    /// Motion of the `indenter` layer (needed by `indenter` particles).
+    #[serde(default)]
+    pub indenter: Option<Indenter>,
     /// Periodic directions.
     #[serde(default)]
     pub periodic: PeriodicSpec,
@@ -471,6 +521,20 @@ impl Case {
                     "needs a [wavemaker] table",
                 ));
             }
+            if set.kind.is_solid() && self.solid.is_none() {
+                return Err(invalid(
+                    format!("particles[{i}].kind"),
+                    format!("\"{:?}\"", set.kind).to_lowercase(),
+                    "needs a [solid] table",
+                ));
+            }
+            if set.kind == Kind::Indenter && self.indenter.is_none() {
+                return Err(invalid(
+                    format!("particles[{i}].kind"),
+                    "\"indenter\"",
+                    "needs an [indenter] table",
+                ));
+            }
             if set.kind == Kind::Piston && self.piston.is_none() {
                 return Err(invalid(
                     format!("particles[{i}].kind"),
@@ -492,6 +556,43 @@ impl Case {
         }
         if let Some(p) = &self.piston {
             nonneg("piston.t_ramp", p.t_ramp)?;
+        }
+        if let Some(sd) = &self.solid {
+            sd.resolve_material()?;
+            let sn = &sd.numerics;
+            nonneg("solid.numerics.alpha", sn.alpha)?;
+            nonneg("solid.numerics.beta", sn.beta)?;
+            nonneg("solid.numerics.artificial_stress", sn.artificial_stress)?;
+            if !(1..=8).contains(&sn.artificial_stress_power) {
+                return Err(invalid(
+                    "solid.numerics.artificial_stress_power",
+                    sn.artificial_stress_power,
+                    "must lie in 1..=8",
+                ));
+            }
+        }
+        if let Some(ind) = &self.indenter {
+            ind.validate().map_err(|(k, v)| {
+                invalid(
+                    format!("indenter.{k}"),
+                    v,
+                    "must be finite and positive (t_hold, t_release, release_damping: >= 0)",
+                )
+            })?;
+            // the indent must fit on the solid's surface
+            let r_max = self
+                .particles
+                .iter()
+                .filter(|s| s.kind == Kind::Solid)
+                .filter_map(|s| s.shape.map(|sh| sh.bounds().1.x))
+                .fold(f64::NEG_INFINITY, f64::max);
+            if r_max.is_finite() && ind.radius >= r_max {
+                return Err(invalid(
+                    "indenter.radius",
+                    ind.radius,
+                    format!("the indent must be smaller than the solid block (outer radius {r_max:e} m)"),
+                ));
+            }
         }
         for (i, bub) in self.bubble.iter().enumerate() {
             positive(&format!("bubble[{i}].radius"), bub.radius)?;
@@ -598,6 +699,14 @@ impl Case {
         let tait = self.tait();
         let h = self.numerics.h_over_dx * dx;
         let support = self.numerics.kernel.support(h);
+        let solid = match &self.solid {
+            Some(sd) => Some(SolidSetup {
+                material: sd.resolve_material()?,
+                numerics: sd.numerics,
+                indenter: self.indenter,
+            }),
+            None => None,
+        };
         let mut sb = SceneBuilder::new(self.geometry, dx, tait);
         sb.voids = self
             .bubble
@@ -660,7 +769,14 @@ impl Case {
                 };
                 *r_outer = *r_inner + count * dx;
             }
-            let added = sb.fill(&shape, set.kind, DVec2::from(set.velocity), &set.pressure);
+            let v0 = DVec2::from(set.velocity);
+            let added = match &solid {
+                Some(sd) if set.kind.is_solid() => {
+                    let rho0 = sd.material.density;
+                    sb.fill_with_density(&shape, set.kind, v0, |_| rho0)
+                }
+                _ => sb.fill(&shape, set.kind, v0, &set.pressure),
+            };
             if added == 0 {
                 return Err(invalid(
                     format!("particles[{i}].shape"),
@@ -686,6 +802,7 @@ impl Case {
             periodic,
             wavemaker: self.wavemaker.map(Wavemaker::new),
             piston: self.piston,
+            solid,
             domain: (lo - margin, hi + margin),
             threads,
         };

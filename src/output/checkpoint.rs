@@ -4,10 +4,12 @@
 //!
 //! Format (little endian): magic `CAVISPH\0`, format version u32, geometry u8 (0 planar,
 //! 1 axisymmetric), time f64, step u64, particle count u64, then per particle x, y, v_x, v_y,
-//! rho, mass, area0 (f64), kind (u8), id (u32); last an FNV-1a 64-bit checksum of everything
+//! rho, mass, area0, the deviatoric stress S_rr, S_zz, S_rz, S_tt and the plastic strain
+//! eps_p (f64), kind (u8), id (u32); last an FNV-1a 64-bit checksum of everything
 //! before it. A truncated or corrupted file is reported, never half read.
 
 use crate::geometry::Geometry;
+use crate::material::SymTensor;
 use crate::output::atomic::write_atomic;
 use crate::particles::{Kind, Particles};
 use glam::DVec2;
@@ -15,8 +17,8 @@ use std::io;
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"CAVISPH\0";
-const VERSION: u32 = 1;
-const RECORD: usize = 7 * 8 + 1 + 4;
+const VERSION: u32 = 2;
+const RECORD: usize = 12 * 8 + 1 + 4;
 
 /// FNV-1a 64-bit hash.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
@@ -38,16 +40,6 @@ pub struct ParticleState {
     pub particles: Particles,
 }
 
-fn kind_from(code: u8) -> Option<Kind> {
-    Some(match code {
-        0 => Kind::Fluid,
-        1 => Kind::Wall,
-        2 => Kind::Wavemaker,
-        3 => Kind::Piston,
-        _ => return None,
-    })
-}
-
 /// Writes the owned particles of `p` atomically.
 pub fn write_state(
     path: &Path,
@@ -66,7 +58,18 @@ pub fn write_state(
     b.extend_from_slice(&(n as u64).to_le_bytes());
     for i in 0..n {
         for v in [
-            p.x[i].x, p.x[i].y, p.v[i].x, p.v[i].y, p.rho[i], p.mass[i], p.area0[i],
+            p.x[i].x,
+            p.x[i].y,
+            p.v[i].x,
+            p.v[i].y,
+            p.rho[i],
+            p.mass[i],
+            p.area0[i],
+            p.stress[i].rr,
+            p.stress[i].zz,
+            p.stress[i].rz,
+            p.stress[i].tt,
+            p.eps_p[i],
         ] {
             b.extend_from_slice(&v.to_le_bytes());
         }
@@ -118,7 +121,7 @@ pub fn read_state(path: &Path) -> io::Result<ParticleState> {
     for i in 0..n {
         let o = 37 + i * RECORD;
         let f = |k: usize| f64_at(o + 8 * k);
-        let kind = kind_from(b[o + 56]).ok_or_else(|| bad(path, "unknown particle kind"))?;
+        let kind = Kind::from_code(b[o + 96]).ok_or_else(|| bad(path, "unknown particle kind"))?;
         particles.push(
             DVec2::new(f(0), f(1)),
             DVec2::new(f(2), f(3)),
@@ -127,8 +130,15 @@ pub fn read_state(path: &Path) -> io::Result<ParticleState> {
             kind,
             f(6),
         );
-        let id = u32_at(o + 57);
+        let id = u32_at(o + 97);
         *particles.id.last_mut().expect("pushed") = id;
+        *particles.stress.last_mut().expect("pushed") = SymTensor {
+            rr: f(7),
+            zz: f(8),
+            rz: f(9),
+            tt: f(10),
+        };
+        *particles.eps_p.last_mut().expect("pushed") = f(11);
     }
     Ok(ParticleState {
         geometry,

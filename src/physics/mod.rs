@@ -4,4 +4,5 @@ pub mod continuity;
 pub mod diffusion;
 pub mod eos;
 pub mod momentum;
+pub mod solid;
 pub mod viscosity;

@@ -1,0 +1,104 @@
+//! Elastic–plastic solid: pair terms of the stress divergence, the velocity gradient and the
+//! Gray–Monaghan–Swift artificial stress (physics-notes §3.2-3.7).
+//!
+//! Momentum, area-weighted RZ form (physics-notes §3.2-i, Spheral SolidSPHHydroBaseRZ; the
+//! same form as the liquid's pressure term, momentum.rs):
+//!
+//!   dv_a/dt = (1/rho_a) sum_b V_b (sigma_a + sigma_b + R_a f_ab^n + R_b f_ab^n) . grad_a W_ab
+//!             - (1/rho_a) sum_b V_b q_ab grad_a W_ab + hoop terms,
+//!
+//! sigma = -p I + S the in-plane block of the total stress, V_b the particle's area in the
+//! meridian plane, q_ab the Monaghan viscous pressure with the longitudinal speed c_L. In
+//! (r, z) the divergence of sigma has the hoop terms ((S_rr - S_tt)/r, S_rz/r)/rho
+//! (geometry::hoop_stress_acceleration); -p cancels in sigma_rr - sigma_tt, so only the
+//! deviator appears. The axis is treated as for the liquid: mirror ghosts across r = 0 with
+//! v_r, sigma_rz odd and the other components even, so the planar sums see a smooth field.
+//! Why this form rather than the GS09 eta form (§3.2-ii): the liquid's measurements
+//! (momentum.rs) showed the ring-weighted form unstable in the first particle row; using one
+//! form for both phases also keeps the fluid–solid pair term one formula (issue 5).
+//!
+//! Velocity gradient (physics-notes §3.3), renormalised (Bonet & Lok 1999, CMAME 180, eq. 62)
+//! with the matrix L_a of the solid neighbours, so a linear velocity field is differentiated
+//! exactly also at free surfaces and next to the axis:
+//!
+//!   (grad v)_a = -sum_b V_b (v_a - v_b) (x) (L_a grad_a W_ab),   D_tt = v_r / r.
+
+use crate::material::SymTensor;
+use glam::DVec2;
+
+/// In-plane traction of a stress on a kernel gradient, sigma . g (rr, rz; rz, zz) . g.
+#[inline(always)]
+pub fn stress_dot(s: &SymTensor, g: DVec2) -> DVec2 {
+    DVec2::new(s.rr * g.x + s.rz * g.y, s.rz * g.x + s.zz * g.y)
+}
+
+/// Adds one neighbour's term to the velocity gradient sum: -V_b v_ab (x) g, with
+/// l[i][j] = d v_i / d x_j and g = L_a grad_a W_ab (physics-notes §3.3).
+#[inline(always)]
+pub fn velocity_gradient_pair(l: &mut [[f64; 2]; 2], vol_b: f64, v_ab: DVec2, g: DVec2) {
+    l[0][0] -= vol_b * v_ab.x * g.x;
+    l[0][1] -= vol_b * v_ab.x * g.y;
+    l[1][0] -= vol_b * v_ab.y * g.x;
+    l[1][1] -= vol_b * v_ab.y * g.y;
+}
+
+/// Gray, Monaghan & Swift (2001, CMAME 190, §4) artificial stress of one particle: the
+/// in-plane total stress is rotated to its principal axes, each tensile principal value
+/// sigma' > 0 gets R' = -eps sigma' (0 otherwise), and R is rotated back. Returned as a
+/// tensor with tt = 0 (the hoop component never enters a pair term, physics-notes §3.7).
+pub fn artificial_stress(sigma: &SymTensor, eps: f64) -> SymTensor {
+    let (a, b, c) = (sigma.rr, sigma.zz, sigma.rz);
+    let mean = 0.5 * (a + b);
+    let rad = (0.25 * (a - b) * (a - b) + c * c).sqrt();
+    let (s1, s2) = (mean + rad, mean - rad);
+    if s1 <= 0.0 {
+        return SymTensor::default();
+    }
+    // principal direction of s1: angle theta with tan(2 theta) = 2c / (a - b)
+    let theta = 0.5 * (2.0 * c).atan2(a - b);
+    let (sn, cs) = theta.sin_cos();
+    let r1 = -eps * s1;
+    let r2 = if s2 > 0.0 { -eps * s2 } else { 0.0 };
+    SymTensor {
+        rr: r1 * cs * cs + r2 * sn * sn,
+        zz: r1 * sn * sn + r2 * cs * cs,
+        rz: (r1 - r2) * sn * cs,
+        tt: 0.0,
+    }
+}
+
+/// Pair weight of the artificial stress, f_ab^n with f_ab = W(r_ab) / W(dx) (Gray et al. 2001,
+/// eq. 4.7; n = 4 as Spheral).
+#[inline(always)]
+pub fn artificial_stress_weight(w: f64, inv_w_dx: f64, n: i32) -> f64 {
+    (w * inv_w_dx).powi(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn artificial_stress_acts_on_tension_only_and_rotates_back() {
+        let s = SymTensor {
+            rr: -5.0,
+            zz: -3.0,
+            rz: 0.0,
+            tt: 1.0,
+        };
+        assert_eq!(artificial_stress(&s, 0.3), SymTensor::default());
+        // uniaxial tension 10 along a direction at 30 degrees
+        let th = 30f64.to_radians();
+        let (sn, cs) = th.sin_cos();
+        let t = SymTensor {
+            rr: 10.0 * cs * cs,
+            zz: 10.0 * sn * sn,
+            rz: 10.0 * sn * cs,
+            tt: 0.0,
+        };
+        let r = artificial_stress(&t, 0.3);
+        assert!((r.rr + 3.0 * cs * cs).abs() < 1e-12);
+        assert!((r.zz + 3.0 * sn * sn).abs() < 1e-12);
+        assert!((r.rz + 3.0 * sn * cs).abs() < 1e-12);
+    }
+}
