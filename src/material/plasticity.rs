@@ -37,11 +37,16 @@ pub struct ReturnResult {
 /// J2 radial return (physics-notes §3.5) with JC hardening and rate term using the plastic rate
 /// d/dt: solve g(d) = sigma_eq* - 3 G d - sigma_y(eps_p + d, d/dt) = 0 for d >= 0 by a
 /// safeguarded Newton iteration (Press et al., Numerical Recipes, `rtsafe`): bracket [lo, hi]
-/// with g(lo) > 0 >= g(hi), lo = 0, hi = sigma_eq*/(3G); Newton step from
-/// d0 = g(0)/(3G), bisection whenever the step leaves the bracket or g' is not finite (at
-/// eps_p + d = 0 with n < 1 the hardening slope is infinite). Converged when
-/// |g| <= 1e-12 sigma_eq* or the bracket has collapsed to rounding; at most 60 iterations.
-/// S (including tt) is scaled by (sigma_eq* - 3 G d)/sigma_eq*.
+/// with g(lo) > 0 >= g(hi), lo = 0, hi = sigma_eq*/(3G); bisection whenever a step leaves the
+/// bracket or g' is not finite (at eps_p + d = 0 with n < 1 the hardening slope is infinite).
+/// Converged when |g| <= 1e-12 sigma_eq* or the bracket has collapsed to rounding; at most 60
+/// iterations. S (including tt) is scaled by (sigma_eq* - 3 G d)/sigma_eq*.
+///
+/// The Newton step is taken in u = ln d, where g is concave (3 G e^u, (eps_p + e^u)^n and
+/// the rate factor 1 + C (u - ln(dt epsdot0)) are all convex in u), and it starts from an upper
+/// bound of the root, d0 = min(g(0)/(3G), hardening-only root): Newton on a concave decreasing
+/// function started right of its root converges monotonically from the right, so the
+/// safeguard is only a backstop (e.g. for the thermal factor).
 ///
 /// `s_trial` should be deviatoric (a small trace, e.g. drift of a separately evolved S_tt, is
 /// scaled along). `dt <= 0` (or not finite) switches the rate term off for this step.
@@ -82,7 +87,20 @@ pub fn radial_return(
     };
     let tol = RETURN_TOLERANCE * sig_eq;
     let (mut lo, mut hi) = (0.0_f64, sig_eq / g3);
-    let mut d = (g0 / g3).clamp(lo, hi);
+    // Start from the smaller of two upper bounds of the root (g decreases in d and the rate
+    // factor is >= 1): the perfectly plastic d = g0/(3G) and the hardening-only d_h with
+    // Theta (h(eps_p + d_h) - h(eps_p)) = g0, h = A + B eps^n. Near the virgin yield point
+    // (n < 1, slope -> infinity) d_h is the much better one.
+    let mut d = g0 / g3;
+    let theta = jc.thermal_factor(temperature);
+    if jc.b > 0.0 && theta > 0.0 {
+        let h_target = jc.hardening_curve(eps_p) + g0 / theta;
+        let d_h = ((h_target - jc.a) / jc.b).powf(1.0 / jc.n) - eps_p.max(0.0);
+        if d_h.is_finite() && d_h > 0.0 {
+            d = d.min(d_h);
+        }
+    }
+    d = d.clamp(lo, hi);
     let mut iterations = 0;
     let mut sy = sigma_y0;
     while iterations < RETURN_MAX_ITERATIONS {
@@ -100,7 +118,8 @@ pub fn radial_return(
         if hi - lo <= 4.0 * f64::EPSILON * hi {
             break;
         }
-        let newton = d - g / dg;
+        // Newton step in u = ln d: d_new = d exp(-g / (d g')).
+        let newton = d * (-g / (d * dg)).exp();
         d = if dg.is_finite() && dg < 0.0 && newton > lo && newton < hi {
             newton
         } else {
@@ -214,6 +233,50 @@ mod tests {
         let sy = j.flow_stress(0.02 + r.d_eps_p, r.d_eps_p / 1e-8, 300.0);
         assert!((r.s.von_mises() - sy).abs() / sy < 1e-10);
         assert!(r.d_eps_p > 0.0 && r.iterations <= 10, "{r:?}");
+    }
+
+    #[test]
+    fn odd_parameter_sets_still_land_on_the_surface() {
+        // Convex hardening (n > 1), thermal softening near melt, rate term without a time step:
+        // whatever path the safeguard takes, the result satisfies g(d) = 0.
+        let sets = [
+            (JohnsonCook { n: 1.5, ..jc(0.05) }, 0.0, 1e-9, 300.0),
+            (
+                JohnsonCook {
+                    thermal: true,
+                    ..jc(0.015)
+                },
+                0.0,
+                1e-9,
+                1600.0,
+            ),
+            (
+                JohnsonCook {
+                    thermal: true,
+                    ..jc(0.015)
+                },
+                0.1,
+                1e-7,
+                1000.0,
+            ),
+            (jc(0.015), 0.0, 0.0, 300.0),
+            (JohnsonCook { n: 1.0, ..jc(0.0) }, 0.5, 1e-8, 300.0),
+        ];
+        for (j, eps_p, dt, temp) in sets {
+            for vm in [460e6, 1e9, 5e9] {
+                let st = trial(vm);
+                let r = radial_return(st, eps_p, dt, G, &j, temp);
+                let rate = if dt > 0.0 { r.d_eps_p / dt } else { 0.0 };
+                let sy = j.flow_stress(eps_p + r.d_eps_p, rate, temp);
+                if r.iterations == 0 {
+                    assert!(j.flow_stress(eps_p, 0.0, temp) >= vm);
+                    continue;
+                }
+                let g = vm - 3.0 * G * r.d_eps_p - sy;
+                assert!(g.abs() <= 1e-11 * vm, "{j:?} {eps_p} {vm}: g = {g}, {r:?}");
+                assert!(r.iterations <= RETURN_MAX_ITERATIONS);
+            }
+        }
     }
 
     #[test]
