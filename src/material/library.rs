@@ -1,5 +1,5 @@
-//! Solid materials by name: the built-in library (materials/library.toml, data from
-//! docs materials.md) plus user files that add or override entries.
+//! Solid materials by name: the built-in library (materials/library.toml, data from the design
+//! note materials.md) plus user files that add or override entries.
 //!
 //! Elastic constants: K = E/(3(1 - 2 nu)), G = E/(2(1 + nu)), longitudinal speed
 //! c_L = sqrt((K + 4G/3)/rho0) (physics-notes §3.4; used in CFL and artificial viscosity).
