@@ -37,10 +37,11 @@ use std::process::Command;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Production element size under the indent, m: the finer mesh of the convergence pair
-/// ([`CONVERGENCE_ELEMENT_SIZE`], h/2 = 10 um), which differs from h = 20 um by at most
-/// 0.33 % of the max von Mises stress in any component on the line z = -0.12 mm for the
-/// plastic seed case (0.18 % elastic); tests/fem_reference.rs checks the 0.5 % bar.
+/// Production element size under the indent, m. Measured on the line z = -0.12 mm (max
+/// component difference / max von Mises, seed case): 10 um vs 5 um, plastic 0.16 % loaded and
+/// 0.22 % released; 20 um vs 10 um, elastic 0.27 %, plastic 0.49 % loaded and 0.68 % released
+/// (at the elastic-plastic front). tests/fem_reference.rs checks both pairs (the 5 um run,
+/// about 2 minutes of ccx, is an ignored test).
 pub const PRODUCTION_ELEMENT_SIZE: f64 = 10e-6;
 
 /// Coarse partner h = 2 x [`PRODUCTION_ELEMENT_SIZE`] of the mesh-convergence check, m.
