@@ -83,6 +83,30 @@ enum Validation {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+    /// Gaussian indentation of an A-2205 block (seed Fig. 3-4) against CalculiX FEM.
+    Indentation {
+        /// elastic or plastic (plastic includes the release).
+        #[arg(long, default_value = "elastic")]
+        variant: String,
+        /// coarse, medium or fine (dx = 10, 5, 2.5 um).
+        #[arg(long, default_value = "coarse")]
+        resolution: String,
+        /// Indent radius a, m (velocity 1 % of its peak there).
+        #[arg(long, default_value_t = 0.4e-3)]
+        radius: f64,
+        /// Indent depth d, m.
+        #[arg(long, default_value_t = 6e-6)]
+        depth: f64,
+        /// Loading time in units of 20 H/c_L (2 halves the indenter speed).
+        #[arg(long, default_value_t = 1.0)]
+        load_factor: f64,
+        /// Output directory.
+        #[arg(long, default_value = "out/validate-indentation")]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
 }
 
 fn exit_code(e: &anyhow::Error) -> u8 {
@@ -151,6 +175,27 @@ fn dispatch(cli: Cli) -> Result<u8> {
                     &out,
                     threads,
                 )?;
+                Ok(if passed { 0 } else { 1 })
+            }
+            Validation::Indentation {
+                variant,
+                resolution,
+                radius,
+                depth,
+                load_factor,
+                out,
+                threads,
+            } => {
+                let opts = cavisph::validate::indentation::IndentOptions {
+                    variant: variant.parse()?,
+                    resolution,
+                    radius,
+                    depth,
+                    load_factor,
+                    out,
+                    threads,
+                };
+                let passed = cavisph::validate::indentation::run(&opts)?;
                 Ok(if passed { 0 } else { 1 })
             }
         },

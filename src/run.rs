@@ -90,6 +90,16 @@ pub fn thread_count(requested: usize) -> usize {
 
 /// Runs a case to its end and writes the results.
 pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
+    run_case_observed(case, opts, &mut |_| false)
+}
+
+/// Runs a case like `run_case`, calling `observer` after every step (validations sample
+/// there); the run ends early when it returns true.
+pub fn run_case_observed(
+    case: &Case,
+    opts: &RunOptions,
+    observer: &mut dyn FnMut(&Simulation) -> bool,
+) -> Result<RunResult, RunError> {
     let mut case = case.clone();
     if let Some(t) = opts.end_time {
         if !(t > 0.0 && t.is_finite()) {
@@ -146,6 +156,7 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
             b.sample(&sim);
         }
         probes.sample(&sim);
+        let stop = observer(&sim);
         if case.output.snapshot_every > 0.0 && sim.t >= next_snapshot {
             if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
                 write_snapshot(&sim, dir, pvd)?;
@@ -153,6 +164,9 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
             next_snapshot += case.output.snapshot_every;
         }
         progress.update(&sim, bubble.as_ref());
+        if stop {
+            break;
+        }
         if case.run.stop == StopRule::FirstRebound && bubble.as_ref().is_some_and(|b| b.rebounded())
         {
             break;
@@ -315,18 +329,39 @@ pub fn write_snapshot(sim: &Simulation, dir: &Path, pvd: &mut PvdSeries) -> Resu
     let id: Vec<u64> = sim.parts.id[..n].iter().map(|&i| i as u64).collect();
     let name = pvd.file_name(pvd.len());
     let path = dir.join(&name);
-    write_vtu(
-        &path,
-        &pts,
-        &[
-            Field::new("velocity", FieldData::Vector2(&vel)),
-            Field::new("density", FieldData::Scalar(&sim.parts.rho[..n])),
-            Field::new("pressure", FieldData::Scalar(&sim.p[..n])),
-            Field::new("kind", FieldData::Int32(&kind)),
-            Field::new("id", FieldData::UInt64(&id)),
-        ],
-    )
-    .map_err(io_err(&path))?;
+    let mut fields = vec![
+        Field::new("velocity", FieldData::Vector2(&vel)),
+        Field::new("density", FieldData::Scalar(&sim.parts.rho[..n])),
+        Field::new("pressure", FieldData::Scalar(&sim.p[..n])),
+        Field::new("kind", FieldData::Int32(&kind)),
+        Field::new("id", FieldData::UInt64(&id)),
+    ];
+    // solid: total stress (rr, zz, rz, tt as a 3x3 tensor), von Mises, plastic strain
+    let solid = sim.parts.kind[..n].iter().any(|k| k.is_solid());
+    let (stress, vm): (Vec<[f64; 4]>, Vec<f64>) = if solid {
+        (0..n)
+            .map(|i| {
+                let s = crate::observe::solid::total_stress(sim.parts.stress[i], sim.p[i]);
+                let s = if sim.parts.kind[i].is_solid() {
+                    s
+                } else {
+                    crate::material::SymTensor::default()
+                };
+                ([s.rr, s.zz, s.rz, s.tt], sim.parts.stress[i].von_mises())
+            })
+            .unzip()
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    if solid {
+        fields.push(Field::new("stress", FieldData::Tensor4(&stress)));
+        fields.push(Field::new("von_mises", FieldData::Scalar(&vm)));
+        fields.push(Field::new(
+            "eps_p",
+            FieldData::Scalar(&sim.parts.eps_p[..n]),
+        ));
+    }
+    write_vtu(&path, &pts, &fields).map_err(io_err(&path))?;
     pvd.add(sim.t, &name).map_err(io_err(&pvd.path()))?;
     Ok(())
 }

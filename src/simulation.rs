@@ -127,6 +127,24 @@ pub struct SolidNumerics {
     pub artificial_stress: f64,
     /// Exponent n of the artificial-stress pair weight (W/W(dx))^n (default 4).
     pub artificial_stress_power: i32,
+    /// Axisymmetric: alpha of pairs with a member within `axis_band` of the axis (default 1).
+    ///
+    /// Why: the area-weighted stress divergence with explicit hoop terms
+    /// ((S_rr - S_tt)/r, S_rz/r) is not the adjoint of the velocity gradient with D_tt = v_r/r,
+    /// so the discrete system is not energy-conserving near the axis, where the hoop terms
+    /// scale with 1/r. Measured on the coarse seed indentation (elastic, dx = 10 um): with
+    /// alpha = 0.2 everywhere a mode with v_r alternating along z grows from the first row
+    /// (S_tt +-1.3 GPa, divergence at 0.78 us); switching the hoop terms off removes it; alpha
+    /// = beta = 1 within 2h still diverges (the mode moves to r = 1.5-2.2 h), within 6h the
+    /// run stays at rest to round-off apart from the prescribed motion. In the spirit of the
+    /// near-axis regularisations of Spheral (XSPH near the axis) and AxisSPHYNX (v_r of r < 2h
+    /// replaced by the neighbour mean), physics-notes §2.8; it acts only on approaching pairs,
+    /// so quasi-static stresses are unaffected.
+    pub axis_alpha: f64,
+    /// Axisymmetric: beta of those pairs (default 1).
+    pub axis_beta: f64,
+    /// Width of the axis band in units of h (default 6).
+    pub axis_band: f64,
 }
 
 impl Default for SolidNumerics {
@@ -136,6 +154,9 @@ impl Default for SolidNumerics {
             beta: 0.0,
             artificial_stress: 0.3,
             artificial_stress_power: 4,
+            axis_alpha: 1.0,
+            axis_beta: 1.0,
+            axis_band: 6.0,
         }
     }
 }
@@ -1112,6 +1133,8 @@ impl Simulation {
             c_l: sd.material.longitudinal_speed(),
             exclude_layer: !matches!(sd.phase(self.t), IndentPhase::Driving),
             damping: sd.indenter.map_or(0.0, |l| l.damping_at(self.t)),
+            axisymmetric: geom.is_axisymmetric(),
+            axis_band: sd.numerics.axis_band * h,
         });
         self.dstress.resize(n, SymTensor::default());
         self.acc[..n]
@@ -1317,6 +1340,9 @@ struct SolidPairs<'a> {
     exclude_layer: bool,
     /// Mass-proportional damping rate, 1/s.
     damping: f64,
+    axisymmetric: bool,
+    /// Pairs with a member closer to the axis than this use the axis viscosity, m.
+    axis_band: f64,
 }
 
 impl SolidPairs<'_> {
@@ -1347,14 +1373,20 @@ impl SolidPairs<'_> {
                 st +=
                     (ra_st + self.astress[b]) * artificial_stress_weight(wk, self.inv_w_dx, n_pow);
             }
+            let near_axis = self.axisymmetric && xa.x.abs().min(self.x[b].x.abs()) < self.axis_band;
+            let (alpha, beta) = if near_axis {
+                (self.num.axis_alpha, self.num.axis_beta)
+            } else {
+                (self.num.alpha, self.num.beta)
+            };
             let q = monaghan_viscous_pressure(
                 vab.dot(xab),
                 r2,
                 self.h,
                 self.c_l,
                 0.5 * (ra + self.rho[b]),
-                self.num.alpha,
-                self.num.beta,
+                alpha,
+                beta,
             );
             force += (stress_dot(&st, gw) - gw * q) * vb;
             if self.exclude_layer && kb == Kind::Indenter && !own_layer {

@@ -99,6 +99,14 @@ pub struct SolidSpec {
     /// Numerical parameters of the solid.
     #[serde(default)]
     pub numerics: SolidNumerics,
+    /// Use the material's strength law (default true); false makes the solid purely elastic
+    /// (the elastic variant of the indentation validation).
+    #[serde(default = "default_true")]
+    pub plasticity: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 impl SolidSpec {
@@ -124,7 +132,11 @@ impl SolidSpec {
                 e.to_string(),
             )
         })?;
-        Ok(m.clone())
+        let mut m = m.clone();
+        if !self.plasticity {
+            m.strength = crate::material::Strength::Elastic;
+        }
+        Ok(m)
     }
 }
 

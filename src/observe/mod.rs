@@ -1,5 +1,7 @@
 //! Observers: quantities measured from the particle state during a run.
 
+pub mod solid;
+
 use crate::particles::Kind;
 use crate::simulation::Simulation;
 use glam::DVec2;

@@ -1,5 +1,6 @@
 //! Built-in validations: each builds a case, runs it, computes a reference and writes a report.
 
+pub mod indentation;
 pub mod rayleigh_plesset;
 
 use crate::case::Case;

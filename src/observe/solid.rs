@@ -1,0 +1,179 @@
+//! Solid observers: stresses and plastic strain Shepard-interpolated on a line of the
+//! reference configuration, time-averaged over a window, and the solid's energies.
+
+use crate::geometry::Geometry;
+use crate::material::SymTensor;
+use crate::particles::Kind;
+use crate::reference::profile::LineProfile;
+use crate::simulation::Simulation;
+use glam::DVec2;
+
+/// Stresses and eps_p on the points (r_i, z) of the REFERENCE configuration (the particles'
+/// initial positions X_b), as small-strain FEM reports them:
+///
+///   f(X) = sum_b W(X - X_b) A_b f_b / sum_b W(X - X_b) A_b   (Shepard, over `Kind::Solid`),
+///
+/// A_b the particle's initial area. Axisymmetric: near the axis the mirror images of the
+/// particles (r -> -r, sigma_rz -> -sigma_rz) are included, so sigma_rz vanishes on the
+/// axis. The stencil is built once; each sample is a gather by particle id. Samples are
+/// summed until `profile()` returns their mean (a time average over the sampled steps).
+#[derive(Clone, Debug)]
+pub struct LineSampler {
+    /// Radii of the points, m.
+    pub r: Vec<f64>,
+    /// Height of the line, m.
+    pub z: f64,
+    stencil: Vec<Vec<(u32, f64, f64)>>,
+    sums: Vec<[f64; 5]>,
+    count: usize,
+    index_of: Vec<u32>,
+}
+
+impl LineSampler {
+    /// Builds the stencil from the current positions of the solid particles (call at t = 0).
+    pub fn new(sim: &Simulation, z: f64, r: Vec<f64>) -> Self {
+        let ke = crate::kernel::KernelEval::new(sim.setup.numerics.kernel, sim.h);
+        let s = sim.support();
+        let axi = sim.setup.geometry == Geometry::Axisymmetric;
+        let p = &sim.parts;
+        let mut stencil = Vec::with_capacity(r.len());
+        for &ri in &r {
+            let xp = DVec2::new(ri, z);
+            let mut entries = Vec::new();
+            for b in 0..p.n_owned {
+                if p.kind[b] != Kind::Solid {
+                    continue;
+                }
+                let images: &[f64] = if axi { &[1.0, -1.0] } else { &[1.0] };
+                for &sign in images {
+                    let xb = DVec2::new(sign * p.x[b].x, p.x[b].y);
+                    let d = xp.distance(xb);
+                    if d < s {
+                        entries.push((p.id[b], ke.w_and_f(d).0 * p.area0[b], sign));
+                    }
+                }
+            }
+            let sw: f64 = entries.iter().map(|e| e.1).sum();
+            if sw > 0.0 {
+                entries.iter_mut().for_each(|e| e.1 /= sw);
+            }
+            stencil.push(entries);
+        }
+        let n = r.len();
+        LineSampler {
+            r,
+            z,
+            stencil,
+            sums: vec![[0.0; 5]; n],
+            count: 0,
+            index_of: Vec::new(),
+        }
+    }
+
+    /// Adds one sample of the current state.
+    pub fn accumulate(&mut self, sim: &Simulation) {
+        let p = &sim.parts;
+        let Some(sd) = sim.setup.solid.as_ref() else {
+            return;
+        };
+        let max_id = p.id[..p.n_owned].iter().copied().max().unwrap_or(0) as usize;
+        self.index_of.clear();
+        self.index_of.resize(max_id + 1, u32::MAX);
+        for i in 0..p.n_owned {
+            self.index_of[p.id[i] as usize] = i as u32;
+        }
+        for (k, entries) in self.stencil.iter().enumerate() {
+            let mut acc = [0.0; 5];
+            for &(id, w, sign) in entries {
+                let i = self.index_of.get(id as usize).copied().unwrap_or(u32::MAX);
+                if i == u32::MAX {
+                    continue; // removed particle
+                }
+                let i = i as usize;
+                let sig = total_stress(p.stress[i], sd.material.pressure(p.rho[i]));
+                acc[0] += w * sig.rr;
+                acc[1] += w * sig.zz;
+                acc[2] += w * sig.tt;
+                acc[3] += w * sign * sig.rz;
+                acc[4] += w * p.eps_p[i];
+            }
+            for c in 0..5 {
+                self.sums[k][c] += acc[c];
+            }
+        }
+        self.count += 1;
+    }
+
+    /// Number of samples summed.
+    pub fn samples(&self) -> usize {
+        self.count
+    }
+
+    /// Forgets the samples (start of a new averaging window).
+    pub fn reset(&mut self) {
+        self.sums.iter_mut().for_each(|s| *s = [0.0; 5]);
+        self.count = 0;
+    }
+
+    /// The time-averaged profile.
+    pub fn profile(&self) -> LineProfile {
+        let mut out = LineProfile::default();
+        let k = 1.0 / self.count.max(1) as f64;
+        for (i, s) in self.sums.iter().enumerate() {
+            out.push(self.r[i], s[0] * k, s[1] * k, s[2] * k, s[3] * k, s[4] * k);
+        }
+        out
+    }
+}
+
+/// Total stress sigma = S - p I.
+#[inline]
+pub fn total_stress(s: SymTensor, p: f64) -> SymTensor {
+    SymTensor {
+        rr: s.rr - p,
+        zz: s.zz - p,
+        rz: s.rz,
+        tt: s.tt - p,
+    }
+}
+
+/// Energies of the `Kind::Solid` particles, J (axisymmetric: of the whole body of
+/// revolution; planar: per metre of depth).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SolidEnergy {
+    /// Kinetic energy sum m v^2 / 2.
+    pub kinetic: f64,
+    /// Elastic strain energy sum (m/rho) (S:S/(4G) + p^2/(2K)) (linear isotropic elasticity).
+    pub elastic: f64,
+}
+
+impl SolidEnergy {
+    /// Kinetic over elastic energy (infinite when nothing is strained).
+    pub fn ratio(&self) -> f64 {
+        if self.elastic > 0.0 {
+            self.kinetic / self.elastic
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// Energies of the specimen (the `Kind::Solid` particles).
+pub fn solid_energy(sim: &Simulation) -> SolidEnergy {
+    let Some(sd) = sim.setup.solid.as_ref() else {
+        return SolidEnergy::default();
+    };
+    let (g, k) = (sd.material.shear_modulus(), sd.material.bulk_modulus());
+    let p = &sim.parts;
+    let mut e = SolidEnergy::default();
+    for i in 0..p.n_owned {
+        if p.kind[i] != Kind::Solid {
+            continue;
+        }
+        let vol = sim.setup.geometry.particle_volume(p.rho[i], p.mass[i]);
+        let pr = sd.material.pressure(p.rho[i]);
+        e.kinetic += 0.5 * p.mass[i] * p.v[i].length_squared();
+        e.elastic += vol * (p.stress[i].double_dot(&p.stress[i]) / (4.0 * g) + pr * pr / (2.0 * k));
+    }
+    e
+}
