@@ -7,6 +7,7 @@ use std::time::Instant;
 
 const BUBBLE: &str = include_str!("../cases/bubble_collapse.toml");
 const DAM_BREAK: &str = include_str!("../cases/dam_break.toml");
+const INDENTATION: &str = include_str!("../cases/indentation.toml");
 
 /// Peak resident set size of this process, bytes (VmHWM of /proc/self/status; 0 if unknown).
 pub fn peak_rss_bytes() -> u64 {
@@ -25,7 +26,10 @@ pub fn bench_case(name: &str) -> anyhow::Result<Case> {
     let case = match name {
         "bubble" => Case::from_toml(BUBBLE, "cases/bubble_collapse.toml (built in)")?,
         "dam-break" => Case::from_toml(DAM_BREAK, "cases/dam_break.toml (built in)")?,
-        other => anyhow::bail!("invalid value for `--case` = \"{other}\": use bubble or dam-break"),
+        "indentation" => Case::from_toml(INDENTATION, "cases/indentation.toml (built in)")?,
+        other => anyhow::bail!(
+            "invalid value for `--case` = \"{other}\": use bubble, dam-break or indentation"
+        ),
     };
     Ok(case)
 }

@@ -48,7 +48,7 @@ enum Command {
     },
     /// Benchmark full time steps and print one JSON line.
     Bench {
-        /// bubble or dam-break.
+        /// bubble, dam-break or indentation (the solid step).
         #[arg(long, default_value = "bubble")]
         case: String,
         /// Resolution name.
@@ -195,8 +195,8 @@ fn dispatch(cli: Cli) -> Result<u8> {
                     out,
                     threads,
                 };
-                let passed = cavisph::validate::indentation::run(&opts)?;
-                Ok(if passed { 0 } else { 1 })
+                let report = cavisph::validate::indentation::run(&opts)?;
+                Ok(if report.passed { 0 } else { 1 })
             }
         },
         Command::Bench {

@@ -97,8 +97,8 @@ impl LineSampler {
                 acc[3] += w * sign * sig.rz;
                 acc[4] += w * p.eps_p[i];
             }
-            for c in 0..5 {
-                self.sums[k][c] += acc[c];
+            for (sum, a) in self.sums[k].iter_mut().zip(acc) {
+                *sum += a;
             }
         }
         self.count += 1;

@@ -65,7 +65,8 @@ pub enum Style {
     Points,
 }
 
-/// One named curve; its colour is `palette[index % 8]` by position in the series list.
+/// One named curve; its colour is `palette[index % 8]` by position in the series list unless
+/// `color` picks a palette entry (so that e.g. SPH and FEM of one quantity share a colour).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
     /// Legend entry.
@@ -74,6 +75,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Drawing style.
     pub style: Style,
+    /// Palette index overriding the position.
+    pub color: Option<usize>,
 }
 
 impl Series {
@@ -83,7 +86,14 @@ impl Series {
             name: name.into(),
             points,
             style,
+            color: None,
         }
+    }
+
+    /// The same series drawn in palette colour `k`.
+    pub fn with_color(mut self, k: usize) -> Self {
+        self.color = Some(k);
+        self
     }
 }
 
@@ -178,7 +188,8 @@ pub fn line_plot(
             .enumerate()
             .filter(|(_, s)| !s.points.is_empty())
         {
-            let st = ShapeStyle::from(PALETTE[i % PALETTE.len()]).stroke_width(2);
+            let st =
+                ShapeStyle::from(PALETTE[s.color.unwrap_or(i) % PALETTE.len()]).stroke_width(2);
             let pts = s.points.iter().copied();
             let seg = move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 24, y)], st);
             match s.style {

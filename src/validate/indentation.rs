@@ -165,8 +165,27 @@ pub fn indentation_case(opts: &IndentOptions) -> Result<Case, CaseError> {
     Ok(case)
 }
 
-/// Runs the validation; returns whether every bound was met.
-pub fn run(opts: &IndentOptions) -> anyhow::Result<bool> {
+/// What the validation measured.
+#[derive(Clone, Debug)]
+pub struct IndentReport {
+    /// Every bound met.
+    pub passed: bool,
+    /// The bound on every component's error.
+    pub bound: f64,
+    /// Errors at the end of the hold.
+    pub loaded: ProfileErrors,
+    /// Kinetic over elastic energy of the specimen in the loaded sampling window.
+    pub loaded_energy_ratio: f64,
+    /// Errors after the release (plastic variant).
+    pub released: Option<ProfileErrors>,
+    /// Kinetic over elastic energy in the released sampling window.
+    pub released_energy_ratio: Option<f64>,
+    /// Particles of the SPH run.
+    pub particles: usize,
+}
+
+/// Runs the validation; returns what it measured (`passed`: every bound met).
+pub fn run(opts: &IndentOptions) -> anyhow::Result<IndentReport> {
     let case = indentation_case(opts)?;
     if find_ccx().is_none() {
         return Err(FemError::CcxMissing.into());
@@ -293,12 +312,33 @@ pub fn run(opts: &IndentOptions) -> anyhow::Result<bool> {
         ratio_loaded,
     );
     let mut passed = e_loaded.worst_component() <= bnd && ratio_loaded <= 0.01;
+    let mut released = (None, None);
     plot_profiles(
         &dir.join("profiles.png"),
         "Indentation, end of loading",
         &sph_loaded,
         &fem_loaded,
     );
+    if opts.variant == Variant::Plastic {
+        let mut series = vec![
+            eps_series("FEM, loaded", &fem_loaded, Style::Line, 0),
+            eps_series("SPH, loaded", &sph_loaded, Style::Dashed, 0),
+        ];
+        if let (Some(rs), Some(fr)) = (released_sampler.as_ref(), fem_released.as_ref()) {
+            series.push(eps_series("FEM, released", fr, Style::Line, 1));
+            series.push(eps_series("SPH, released", &rs.profile(), Style::Dashed, 1));
+        }
+        let path = dir.join("eps_p.png");
+        if let Err(e) = line_plot(
+            &path,
+            "Equivalent plastic strain",
+            "r (mm) on z = -0.12 mm",
+            "eps_p",
+            &series,
+        ) {
+            eprintln!("warning: could not draw {}: {e}", path.display());
+        }
+    }
     if let (Some(rs), Some(fr)) = (released_sampler.as_ref(), fem_released.as_ref()) {
         let sph_rel = rs.profile();
         write(&sph_rel, "profile_sph_released.csv")?;
@@ -307,6 +347,7 @@ pub fn run(opts: &IndentOptions) -> anyhow::Result<bool> {
         let ratio_rel = energy[1].0 / energy[1].1;
         report(&mut summary, "released_", &e_rel, &sph_rel, fr, ratio_rel);
         passed &= e_rel.worst_component() <= bnd && ratio_rel <= 1e-3;
+        released = (Some(e_rel), Some(ratio_rel));
         plot_profiles(
             &dir.join("profiles_released.png"),
             "Indentation, after release",
@@ -338,7 +379,15 @@ pub fn run(opts: &IndentOptions) -> anyhow::Result<bool> {
         dir.display()
     );
     println!("{}", summary.to_json());
-    Ok(passed)
+    Ok(IndentReport {
+        passed,
+        bound: bnd,
+        loaded: e_loaded,
+        loaded_energy_ratio: ratio_loaded,
+        released: released.0,
+        released_energy_ratio: released.1,
+        particles: res.particles,
+    })
 }
 
 fn report(
@@ -363,9 +412,19 @@ fn report(
     s.set(format!("{prefix}energy_ratio"), energy_ratio);
 }
 
+fn eps_series(name: &str, p: &LineProfile, style: Style, color: usize) -> Series {
+    let pts =
+        p.r.iter()
+            .zip(&p.eps_p)
+            .map(|(&r, &e)| (r * 1e3, e))
+            .collect();
+    Series::new(name, pts, style).with_color(color)
+}
+
 /// Stress components along the line, SPH (dashed) against FEM (solid), like seed Fig. 4.
 fn plot_profiles(path: &Path, title: &str, sph: &LineProfile, fem: &LineProfile) {
-    let comps: [(&str, fn(&LineProfile) -> &Vec<f64>); 5] = [
+    type Component = fn(&LineProfile) -> &Vec<f64>;
+    let comps: [(&str, Component); 5] = [
         ("sigma_rr", |p| &p.sigma_rr),
         ("sigma_zz", |p| &p.sigma_zz),
         ("sigma_tt", |p| &p.sigma_tt),
@@ -373,14 +432,14 @@ fn plot_profiles(path: &Path, title: &str, sph: &LineProfile, fem: &LineProfile)
         ("von Mises", |p| &p.von_mises),
     ];
     let mut series = Vec::new();
-    for (label, get) in comps {
+    for (k, (label, get)) in comps.into_iter().enumerate() {
         for (who, p, style) in [("FEM", fem, Style::Line), ("SPH", sph, Style::Dashed)] {
             let pts =
                 p.r.iter()
                     .zip(get(p))
                     .map(|(&r, &v)| (r * 1e3, v * 1e-6))
                     .collect();
-            series.push(Series::new(format!("{label} {who}"), pts, style));
+            series.push(Series::new(format!("{label} {who}"), pts, style).with_color(k));
         }
     }
     if let Err(e) = line_plot(
