@@ -4,7 +4,9 @@
 //! Inelasticity", §3.3 box 3.1 for the return with nonlinear hardening). After the elastic trial
 //! S* = S_n + dt dS/dt (see `tensor::heun_stress_step`), solve for the plastic increment d >= 0
 //!
-//!     g(d) = sigma_eq* - 3 G d - sigma_y(eps_p + d, d/dt) = 0
+//! ```text
+//! g(d) = sigma_eq* - 3 G d - sigma_y(eps_p + d, d/dt) = 0
+//! ```
 //!
 //! and scale the deviator (hoop component included) by (sigma_eq* - 3 G d)/sigma_eq*. The rate
 //! in the Johnson–Cook term is the PLASTIC rate d/dt (the original JC definition,

@@ -5,8 +5,10 @@
 //! zz of plane strain). The Jaumann rate of the deviatoric stress follows physics-notes §3.3
 //! (Spheral SolidSPHHydroBaseRZ; Gray, Monaghan & Swift 2001 component form):
 //!
-//!     dS/dt    = 2G (D - tr D/3 I) + W S - S W      (in-plane 2x2 block)
-//!     dS_tt/dt = 2G (D_tt - tr D/3)                  (theta is a principal direction, no spin)
+//! ```text
+//! dS/dt    = 2G (D - tr D/3 I) + W S - S W      (in-plane 2x2 block)
+//! dS_tt/dt = 2G (D_tt - tr D/3)                  (theta is a principal direction, no spin)
+//! ```
 //!
 //! with tr D = D_rr + D_zz + D_tt (the 3-D trace).
 
