@@ -342,6 +342,10 @@ pub struct Simulation {
     pub dstress: Vec<SymTensor>,
     /// The indenter layer has been removed after its release.
     layer_removed: bool,
+    /// Specimen particles: acceleration due to the indenter layer at the last driving
+    /// evaluation (owned), m/s^2; ramped to zero during the release.
+    layer_acc: Vec<DVec2>,
+    layer_next: Vec<DVec2>,
     pass1: Vec<([f64; 3], DVec2, DVec2, f64)>,
     grid: CellGrid,
     perm: Vec<u32>,
@@ -380,6 +384,8 @@ impl Simulation {
             astress: vec![SymTensor::default(); n],
             dstress: vec![SymTensor::default(); n],
             layer_removed: false,
+            layer_acc: vec![DVec2::ZERO; n],
+            layer_next: vec![DVec2::ZERO; n],
             xsph_dv: vec![DVec2::ZERO; n],
             alpha: vec![setup.numerics.alpha; n],
             divv: vec![0.0; n],
@@ -625,6 +631,7 @@ impl Simulation {
         compact(&mut self.lmat, &keep);
         compact(&mut self.shift, &keep);
         compact(&mut self.dstress, &keep);
+        compact(&mut self.layer_acc, &keep);
         compact(&mut self.p, &keep);
         let kind = self.parts.kind.clone();
         self.parts.remove_owned(|i| kind[i] == Kind::Indenter);
@@ -805,6 +812,7 @@ impl Simulation {
         permute(&mut self.p, &perm, sc);
         permute(&mut self.stress_eval, &perm, sc);
         permute(&mut self.dstress, &perm, sc);
+        permute(&mut self.layer_acc, &perm, sc);
         self.perm = perm;
     }
 
@@ -1132,11 +1140,17 @@ impl Simulation {
             shear_modulus: sd.material.shear_modulus(),
             c_l: sd.material.longitudinal_speed(),
             exclude_layer: !matches!(sd.phase(self.t), IndentPhase::Driving),
+            release: match sd.phase(self.t) {
+                IndentPhase::Driving => None,
+                IndentPhase::Releasing(f) => Some((f, &self.layer_acc[..])),
+                IndentPhase::Released => Some((0.0, &self.layer_acc[..])),
+            },
             damping: sd.indenter.map_or(0.0, |l| l.damping_at(self.t)),
             axisymmetric: geom.is_axisymmetric(),
             axis_band: sd.numerics.axis_band * h,
         });
         self.dstress.resize(n, SymTensor::default());
+        self.layer_next.resize(n, DVec2::ZERO);
         self.acc[..n]
             .par_iter_mut()
             .zip(self.drho[..n].par_iter_mut())
@@ -1144,12 +1158,14 @@ impl Simulation {
             .zip(self.pass1[..n].par_iter_mut())
             .zip(self.divv[..n].par_iter_mut())
             .zip(self.dstress[..n].par_iter_mut())
+            .zip(self.layer_next[..n].par_iter_mut())
             .enumerate()
             .with_min_len(256)
             .for_each(
-                |(a, (((((acc_a, drho_a), xsph_a), next_a), divv_a), ds_a))| {
+                |(a, ((((((acc_a, drho_a), xsph_a), next_a), divv_a), ds_a), layer_a))| {
                     if let (true, Some(sp)) = (kind[a].is_solid(), solid_pairs.as_ref()) {
                         let out = sp.rates(a);
+                        *layer_a = out.layer_acc;
                         *acc_a = out.acc;
                         *drho_a = out.drho;
                         *xsph_a = DVec2::ZERO;
@@ -1269,6 +1285,15 @@ impl Simulation {
                     *next_a = (l, sym_apply(l, gr), gc, smallest_eigenvalue(m));
                 },
             );
+        let driving = self
+            .setup
+            .solid
+            .as_ref()
+            .is_some_and(|sd| sd.phase(self.t) == IndentPhase::Driving);
+        if driving {
+            self.layer_acc.clear();
+            self.layer_acc.extend_from_slice(&self.layer_next[..n]);
+        }
         for a in 0..n {
             if self.parts.kind[a].is_dynamic() {
                 let (l, g, gc, lam) = self.pass1[a];
@@ -1313,6 +1338,8 @@ struct SolidRates {
     dstress: SymTensor,
     lmat: [f64; 3],
     lambda: f64,
+    /// Specimen particles: the part of `acc` due to indenter-layer neighbours.
+    layer_acc: DVec2,
 }
 
 /// Read-only view of the evaluation fields that the solid pair sums need.
@@ -1338,6 +1365,9 @@ struct SolidPairs<'a> {
     c_l: f64,
     /// The released indenter layer no longer enters the specimen's velocity gradient.
     exclude_layer: bool,
+    /// During the release: the factor (1 -> 0) on the layer's frozen traction and the layer
+    /// acceleration of each specimen particle at the last driving evaluation.
+    release: Option<(f64, &'a [DVec2])>,
     /// Mass-proportional damping rate, 1/s.
     damping: f64,
     axisymmetric: bool,
@@ -1355,13 +1385,19 @@ impl SolidPairs<'_> {
         let n_pow = self.num.artificial_stress_power;
         let with_as = self.num.artificial_stress > 0.0;
         let mut force = DVec2::ZERO;
+        let mut layer_force = DVec2::ZERO;
         let mut l = [[0.0; 2]; 2];
         let mut m = [0.0; 3];
+        let releasing = self.release.is_some();
         self.grid.for_each_candidate(xa, |b| {
             let kb = self.kind[b];
             let xab = xa - self.x[b];
             let r2 = xab.length_squared();
             if r2 >= self.s2 || b == a || !kb.is_solid() {
+                return;
+            }
+            // released layer: no pair term at all; its traction is applied below
+            if releasing && (kb == Kind::Indenter) != own_layer {
                 return;
             }
             let (wk, f) = self.ke.w_and_f(r2.sqrt());
@@ -1388,7 +1424,11 @@ impl SolidPairs<'_> {
                 alpha,
                 beta,
             );
-            force += (stress_dot(&st, gw) - gw * q) * vb;
+            let df = (stress_dot(&st, gw) - gw * q) * vb;
+            force += df;
+            if kb == Kind::Indenter && !own_layer {
+                layer_force += df;
+            }
             if self.exclude_layer && kb == Kind::Indenter && !own_layer {
                 return;
             }
@@ -1398,11 +1438,14 @@ impl SolidPairs<'_> {
             m[1] -= fv * xab.x * xab.y;
             m[2] -= fv * xab.y * xab.y;
         });
-        let acc = force / ra
+        let mut acc = force / ra
             + self
                 .geom
                 .hoop_stress_acceleration(xa, &sa, ra, self.r_floor)
             - va * self.damping;
+        if let (Some((factor, frozen)), false) = (self.release, own_layer) {
+            acc += frozen[a] * factor;
+        }
         let grad = VelocityGradient {
             l,
             d_tt: self.geom.hoop_strain_rate(xa, va, self.r_floor),
@@ -1423,6 +1466,7 @@ impl SolidPairs<'_> {
             dstress,
             lmat: renormalisation_matrix(m),
             lambda: smallest_eigenvalue(m),
+            layer_acc: layer_force / ra,
         }
     }
 }
