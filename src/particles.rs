@@ -136,6 +136,10 @@ pub struct Particles {
     pub stress: Vec<SymTensor>,
     /// Solid: equivalent plastic strain.
     pub eps_p: Vec<f64>,
+    /// Solid: damage D (failure at D >= 1).
+    pub damage: Vec<f64>,
+    /// Solid: steps since failure (0: intact); the stress is ramped to zero over the ramp.
+    pub failing: Vec<u16>,
     /// Halo only: index of the owned source and the map applied (empty for owned).
     pub halo_src: Vec<(u32, HaloMap)>,
 }
@@ -168,6 +172,8 @@ impl Particles {
         self.area0.push(area0);
         self.stress.push(SymTensor::default());
         self.eps_p.push(0.0);
+        self.damage.push(0.0);
+        self.failing.push(0);
         self.n_owned += 1;
     }
 
@@ -183,6 +189,8 @@ impl Particles {
         self.area0.truncate(n);
         self.stress.truncate(n);
         self.eps_p.truncate(n);
+        self.damage.truncate(n);
+        self.failing.truncate(n);
         self.halo_src.clear();
     }
 
@@ -200,6 +208,8 @@ impl Particles {
         let s = self.stress[src];
         self.stress.push(if map.mirror { s.mirrored() } else { s });
         self.eps_p.push(self.eps_p[src]);
+        self.damage.push(self.damage[src]);
+        self.failing.push(self.failing[src]);
         self.halo_src.push((src as u32, map));
     }
 
@@ -216,6 +226,8 @@ impl Particles {
         permute(&mut self.id, perm, scratch);
         permute(&mut self.stress, perm, scratch);
         permute(&mut self.eps_p, perm, scratch);
+        permute(&mut self.damage, perm, scratch);
+        permute(&mut self.failing, perm, scratch);
     }
 
     /// Removes the owned particles for which `remove(i)` is true, keeping the order of the
@@ -243,6 +255,8 @@ impl Particles {
         compact(&mut self.area0, &keep);
         compact(&mut self.stress, &keep);
         compact(&mut self.eps_p, &keep);
+        compact(&mut self.damage, &keep);
+        compact(&mut self.failing, &keep);
         self.n_owned = self.x.len();
         n - self.n_owned
     }

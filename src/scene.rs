@@ -198,6 +198,7 @@ impl SceneBuilder {
             // a solid keeps its residual stress and plastic strain
             *self.parts.stress.last_mut().expect("pushed") = from.stress[i];
             *self.parts.eps_p.last_mut().expect("pushed") = from.eps_p[i];
+            *self.parts.damage.last_mut().expect("pushed") = from.damage[i];
             added += 1;
         }
         added

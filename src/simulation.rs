@@ -21,7 +21,7 @@ use crate::boundary::wavemaker::Wavemaker;
 use crate::geometry::Geometry;
 use crate::kernel::Kernel;
 use crate::material::{
-    deviatoric_stress_rate, ReturnResult, SolidMaterial, SymTensor, VelocityGradient,
+    deviatoric_stress_rate, DamageModel, ReturnResult, SolidMaterial, SymTensor, VelocityGradient,
 };
 use crate::neighbours::CellGrid;
 use crate::particles::{permute, HaloMap, Kind, Particles, PermuteScratch};
@@ -161,6 +161,66 @@ impl Default for SolidNumerics {
     }
 }
 
+/// Damage and removal of the solid (case table `[solid.damage]`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DamageSpec {
+    /// Criterion: none, fracture_strain (D = eps_p / eps_f), johnson_cook (1985).
+    pub model: DamageModel,
+    /// Steps over which a failed particle's stress is ramped to zero before it is removed
+    /// (default 5; no shock is injected).
+    pub ramp_steps: u16,
+}
+
+impl Default for DamageSpec {
+    fn default() -> Self {
+        DamageSpec {
+            model: DamageModel::None,
+            ramp_steps: 5,
+        }
+    }
+}
+
+/// A solid particle removed by damage.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RemovedParticle {
+    /// Its id.
+    pub id: u32,
+    /// Position at removal, m.
+    pub x: DVec2,
+    /// Time of removal, s.
+    pub time: f64,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Plastic strain at removal.
+    pub eps_p: f64,
+}
+
+/// Compensated (Kahan–Babuska) sum, so that removed + remaining mass equals the initial mass
+/// to round-off however many particles are removed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct KahanSum {
+    sum: f64,
+    c: f64,
+}
+
+impl KahanSum {
+    /// Adds x.
+    pub fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        if self.sum.abs() >= x.abs() {
+            self.c += (self.sum - t) + x;
+        } else {
+            self.c += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+    /// The sum.
+    pub fn value(&self) -> f64 {
+        self.sum + self.c
+    }
+}
+
 /// The solid of a case: its material, numerics and prescribed-motion layers.
 #[derive(Clone, Debug)]
 pub struct SolidSetup {
@@ -170,6 +230,8 @@ pub struct SolidSetup {
     pub numerics: SolidNumerics,
     /// Motion of the `indenter` layer, if any.
     pub indenter: Option<Indenter>,
+    /// Damage and removal.
+    pub damage: DamageSpec,
 }
 
 impl SolidSetup {
@@ -346,6 +408,10 @@ pub struct Simulation {
     /// evaluation (owned), m/s^2; ramped to zero during the release.
     layer_acc: Vec<DVec2>,
     layer_next: Vec<DVec2>,
+    /// Solid particles removed by damage, in order of removal.
+    pub removed: Vec<RemovedParticle>,
+    /// Their total mass (compensated sum), kg.
+    pub removed_mass: KahanSum,
     pass1: Vec<([f64; 3], DVec2, DVec2, f64)>,
     grid: CellGrid,
     perm: Vec<u32>,
@@ -386,6 +452,8 @@ impl Simulation {
             layer_removed: false,
             layer_acc: vec![DVec2::ZERO; n],
             layer_next: vec![DVec2::ZERO; n],
+            removed: Vec::new(),
+            removed_mass: KahanSum::default(),
             xsph_dv: vec![DVec2::ZERO; n],
             alpha: vec![setup.numerics.alpha; n],
             divv: vec![0.0; n],
@@ -554,9 +622,11 @@ impl Simulation {
             .zip(self.parts.rho[..n].par_iter_mut())
             .zip(self.parts.stress[..n].par_iter_mut())
             .zip(self.parts.eps_p[..n].par_iter_mut())
+            .zip(self.parts.damage[..n].par_iter_mut())
+            .zip(self.parts.failing[..n].par_iter_mut())
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(i, (((v, rho), st), ep))| {
+            .for_each(|(i, (((((v, rho), st), ep), dmg), failing))| {
                 if frozen {
                     *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                 } else if kind[i].is_dynamic() {
@@ -568,6 +638,23 @@ impl Simulation {
                         let rr = sd.return_map(*st + dstress[i] * (0.5 * dt), *ep, dt);
                         *st = rr.s;
                         *ep += rr.d_eps_p;
+                        if *failing > 0 {
+                            *failing = failing.saturating_add(1);
+                        } else if sd.damage.model != DamageModel::None && kind[i] == Kind::Solid {
+                            let sigma = crate::observe::solid::total_stress(
+                                *st,
+                                sd.material.pressure(*rho),
+                            );
+                            *dmg += sd.damage.model.increment(
+                                &sd.material,
+                                rr.d_eps_p,
+                                &sigma,
+                                rr.d_eps_p / dt,
+                            );
+                            if *dmg >= 1.0 {
+                                *failing = 1;
+                            }
+                        }
                     }
                 } else {
                     *v = v_eval[i];
@@ -575,6 +662,7 @@ impl Simulation {
                 }
             });
         self.remove_released_layer();
+        self.remove_failed();
         self.evolve_alpha(dt);
         self.step += 1;
         self.check_finite()?;
@@ -592,8 +680,7 @@ impl Simulation {
     }
 
     /// Removes the indenter layer once its release is complete (issue 3: the surface is then
-    /// traction-free). The owned per-particle buffers are compacted with the particles, and
-    /// the rates are re-evaluated at the current state.
+    /// traction-free), and re-evaluates the rates at the current state.
     fn remove_released_layer(&mut self) {
         if self.layer_removed {
             return;
@@ -612,6 +699,47 @@ impl Simulation {
         if keep.iter().all(|&k| k) {
             return;
         }
+        self.compact_owned(&keep);
+        let n = self.parts.n_owned;
+        self.v_eval[..n].copy_from_slice(&self.parts.v[..n]);
+        self.rho_eval[..n].copy_from_slice(&self.parts.rho[..n]);
+        self.stress_eval[..n].copy_from_slice(&self.parts.stress[..n]);
+        self.evaluate();
+    }
+
+    /// Removes failed solid particles whose stress ramp is complete (issue 4): their mass,
+    /// position and time go to `removed`; the owned buffers are compacted in order, so the
+    /// rates of every other particle stay exactly those of the last evaluation (the failed
+    /// particle's stress was already zero there).
+    fn remove_failed(&mut self) {
+        let Some(sd) = self.setup.solid.as_ref() else {
+            return;
+        };
+        if sd.damage.model == DamageModel::None {
+            return;
+        }
+        let ramp = sd.damage.ramp_steps;
+        let n = self.parts.n_owned;
+        if !self.parts.failing[..n].iter().any(|&f| f > ramp) {
+            return;
+        }
+        let keep: Vec<bool> = (0..n).map(|i| self.parts.failing[i] <= ramp).collect();
+        for i in (0..n).filter(|&i| !keep[i]) {
+            self.removed.push(RemovedParticle {
+                id: self.parts.id[i],
+                x: self.parts.x[i],
+                time: self.t,
+                mass: self.parts.mass[i],
+                eps_p: self.parts.eps_p[i],
+            });
+            self.removed_mass.add(self.parts.mass[i]);
+        }
+        self.compact_owned(&keep);
+    }
+
+    /// Drops the owned particles with keep[i] = false from the particles and from every
+    /// per-particle buffer, keeping the order of the rest.
+    fn compact_owned(&mut self, keep: &[bool]) {
         fn compact<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
             let mut k = 0;
             for i in 0..keep.len().min(v.len()) {
@@ -622,29 +750,26 @@ impl Simulation {
             }
             v.truncate(k);
         }
-        compact(&mut self.acc, &keep);
-        compact(&mut self.drho, &keep);
-        compact(&mut self.xsph_dv, &keep);
-        compact(&mut self.alpha, &keep);
-        compact(&mut self.divv, &keep);
-        compact(&mut self.grad_rho, &keep);
-        compact(&mut self.lmat, &keep);
-        compact(&mut self.shift, &keep);
-        compact(&mut self.dstress, &keep);
-        compact(&mut self.layer_acc, &keep);
-        compact(&mut self.p, &keep);
-        let kind = self.parts.kind.clone();
-        self.parts.remove_owned(|i| kind[i] == Kind::Indenter);
-        let n = self.parts.n_owned;
-        self.v_eval.clear();
-        self.v_eval.extend_from_slice(&self.parts.v);
-        self.rho_eval.clear();
-        self.rho_eval.extend_from_slice(&self.parts.rho);
-        self.stress_eval.clear();
-        self.stress_eval.extend_from_slice(&self.parts.stress);
-        self.c.truncate(n);
-        self.area.truncate(n);
-        self.evaluate();
+        compact(&mut self.acc, keep);
+        compact(&mut self.drho, keep);
+        compact(&mut self.xsph_dv, keep);
+        compact(&mut self.alpha, keep);
+        compact(&mut self.divv, keep);
+        compact(&mut self.grad_rho, keep);
+        compact(&mut self.lmat, keep);
+        compact(&mut self.shift, keep);
+        compact(&mut self.dstress, keep);
+        compact(&mut self.layer_acc, keep);
+        compact(&mut self.p, keep);
+        compact(&mut self.c, keep);
+        compact(&mut self.area, keep);
+        compact(&mut self.v_eval, keep);
+        compact(&mut self.rho_eval, keep);
+        compact(&mut self.stress_eval, keep);
+        compact(&mut self.sigma, keep);
+        compact(&mut self.astress, keep);
+        self.parts.clear_halo();
+        self.parts.remove_owned(|i| !keep[i]);
     }
 
     /// Shock switch: advances each liquid particle's alpha over dt (Morris & Monaghan 1997),
@@ -954,6 +1079,11 @@ impl Simulation {
                     };
                     if kind == Kind::Indenter {
                         total = total * layer_factor;
+                    }
+                    let failing = parts.failing[i];
+                    if failing > 0 {
+                        let ramp = sd.damage.ramp_steps.max(1) as f64;
+                        total = total * (1.0 - failing as f64 / ramp).max(0.0);
                     }
                     *sig = total;
                     *ast = artificial_stress(&total, sd.numerics.artificial_stress);

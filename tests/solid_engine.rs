@@ -8,7 +8,7 @@ use cavisph::material::{MaterialLibrary, SolidMaterial, Strength, SymTensor};
 use cavisph::particles::{Kind, Particles};
 use cavisph::physics::eos::Tait;
 use cavisph::scene::{SceneBuilder, Shape};
-use cavisph::simulation::{Numerics, Setup, Simulation, SolidNumerics, SolidSetup};
+use cavisph::simulation::{DamageSpec, Numerics, Setup, Simulation, SolidNumerics, SolidSetup};
 use glam::DVec2;
 
 const DX: f64 = 10e-6;
@@ -42,6 +42,7 @@ fn setup(
             material,
             numerics: SolidNumerics::default(),
             indenter,
+            damage: DamageSpec::default(),
         }),
         domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
         threads: 2,

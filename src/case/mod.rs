@@ -12,7 +12,7 @@ use crate::material::{MaterialLibrary, SolidMaterial};
 use crate::particles::{Kind, Particles};
 use crate::physics::eos::Tait;
 use crate::scene::{InitialPressure, SceneBuilder, Shape};
-use crate::simulation::{Numerics, Setup, SolidNumerics, SolidSetup};
+use crate::simulation::{DamageSpec, Numerics, Setup, SolidNumerics, SolidSetup};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -103,6 +103,9 @@ pub struct SolidSpec {
     /// (the elastic variant of the indentation validation).
     #[serde(default = "default_true")]
     pub plasticity: bool,
+    /// Damage criterion and removal.
+    #[serde(default)]
+    pub damage: DamageSpec,
 }
 
 fn default_true() -> bool {
@@ -570,7 +573,21 @@ impl Case {
             nonneg("piston.t_ramp", p.t_ramp)?;
         }
         if let Some(sd) = &self.solid {
-            sd.resolve_material()?;
+            let m = sd.resolve_material()?;
+            sd.damage.model.check(&m).map_err(|e| {
+                invalid(
+                    "solid.damage.model",
+                    format!("{:?}", sd.damage.model).to_lowercase(),
+                    e,
+                )
+            })?;
+            if sd.damage.ramp_steps == 0 {
+                return Err(invalid(
+                    "solid.damage.ramp_steps",
+                    0,
+                    "must be >= 1 (a failed particle's stress is ramped to zero first)",
+                ));
+            }
             let sn = &sd.numerics;
             nonneg("solid.numerics.alpha", sn.alpha)?;
             nonneg("solid.numerics.beta", sn.beta)?;
@@ -716,6 +733,7 @@ impl Case {
                 material: sd.resolve_material()?,
                 numerics: sd.numerics,
                 indenter: self.indenter,
+                damage: sd.damage,
             }),
             None => None,
         };

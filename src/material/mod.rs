@@ -6,11 +6,13 @@
 //! Nothing here knows about particles: the SPH engine supplies the velocity gradient and the
 //! time step per particle and keeps (p, S, eps_p) as particle fields.
 
+pub mod damage;
 pub mod johnson_cook;
 pub mod library;
 pub mod plasticity;
 pub mod tensor;
 
+pub use damage::{triaxiality, DamageModel};
 pub use johnson_cook::{jc_failure_strain, JohnsonCook};
 pub use library::{MaterialError, MaterialLibrary, SolidEos, SolidMaterial};
 pub use plasticity::{radial_return, ReturnResult, Strength};

@@ -5,7 +5,7 @@
 //! Format (little endian): magic `CAVISPH\0`, format version u32, geometry u8 (0 planar,
 //! 1 axisymmetric), time f64, step u64, particle count u64, then per particle x, y, v_x, v_y,
 //! rho, mass, area0, the deviatoric stress S_rr, S_zz, S_rz, S_tt and the plastic strain
-//! eps_p (f64), kind (u8), id (u32); last an FNV-1a 64-bit checksum of everything
+//! eps_p, the damage D (f64), steps since failure (u16), kind (u8), id (u32); last an FNV-1a 64-bit checksum of everything
 //! before it. A truncated or corrupted file is reported, never half read.
 
 use crate::geometry::Geometry;
@@ -17,8 +17,8 @@ use std::io;
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"CAVISPH\0";
-const VERSION: u32 = 2;
-const RECORD: usize = 12 * 8 + 1 + 4;
+const VERSION: u32 = 3;
+const RECORD: usize = 13 * 8 + 2 + 1 + 4;
 
 /// FNV-1a 64-bit hash.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
@@ -70,9 +70,11 @@ pub fn write_state(
             p.stress[i].rz,
             p.stress[i].tt,
             p.eps_p[i],
+            p.damage[i],
         ] {
             b.extend_from_slice(&v.to_le_bytes());
         }
+        b.extend_from_slice(&p.failing[i].to_le_bytes());
         b.push(p.kind[i] as u8);
         b.extend_from_slice(&p.id[i].to_le_bytes());
     }
@@ -121,7 +123,7 @@ pub fn read_state(path: &Path) -> io::Result<ParticleState> {
     for i in 0..n {
         let o = 37 + i * RECORD;
         let f = |k: usize| f64_at(o + 8 * k);
-        let kind = Kind::from_code(b[o + 96]).ok_or_else(|| bad(path, "unknown particle kind"))?;
+        let kind = Kind::from_code(b[o + 106]).ok_or_else(|| bad(path, "unknown particle kind"))?;
         particles.push(
             DVec2::new(f(0), f(1)),
             DVec2::new(f(2), f(3)),
@@ -130,7 +132,7 @@ pub fn read_state(path: &Path) -> io::Result<ParticleState> {
             kind,
             f(6),
         );
-        let id = u32_at(o + 97);
+        let id = u32_at(o + 107);
         *particles.id.last_mut().expect("pushed") = id;
         *particles.stress.last_mut().expect("pushed") = SymTensor {
             rr: f(7),
@@ -139,6 +141,9 @@ pub fn read_state(path: &Path) -> io::Result<ParticleState> {
             tt: f(10),
         };
         *particles.eps_p.last_mut().expect("pushed") = f(11);
+        *particles.damage.last_mut().expect("pushed") = f(12);
+        *particles.failing.last_mut().expect("pushed") =
+            u16::from_le_bytes(b[o + 104..o + 106].try_into().expect("2 bytes"));
     }
     Ok(ParticleState {
         geometry,
