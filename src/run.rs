@@ -192,6 +192,16 @@ pub fn run_case_observed(
             write_snapshot(&sim, dir, pvd)?;
         }
         write_series(dir, bubble.as_ref(), &probes)?;
+        write_removed(dir, &sim)?;
+    }
+    if sim.setup.solid.is_some() {
+        summary.set("removed_particles", sim.removed.len() as f64);
+        summary.set("mass_loss", sim.removed_mass.value());
+        let eps_max = (0..sim.parts.n_owned)
+            .filter(|&i| sim.parts.kind[i] == crate::particles::Kind::Solid)
+            .map(|i| sim.parts.eps_p[i])
+            .fold(0.0, f64::max);
+        summary.set("max_eps_p", eps_max);
     }
     if let (Some(dir), None) = (&out, &failure) {
         let p = dir.join("checkpoint.bin");
@@ -319,6 +329,30 @@ fn write_series(
     Ok(())
 }
 
+/// `removed.csv`: the solid particles removed by damage (id, position, time, mass, eps_p), so
+/// that a user sees the pit; written for every case with a damage model.
+fn write_removed(dir: &Path, sim: &Simulation) -> Result<(), RunError> {
+    let Some(sd) = sim.setup.solid.as_ref() else {
+        return Ok(());
+    };
+    if sd.damage.model == crate::material::DamageModel::None {
+        return Ok(());
+    }
+    let p = dir.join("removed.csv");
+    let rows: Vec<Vec<f64>> = sim
+        .removed
+        .iter()
+        .map(|r| vec![r.id as f64, r.x.x, r.x.y, r.time, r.mass, r.eps_p])
+        .collect();
+    write_csv(
+        &p,
+        &["id", "r", "z", "t", "mass", "eps_p"],
+        &["solid particles removed by damage; SI units (m, s, kg: axisymmetric ring masses)"],
+        &rows,
+    )
+    .map_err(io_err(&p))
+}
+
 /// Writes one VTU snapshot (position, velocity, density, pressure, kind, id) and updates the
 /// .pvd series.
 pub fn write_snapshot(sim: &Simulation, dir: &Path, pvd: &mut PvdSeries) -> Result<(), RunError> {
@@ -359,6 +393,10 @@ pub fn write_snapshot(sim: &Simulation, dir: &Path, pvd: &mut PvdSeries) -> Resu
         fields.push(Field::new(
             "eps_p",
             FieldData::Scalar(&sim.parts.eps_p[..n]),
+        ));
+        fields.push(Field::new(
+            "damage",
+            FieldData::Scalar(&sim.parts.damage[..n]),
         ));
     }
     write_vtu(&path, &pts, &fields).map_err(io_err(&path))?;

@@ -61,6 +61,7 @@ fn indented_block(threads: usize) -> Simulation {
         t_release: 0.0,
         sticking: false,
         release_damping: 0.0,
+        cycles: 0,
     };
     let mut sb = SceneBuilder::new(Geometry::Axisymmetric, DX, Tait::default());
     let fill = |sb: &mut SceneBuilder, min: [f64; 2], max: [f64; 2], k: Kind| {

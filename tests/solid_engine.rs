@@ -219,6 +219,7 @@ fn longitudinal_wave_speed_and_amplitude() {
         t_release: 0.0,
         sticking: false,
         release_damping: 0.0,
+        cycles: 0,
     };
     let mut sb = SceneBuilder::new(Geometry::Planar, DX, Tait::default());
     let rho0 = m.density;

@@ -6,6 +6,11 @@
 //! follows the forces (frictionless, like an FEM surface with u_z prescribed and u_r free);
 //! `sticking = true` also sets v_r = 0.
 //!
+//! Cyclic mode (`cycles = N > 0`, issue 4, seed Fig. 5-6): N cycles of a down stroke to the
+//! depth d and an up stroke back to the flat position, each of duration t_load with the same
+//! sin^2 speed profile (displacement controlled both ways, as the seed's boundary particles);
+//! no hold, no release.
+//!
 //! Schedule (so that the dynamic SPH is comparable with a quasi-static FEM, issue 3):
 //! - loading, 0 <= t < t_load: V(t) = (2 d / t_load) sin^2(pi t / t_load), a smooth pulse whose
 //!   integral is the depth d;
@@ -41,6 +46,9 @@ pub struct Indenter {
     /// Mass-proportional damping rate zeta during release and relaxation, 1/s (default 0).
     #[serde(default)]
     pub release_damping: f64,
+    /// Cyclic mode: number of down-and-up cycles (default 0: load, hold, release).
+    #[serde(default)]
+    pub cycles: u32,
 }
 
 /// Where the schedule is at a given time.
@@ -67,14 +75,34 @@ impl Indenter {
         2.0 * self.depth / self.t_load
     }
 
-    /// Speed on the axis V(t), m/s (positive downwards).
+    /// Speed on the axis V(t), m/s (positive downwards; negative on the up strokes of the
+    /// cyclic mode).
     #[inline]
     pub fn speed(&self, t: f64) -> f64 {
+        if self.cycles > 0 {
+            let stroke = (t / self.t_load).floor();
+            if t <= 0.0 || stroke >= 2.0 * self.cycles as f64 {
+                return 0.0;
+            }
+            let tau = t - stroke * self.t_load;
+            let sign = if (stroke as u64).is_multiple_of(2) {
+                1.0
+            } else {
+                -1.0
+            };
+            return sign * self.peak_speed() * (PI * tau / self.t_load).sin().powi(2);
+        }
         if t <= 0.0 || t >= self.t_load {
             0.0
         } else {
             self.peak_speed() * (PI * t / self.t_load).sin().powi(2)
         }
+    }
+
+    /// Cycle number at time t (cyclic mode; 0 during the first cycle).
+    #[inline]
+    pub fn cycle(&self, t: f64) -> f64 {
+        t / (2.0 * self.t_load)
     }
 
     /// Axial displacement of the layer on the axis at time t, m (negative downwards).
@@ -100,7 +128,7 @@ impl Indenter {
     /// Phase of the schedule at time t.
     pub fn phase(&self, t: f64) -> IndentPhase {
         let t0 = self.release_start();
-        if self.t_release <= 0.0 || t < t0 {
+        if self.cycles > 0 || self.t_release <= 0.0 || t < t0 {
             IndentPhase::Driving
         } else if t < t0 + self.t_release {
             let phi = (0.5 * PI * (t - t0) / self.t_release).sin().powi(2);
@@ -158,6 +186,7 @@ mod tests {
             t_release: 1e-6,
             sticking: false,
             release_damping: 0.0,
+            cycles: 0,
         }
     }
 
@@ -185,5 +214,22 @@ mod tests {
             p => panic!("{p:?}"),
         }
         assert_eq!(l.phase(5.0e-6), IndentPhase::Released);
+    }
+
+    #[test]
+    fn cycles_go_down_to_the_depth_and_back() {
+        let l = Indenter { cycles: 3, ..law() };
+        let n = 60_000;
+        let dt = 6.0 * l.t_load / n as f64;
+        let mut z = 0.0f64;
+        let mut zmin = 0.0f64;
+        for i in 0..n {
+            z -= l.speed((i as f64 + 0.5) * dt) * dt;
+            zmin = zmin.min(z);
+        }
+        assert!((zmin + l.depth).abs() < 1e-9 * l.depth, "{zmin}");
+        assert!(z.abs() < 1e-9 * l.depth, "back to flat: {z}");
+        assert_eq!(l.speed(6.5 * l.t_load), 0.0);
+        assert_eq!(l.phase(5.0e-6), IndentPhase::Driving);
     }
 }
