@@ -107,6 +107,27 @@ enum Validation {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+    /// Cyclic indentation with damage (seed Fig. 5-6): mass loss for a = 0.1 ... 0.4 mm.
+    MassLoss {
+        /// coarse or medium.
+        #[arg(long, default_value = "coarse")]
+        resolution: String,
+        /// Down-and-up cycles per radius.
+        #[arg(long, default_value_t = 4)]
+        cycles: u32,
+        /// Stroke duration in units of H/c_L (the same for every radius: the same V).
+        #[arg(long, default_value_t = 5.0)]
+        stroke: f64,
+        /// Damage criterion: fracture_strain (the seed's) or johnson_cook.
+        #[arg(long, default_value = "fracture_strain")]
+        model: String,
+        /// Output directory.
+        #[arg(long, default_value = "out/validate-mass-loss")]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
 }
 
 fn exit_code(e: &anyhow::Error) -> u8 {
@@ -197,6 +218,37 @@ fn dispatch(cli: Cli) -> Result<u8> {
                 };
                 let report = cavisph::validate::indentation::run(&opts)?;
                 Ok(if report.passed { 0 } else { 1 })
+            }
+            Validation::MassLoss {
+                resolution,
+                cycles,
+                stroke,
+                model,
+                out,
+                threads,
+            } => {
+                let model = match model.as_str() {
+                    "fracture_strain" => cavisph::material::DamageModel::FractureStrain,
+                    "johnson_cook" => cavisph::material::DamageModel::JohnsonCook,
+                    other => {
+                        return Err(cavisph::case::CaseError::Invalid {
+                            key: "--model".into(),
+                            value: format!("\"{other}\""),
+                            reason: "must be fracture_strain or johnson_cook".into(),
+                        }
+                        .into())
+                    }
+                };
+                let opts = cavisph::validate::mass_loss::MassLossOptions {
+                    resolution,
+                    cycles,
+                    stroke,
+                    model,
+                    out,
+                    threads,
+                };
+                let (_, passed) = cavisph::validate::mass_loss::run(&opts)?;
+                Ok(if passed { 0 } else { 1 })
             }
         },
         Command::Bench {

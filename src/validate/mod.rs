@@ -1,6 +1,7 @@
 //! Built-in validations: each builds a case, runs it, computes a reference and writes a report.
 
 pub mod indentation;
+pub mod mass_loss;
 pub mod rayleigh_plesset;
 
 use crate::case::Case;
