@@ -555,6 +555,16 @@ impl Case {
                 ));
             }
         }
+        for (name, &dx) in &self.resolution.dx {
+            let n = self.lattice_points(dx);
+            if !(n <= MAX_LATTICE_POINTS) {
+                return Err(invalid(
+                    format!("resolution.dx.{name}"),
+                    dx,
+                    format!("the particle sets span {n:.3e} lattice points at this spacing (at most {MAX_LATTICE_POINTS:e}; coordinates within 2^53 dx of the origin)"),
+                ));
+            }
+        }
         if let Some(w) = &self.wavemaker {
             positive("wavemaker.radius", w.radius)?;
             nonneg("wavemaker.t_ramp", w.t_ramp)?;
@@ -671,6 +681,43 @@ impl Case {
         nonneg("output.snapshot_every", self.output.snapshot_every)?;
         positive("output.status_every", self.output.status_every)?;
         Ok(())
+    }
+
+    /// Upper estimate of the work of `build` at spacing dx: the number of lattice points the
+    /// scene builder visits, summed over the generated sets (bounding box of each shape, with
+    /// `layers` applied, plus the builder's one-point margin; axisymmetric: r >= 0 only).
+    /// Infinite when a bound is not finite or lies beyond 2^53 dx (lattice indices stop being
+    /// exact there). Loaded (`from`) sets are not counted.
+    pub fn lattice_points(&self, dx: f64) -> f64 {
+        let axi = self.geometry.is_axisymmetric();
+        let support = self.numerics.kernel.support(self.numerics.h_over_dx * dx);
+        let mut total = 0.0;
+        for set in &self.particles {
+            let Some(mut shape) = set.shape else { continue };
+            if let (
+                Some(layers),
+                Shape::Annulus {
+                    r_inner, r_outer, ..
+                },
+            ) = (set.layers, &mut shape)
+            {
+                let count = match layers {
+                    Layers::Count(c) => c as f64,
+                    Layers::Auto(_) => (support / dx).ceil() + 1.0,
+                };
+                *r_outer = *r_inner + count * dx;
+            }
+            let (lo, hi) = shape.bounds();
+            let idx = |v: f64| v / dx - 0.5;
+            let (i0, i1) = (idx(lo.x).floor() - 1.0, idx(hi.x).ceil() + 1.0);
+            let (j0, j1) = (idx(lo.y).floor() - 1.0, idx(hi.y).ceil() + 1.0);
+            if ![i0, i1, j0, j1].iter().all(|v| v.abs() < 2f64.powi(53)) {
+                return f64::INFINITY;
+            }
+            let i0 = if axi { i0.max(0.0) } else { i0 };
+            total += (i1 - i0 + 1.0).max(0.0) * (j1 - j0 + 1.0).max(0.0);
+        }
+        total
     }
 
     /// Comma-separated resolution names.
@@ -825,6 +872,10 @@ impl Case {
         })
     }
 }
+
+/// Most lattice points a case may ask the builder to visit at any of its resolutions
+/// (`Case::lattice_points`; ~5e7 particles is several GB of state).
+pub const MAX_LATTICE_POINTS: f64 = 5e7;
 
 fn positive(key: &str, v: f64) -> Result<(), CaseError> {
     if v > 0.0 && v.is_finite() {
