@@ -55,10 +55,21 @@ fn invalid(
     reason: impl Into<String>,
 ) -> CaseError {
     CaseError::Invalid {
-        key: key.into(),
-        value: value.to_string(),
-        reason: reason.into(),
+        key: one_line(&key.into()),
+        value: one_line(&value.to_string()),
+        reason: one_line(&reason.into()),
     }
+}
+
+/// Control characters (a newline or carriage return in a quoted key or string of the file)
+/// escaped, so that a message stays on one line.
+fn one_line(s: &str) -> String {
+    s.chars()
+        .map(|c| match c {
+            c if c.is_control() => c.escape_default().to_string(),
+            c => c.to_string(),
+        })
+        .collect()
 }
 
 /// The liquid (Tait water by default; materials.md).
@@ -908,5 +919,5 @@ fn flatten_toml_error(msg: &str) -> String {
         }
         out.push(l.to_string());
     }
-    out.join(": ")
+    one_line(&out.join(": "))
 }

@@ -161,7 +161,7 @@ impl SolidMaterial {
     pub fn validate(&self) -> Result<(), MaterialError> {
         let bad = |message: String| {
             Err(MaterialError::Invalid {
-                material: self.name.clone(),
+                material: one_line(&self.name),
                 message,
             })
         };
@@ -259,7 +259,18 @@ fn flatten_toml_error(msg: &str) -> String {
         }
         out.push(l.to_string());
     }
-    out.join(": ")
+    one_line(&out.join(": "))
+}
+
+/// Control characters (a newline or carriage return in a quoted name or in the file)
+/// escaped, so that a message stays on one line.
+fn one_line(s: &str) -> String {
+    s.chars()
+        .map(|c| match c {
+            c if c.is_control() => c.escape_default().to_string(),
+            c => c.to_string(),
+        })
+        .collect()
 }
 
 impl MaterialLibrary {
@@ -333,8 +344,8 @@ impl MaterialLibrary {
         self.materials
             .get(name)
             .ok_or_else(|| MaterialError::Unknown {
-                name: name.to_string(),
-                available: self.names().join(", "),
+                name: one_line(name),
+                available: one_line(&self.names().join(", ")),
             })
     }
 
