@@ -513,9 +513,10 @@ fn shipped_texts_pass() {
     assert!(MaterialLibrary::from_toml_str(LIBRARY, "library").is_ok());
 }
 
-/// Regression: a spacing that would generate an absurd number of particles (or a shape with
-/// an infinite extent, or an annulus with 2^32 - 1 layers) used to be accepted and make
-/// `build` run out of memory or hang; it is rejected naming the resolution.
+/// Regression: a spacing that would generate an absurd number of particles (a fine dx, an
+/// annulus with 2^32 - 1 layers) used to be accepted and make `build` run out of memory or
+/// hang; a shape with an infinite or 1e300 extent or position overflowed the builder's lattice
+/// indices (a panic in a debug build). All are rejected naming the resolution.
 #[test]
 fn absurd_lattices_are_rejected_naming_the_resolution() {
     let clean = CASES[1].1;
@@ -647,4 +648,26 @@ fn outcome_counts() {
         *counts.entry(outcome).or_default() += 1;
     }
     println!("{counts:?}");
+}
+
+/// Regression (found by the material property at 100 000 cases): a density of 1e-300 (or a
+/// modulus near f64::MAX) was accepted with an infinite wave speed c_L (a zero time step in a
+/// run); it is rejected naming density and young.
+#[test]
+fn infinite_or_zero_wave_speed_is_rejected() {
+    for (from, to) in [
+        ("density = 8960.0", "density = 1e-300"),
+        ("young = 124.0e9", "young = 1.7976931348623157e308"),
+        ("young = 124.0e9", "young = 5e-324"),
+    ] {
+        let text = LIBRARY.replace(from, to);
+        assert_ne!(text, LIBRARY);
+        let err = MaterialLibrary::from_toml_str(&text, "lib")
+            .expect_err(to)
+            .to_string();
+        assert!(
+            err.contains("copper") && err.contains("density") && err.contains("c_L"),
+            "{err}"
+        );
+    }
 }

@@ -177,6 +177,13 @@ impl SolidMaterial {
         if !(self.poisson > -1.0 && self.poisson < 0.5) {
             return bad(format!("poisson = {} must be in (-1, 0.5)", self.poisson));
         }
+        let c_l = self.longitudinal_speed();
+        if !(c_l.is_finite() && c_l > 0.0) {
+            return bad(format!(
+                "density = {} and young = {} give the wave speed c_L = {c_l} m/s (must be finite and > 0)",
+                self.density, self.young
+            ));
+        }
         if let Strength::JohnsonCook(jc) = &self.strength {
             if let Err(m) = jc.validate() {
                 return bad(m);
