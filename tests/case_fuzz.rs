@@ -543,15 +543,10 @@ fn absurd_lattices_are_rejected_naming_the_resolution() {
             "resolution.dx.coarse",
         ),
         (
-            clean
-                .replace(
-                    "r_inner = 0.665e-3, r_outer = 0.665e-3 }\nlayers = \"auto\"\n",
-                    "r_inner = 0.665e-3, r_outer = 0.665e-3 }\nlayers = \"auto\"\n",
-                )
-                .replace(
-                    "kind = \"wall\"\nshape = { type = \"annulus\", center = [0.0, 0.0]",
-                    "kind = \"wall\"\nshape = { type = \"annulus\", center = [0.0, 1e300]",
-                ),
+            clean.replace(
+                "kind = \"wall\"\nshape = { type = \"annulus\", center = [0.0, 0.0]",
+                "kind = \"wall\"\nshape = { type = \"annulus\", center = [0.0, 1e300]",
+            ),
             "resolution.dx.coarse",
         ),
     ];
