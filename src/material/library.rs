@@ -161,7 +161,7 @@ impl SolidMaterial {
     pub fn validate(&self) -> Result<(), MaterialError> {
         let bad = |message: String| {
             Err(MaterialError::Invalid {
-                material: self.name.clone(),
+                material: one_line(&self.name),
                 message,
             })
         };
@@ -176,6 +176,13 @@ impl SolidMaterial {
         }
         if !(self.poisson > -1.0 && self.poisson < 0.5) {
             return bad(format!("poisson = {} must be in (-1, 0.5)", self.poisson));
+        }
+        let c_l = self.longitudinal_speed();
+        if !(c_l.is_finite() && c_l > 0.0) {
+            return bad(format!(
+                "density = {} and young = {} give the wave speed c_L = {c_l} m/s (must be finite and > 0)",
+                self.density, self.young
+            ));
         }
         if let Strength::JohnsonCook(jc) = &self.strength {
             if let Err(m) = jc.validate() {
@@ -259,7 +266,18 @@ fn flatten_toml_error(msg: &str) -> String {
         }
         out.push(l.to_string());
     }
-    out.join(": ")
+    one_line(&out.join(": "))
+}
+
+/// Control characters (a newline or carriage return in a quoted name or in the file)
+/// escaped, so that a message stays on one line.
+fn one_line(s: &str) -> String {
+    s.chars()
+        .map(|c| match c {
+            c if c.is_control() => c.escape_default().to_string(),
+            c => c.to_string(),
+        })
+        .collect()
 }
 
 impl MaterialLibrary {
@@ -333,8 +351,8 @@ impl MaterialLibrary {
         self.materials
             .get(name)
             .ok_or_else(|| MaterialError::Unknown {
-                name: name.to_string(),
-                available: self.names().join(", "),
+                name: one_line(name),
+                available: one_line(&self.names().join(", ")),
             })
     }
 
