@@ -408,6 +408,13 @@ impl Case {
             ));
         }
         let b = self.fluid.rho0 * self.fluid.c0.powi(2) / self.fluid.gamma;
+        if !b.is_finite() {
+            return Err(invalid(
+                "fluid.c0",
+                self.fluid.c0,
+                "rho0 c0^2 / gamma overflows: not a liquid",
+            ));
+        }
         if self.fluid.p_min <= -b {
             return Err(invalid(
                 "fluid.p_min",
@@ -430,6 +437,31 @@ impl Case {
         nonneg("numerics.alpha", n.alpha)?;
         nonneg("numerics.beta", n.beta)?;
         nonneg("numerics.delta", n.delta)?;
+        nonneg("numerics.alpha_max", n.alpha_max)?;
+        nonneg("numerics.xsph", n.xsph)?;
+        nonneg("numerics.shifting", n.shifting)?;
+        finite_vec("gravity", &self.gravity)?;
+        for (i, set) in self.particles.iter().enumerate() {
+            finite_vec(&format!("particles[{i}].velocity"), &set.velocity)?;
+            if let InitialPressure::Uniform { pressure } = set.pressure {
+                if !pressure.is_finite() {
+                    return Err(invalid(
+                        format!("particles[{i}].pressure.pressure"),
+                        pressure,
+                        "must be finite",
+                    ));
+                }
+            }
+        }
+        for (i, pr) in self.observe.probes.iter().enumerate() {
+            finite_vec(&format!("observe.probes[{i}]"), pr)?;
+        }
+        if let Some(p) = &self.piston {
+            finite_vec("piston.velocity", &p.velocity)?;
+        }
+        if let Some(w) = &self.wavemaker {
+            finite_vec("wavemaker.center", &w.center)?;
+        }
         positive("run.end_time", self.run.end_time)?;
         if self.run.max_steps == 0 {
             return Err(invalid("run.max_steps", 0, "must be >= 1"));
@@ -613,6 +645,9 @@ impl Case {
             nonneg("solid.numerics.alpha", sn.alpha)?;
             nonneg("solid.numerics.beta", sn.beta)?;
             nonneg("solid.numerics.artificial_stress", sn.artificial_stress)?;
+            nonneg("solid.numerics.axis_alpha", sn.axis_alpha)?;
+            nonneg("solid.numerics.axis_beta", sn.axis_beta)?;
+            nonneg("solid.numerics.axis_band", sn.axis_band)?;
             if !(1..=8).contains(&sn.artificial_stress_power) {
                 return Err(invalid(
                     "solid.numerics.artificial_stress_power",
@@ -911,6 +946,14 @@ fn positive(key: &str, v: f64) -> Result<(), CaseError> {
         Ok(())
     } else {
         Err(invalid(key, v, "must be a positive finite number"))
+    }
+}
+
+fn finite_vec(key: &str, v: &[f64; 2]) -> Result<(), CaseError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(invalid(key, format!("[{}, {}]", v[0], v[1]), "must be finite"))
     }
 }
 
