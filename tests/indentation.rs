@@ -162,3 +162,42 @@ fn indent_radius_larger_than_the_block_is_rejected() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("indenter.radius"), "{err}");
 }
+
+#[test]
+fn damage_settings_out_of_range_are_rejected() {
+    assert_rejected(
+        "ramp-zero",
+        &CASE.replace(
+            "material = \"a2205\"",
+            "material = \"a2205\"\ndamage = { model = \"fracture_strain\", ramp_steps = 0 }",
+        ),
+        &[],
+        &["solid.damage.ramp_steps", "0"],
+    );
+    // a material without the data the model needs
+    assert_rejected(
+        "no-jc-damage",
+        &CASE.replace(
+            "material = \"a2205\"",
+            "material = \"steel\"\ndamage = { model = \"johnson_cook\" }",
+        ),
+        &[],
+        &["solid.damage.model", "jc_damage"],
+    );
+    let lib = USER_LIB
+        .replace("A_VALUE", "450e6")
+        .replace("N_VALUE", "0.4")
+        .replace(
+            "status = \"test\"",
+            "status = \"test\"\nfracture_strain = -0.03",
+        );
+    assert_rejected(
+        "negative-eps-f",
+        &CASE.replace(
+            "material = \"a2205\"",
+            "material = \"weak\"\nlibrary = \"@DIR@/user.toml\"",
+        ),
+        &[("user.toml", &lib)],
+        &["fracture_strain", "-0.03"],
+    );
+}

@@ -953,7 +953,11 @@ fn finite_vec(key: &str, v: &[f64; 2]) -> Result<(), CaseError> {
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
     } else {
-        Err(invalid(key, format!("[{}, {}]", v[0], v[1]), "must be finite"))
+        Err(invalid(
+            key,
+            format!("[{}, {}]", v[0], v[1]),
+            "must be finite",
+        ))
     }
 }
 
