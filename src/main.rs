@@ -107,6 +107,24 @@ enum Validation {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+    /// Plane wave from water into a solid half-space against impedance theory (planar).
+    WaveTransmission {
+        /// Solid material name (materials/library.toml).
+        #[arg(long, default_value = "steel")]
+        solid: String,
+        /// Incident amplitude, Pa.
+        #[arg(long, default_value_t = 1e6)]
+        amplitude: f64,
+        /// coarse (dx = 10 um) or medium (5 um).
+        #[arg(long, default_value = "coarse")]
+        resolution: String,
+        /// Output directory.
+        #[arg(long, default_value = "out/validate-wave-transmission")]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Cyclic indentation with damage (seed Fig. 5-6): mass loss for a = 0.1 ... 0.4 mm.
     MassLoss {
         /// coarse or medium.
@@ -218,6 +236,23 @@ fn dispatch(cli: Cli) -> Result<u8> {
                 };
                 let report = cavisph::validate::indentation::run(&opts)?;
                 Ok(if report.passed { 0 } else { 1 })
+            }
+            Validation::WaveTransmission {
+                solid,
+                amplitude,
+                resolution,
+                out,
+                threads,
+            } => {
+                let opts = cavisph::validate::wave_transmission::WaveOptions {
+                    solid,
+                    amplitude,
+                    resolution,
+                    out,
+                    threads,
+                };
+                let r = cavisph::validate::wave_transmission::run(&opts)?;
+                Ok(if r.passed { 0 } else { 1 })
             }
             Validation::MassLoss {
                 resolution,

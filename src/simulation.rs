@@ -30,7 +30,8 @@ use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_a
 use crate::physics::eos::Tait;
 use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
 use crate::physics::solid::{
-    artificial_stress, artificial_stress_weight, stress_dot, velocity_gradient_pair,
+    artificial_stress, artificial_stress_weight, coupling_pressure, stress_dot,
+    velocity_gradient_pair,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -145,6 +146,23 @@ pub struct SolidNumerics {
     pub axis_beta: f64,
     /// Width of the axis band in units of h (default 6).
     pub axis_band: f64,
+    /// Liquid-solid pair law (default `normal`).
+    pub coupling: Coupling,
+}
+
+/// How a liquid-solid pair couples (case key `solid.numerics.coupling`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Coupling {
+    /// The solid acts with its normal stress along the pair line, -e.sigma.e: a central
+    /// force, so no shear reaches the liquid (free slip) and the normal traction is
+    /// continuous (physics::solid::coupling_pressure).
+    #[default]
+    Normal,
+    /// The solid acts with its pressure p_s only (isotropic part of its stress).
+    Isotropic,
+    /// The full solid stress acts on the liquid (no slip).
+    NoSlip,
 }
 
 impl Default for SolidNumerics {
@@ -157,6 +175,7 @@ impl Default for SolidNumerics {
             axis_alpha: 1.0,
             axis_beta: 1.0,
             axis_band: 6.0,
+            coupling: Coupling::Normal,
         }
     }
 }
@@ -400,6 +419,11 @@ pub struct Simulation {
     pub sigma: Vec<SymTensor>,
     /// Solid: Gray–Monaghan–Swift artificial stress (owned + halo), Pa.
     astress: Vec<SymTensor>,
+    /// Solid: outward surface direction -h sum_b V_b grad W over solid neighbours (owned +
+    /// halo; from the previous evaluation, like the renormalisation matrix), dimensionless:
+    /// about 0.5 at a surface, ~0 in the bulk.
+    snormal: Vec<DVec2>,
+    snormal_next: Vec<DVec2>,
     /// Solid: deviatoric stress rate of the owned particles at the last evaluation, Pa/s.
     pub dstress: Vec<SymTensor>,
     /// The indenter layer has been removed after its release.
@@ -448,6 +472,8 @@ impl Simulation {
             stress_eval: parts.stress.clone(),
             sigma: vec![SymTensor::default(); n],
             astress: vec![SymTensor::default(); n],
+            snormal: vec![DVec2::ZERO; n],
+            snormal_next: vec![DVec2::ZERO; n],
             dstress: vec![SymTensor::default(); n],
             layer_removed: false,
             layer_acc: vec![DVec2::ZERO; n],
@@ -760,6 +786,7 @@ impl Simulation {
         compact(&mut self.shift, keep);
         compact(&mut self.dstress, keep);
         compact(&mut self.layer_acc, keep);
+        compact(&mut self.snormal, keep);
         compact(&mut self.p, keep);
         compact(&mut self.c, keep);
         compact(&mut self.area, keep);
@@ -938,6 +965,7 @@ impl Simulation {
         permute(&mut self.stress_eval, &perm, sc);
         permute(&mut self.dstress, &perm, sc);
         permute(&mut self.layer_acc, &perm, sc);
+        permute(&mut self.snormal, &perm, sc);
         self.perm = perm;
     }
 
@@ -992,6 +1020,7 @@ impl Simulation {
             buf.resize(total, 0.0);
         }
         self.v_eval.resize(total, DVec2::ZERO);
+        self.snormal.resize(total, DVec2::ZERO);
         for buf in [&mut self.stress_eval, &mut self.sigma, &mut self.astress] {
             buf.resize(total, SymTensor::default());
         }
@@ -1012,6 +1041,7 @@ impl Simulation {
             self.stress_eval[k] = mirror(self.stress_eval[src]);
             self.sigma[k] = mirror(self.sigma[src]);
             self.astress[k] = mirror(self.astress[src]);
+            self.snormal[k] = map.vector(self.snormal[src]);
         }
     }
 
@@ -1024,6 +1054,7 @@ impl Simulation {
         self.p.truncate(n);
         self.alpha.truncate(n);
         self.stress_eval.truncate(n);
+        self.snormal.truncate(n);
         self.sort_owned();
         self.build_halo();
         self.grid.build(&self.parts.x);
@@ -1249,6 +1280,13 @@ impl Simulation {
             &self.shift,
         );
         let grid = &self.grid;
+        let sigma = &self.sigma;
+        let snormal = &self.snormal;
+        let coupling = self
+            .setup
+            .solid
+            .as_ref()
+            .map_or(Coupling::Normal, |sd| sd.numerics.coupling);
         let solid_pairs = self.setup.solid.as_ref().map(|sd| SolidPairs {
             x,
             v,
@@ -1257,6 +1295,9 @@ impl Simulation {
             area,
             sigma: &self.sigma,
             astress: &self.astress,
+            p,
+            c,
+            snormal,
             stress: &self.stress_eval,
             lmat,
             grid,
@@ -1281,6 +1322,7 @@ impl Simulation {
         });
         self.dstress.resize(n, SymTensor::default());
         self.layer_next.resize(n, DVec2::ZERO);
+        self.snormal_next.resize(n, DVec2::ZERO);
         self.acc[..n]
             .par_iter_mut()
             .zip(self.drho[..n].par_iter_mut())
@@ -1289,12 +1331,14 @@ impl Simulation {
             .zip(self.divv[..n].par_iter_mut())
             .zip(self.dstress[..n].par_iter_mut())
             .zip(self.layer_next[..n].par_iter_mut())
+            .zip(self.snormal_next[..n].par_iter_mut())
             .enumerate()
             .with_min_len(256)
             .for_each(
-                |(a, ((((((acc_a, drho_a), xsph_a), next_a), divv_a), ds_a), layer_a))| {
+                |(a, (((((((acc_a, drho_a), xsph_a), next_a), divv_a), ds_a), layer_a), nrm_a))| {
                     if let (true, Some(sp)) = (kind[a].is_solid(), solid_pairs.as_ref()) {
                         let out = sp.rates(a);
+                        *nrm_a = out.normal;
                         *layer_a = out.layer_acc;
                         *acc_a = out.acc;
                         *drho_a = out.drho;
@@ -1326,15 +1370,21 @@ impl Simulation {
                     grid.for_each_candidate(xa, |b| {
                         let xab = xa - x[b];
                         let r2 = xab.length_squared();
-                        // liquid–solid pairs: the coupling issue (5) adds them
-                        if r2 >= s2 || b == a || kind[b].is_solid() {
+                        if r2 >= s2 || b == a {
                             return;
                         }
                         let (wk, f) = ke.w_and_f(r2.sqrt());
                         let gw = xab * f;
                         let vb = area[b];
                         let vab = va - v[b];
-                        let pb = p[b];
+                        let solid_b = kind[b].is_solid();
+                        // liquid-solid pair: the solid's stress enters as the pressure the
+                        // pair formula needs (physics::solid::coupling_pressure)
+                        let pb = if solid_b {
+                            coupling_pressure(coupling, &sigma[b], snormal[b], xab)
+                        } else {
+                            p[b]
+                        };
                         let rb = rho[b];
                         // pressure (and viscous pressure) term
                         let q = monaghan_viscous_pressure(
@@ -1368,6 +1418,10 @@ impl Simulation {
                                 symmetric_pressure_coefficient(pa, pb, 1.0)
                             };
                             force += gw * (vb * (coef + q));
+                            if solid_b && coupling == Coupling::NoSlip {
+                                // full solid stress: replace -p_b by sigma_b (shear too)
+                                force -= (stress_dot(&sigma[b], gw) + gw * pb) * vb;
+                            }
                         }
                         // continuity
                         div += velocity_divergence_pair(
@@ -1380,7 +1434,9 @@ impl Simulation {
                         m[0] -= fv * xab.x * xab.x;
                         m[1] -= fv * xab.x * xab.y;
                         m[2] -= fv * xab.y * xab.y;
-                        gr += xab * (fv * (rb - ra));
+                        if !solid_b {
+                            gr += xab * (fv * (rb - ra));
+                        }
                         if shifting {
                             let qw = wk * inv_w_dx;
                             let q2 = qw * qw;
@@ -1420,6 +1476,8 @@ impl Simulation {
             .solid
             .as_ref()
             .is_some_and(|sd| sd.phase(self.t) == IndentPhase::Driving);
+        self.snormal.truncate(n);
+        self.snormal.copy_from_slice(&self.snormal_next[..n]);
         if driving {
             self.layer_acc.clear();
             self.layer_acc.extend_from_slice(&self.layer_next[..n]);
@@ -1452,6 +1510,26 @@ impl Simulation {
         });
         (sw > 0.0).then(|| sp / sw)
     }
+
+    /// Shepard-interpolated total stress of the solid (`Kind::Solid`) at a point, Pa (None if
+    /// no solid particle within reach).
+    pub fn sample_solid_stress(&self, xs: DVec2) -> Option<SymTensor> {
+        let ke = crate::kernel::KernelEval::new(self.setup.numerics.kernel, self.h);
+        let s2 = self.support().powi(2);
+        let (mut st, mut sw) = (SymTensor::default(), 0.0);
+        self.grid.for_each_candidate(xs, |b| {
+            if self.parts.kind[b] != Kind::Solid {
+                return;
+            }
+            let r2 = (xs - self.parts.x[b]).length_squared();
+            if r2 < s2 {
+                let w = ke.w_and_f(r2.sqrt()).0 * self.area[b];
+                st += self.sigma[b] * w;
+                sw += w;
+            }
+        });
+        (sw > 0.0).then(|| st * (1.0 / sw))
+    }
 }
 
 /// Temperature at which the strength law is evaluated, K (the Johnson–Cook room temperature;
@@ -1470,6 +1548,8 @@ struct SolidRates {
     lambda: f64,
     /// Specimen particles: the part of `acc` due to indenter-layer neighbours.
     layer_acc: DVec2,
+    /// -sum_b V_b grad W over the solid neighbours (outward surface direction).
+    normal: DVec2,
 }
 
 /// Read-only view of the evaluation fields that the solid pair sums need.
@@ -1481,6 +1561,9 @@ struct SolidPairs<'a> {
     area: &'a [f64],
     sigma: &'a [SymTensor],
     astress: &'a [SymTensor],
+    p: &'a [f64],
+    c: &'a [f64],
+    snormal: &'a [DVec2],
     stress: &'a [SymTensor],
     lmat: &'a [[f64; 3]],
     grid: &'a CellGrid,
@@ -1516,6 +1599,7 @@ impl SolidPairs<'_> {
         let with_as = self.num.artificial_stress > 0.0;
         let mut force = DVec2::ZERO;
         let mut layer_force = DVec2::ZERO;
+        let mut color = DVec2::ZERO;
         let mut l = [[0.0; 2]; 2];
         let mut m = [0.0; 3];
         let releasing = self.release.is_some();
@@ -1523,7 +1607,30 @@ impl SolidPairs<'_> {
             let kb = self.kind[b];
             let xab = xa - self.x[b];
             let r2 = xab.length_squared();
-            if r2 >= self.s2 || b == a || !kb.is_solid() {
+            if r2 >= self.s2 || b == a || !kb.is_dynamic() {
+                return;
+            }
+            if kb == Kind::Fluid {
+                // solid-liquid pair (the same formula as seen from the liquid particle)
+                let (_, f) = self.ke.w_and_f(r2.sqrt());
+                let gw = xab * f;
+                let vb = self.area[b];
+                let vab = va - self.v[b];
+                let pa = coupling_pressure(self.num.coupling, &sa, self.snormal[a], xab);
+                let pb = self.p[b];
+                let q = monaghan_viscous_pressure(
+                    vab.dot(xab),
+                    r2,
+                    self.h,
+                    0.5 * (self.c_l + self.c[b]),
+                    0.5 * (ra + self.rho[b]),
+                    self.num.alpha,
+                    self.num.beta,
+                );
+                force -= gw * ((pa + pb + q) * vb);
+                if self.num.coupling == Coupling::NoSlip {
+                    force += (stress_dot(&sa, gw) + gw * pa) * vb;
+                }
                 return;
             }
             // released layer: no pair term at all; its traction is applied below
@@ -1563,6 +1670,7 @@ impl SolidPairs<'_> {
                 return;
             }
             velocity_gradient_pair(&mut l, vb, vab, sym_apply(la, gw));
+            color -= gw * vb;
             let fv = f * vb;
             m[0] -= fv * xab.x * xab.x;
             m[1] -= fv * xab.x * xab.y;
@@ -1597,6 +1705,7 @@ impl SolidPairs<'_> {
             lmat: renormalisation_matrix(m),
             lambda: smallest_eigenvalue(m),
             layer_acc: layer_force / ra,
+            normal: color * self.h,
         }
     }
 }

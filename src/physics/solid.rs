@@ -32,6 +32,47 @@ pub fn stress_dot(s: &SymTensor, g: DVec2) -> DVec2 {
     DVec2::new(s.rr * g.x + s.rz * g.y, s.rz * g.x + s.zz * g.y)
 }
 
+/// Pressure with which a solid particle of total stress sigma enters the pair term of a
+/// liquid-solid pair along x_ab (issue 5: one pair formula for all pairs):
+/// - `Normal` (default): p = -n . sigma . n, n the solid particle's outward surface normal
+///   (`normal`, -sum_b V_b grad W over its solid neighbours, normalised; the pair direction
+///   e = x_ab/|x_ab| where that vanishes): the normal traction of the solid surface. The
+///   pair force stays central (no shear reaches the liquid: free slip) and the liquid
+///   pressure balances sigma_nn, not only the solid's pressure (in uniaxial strain
+///   sigma_zz = -p_s + S_zz differs from -p_s by 4G/3 eps). Measured on the water/steel
+///   transmission test (coarse, 1 MPa): with n = e (the pair line) the water behind the
+///   reflected wave sat 4 % below sigma_zz (off-axis pairs see sigma_xx = nu/(1-nu) sigma_zz),
+///   R -12 %; with the surface normal the interface traction is continuous.
+///   For sigma = -p I it is p.
+/// - `Isotropic`: p = p_s = -tr(sigma)/3 (the isotropic part only).
+/// - `NoSlip`: the pressure part as `Isotropic`; the caller adds the full stress.
+///
+/// When the liquid pulls on the wall (negative pressure), the same formula transmits the
+/// tension down to the liquid's p_min clip: the interface does not open in this formulation.
+#[inline(always)]
+pub fn coupling_pressure(
+    form: crate::simulation::Coupling,
+    sigma: &SymTensor,
+    normal: DVec2,
+    x_ab: DVec2,
+) -> f64 {
+    match form {
+        crate::simulation::Coupling::Normal => {
+            let e = if normal.length_squared() > NORMAL_THRESHOLD * NORMAL_THRESHOLD {
+                normal.normalize()
+            } else {
+                x_ab.normalize_or_zero()
+            };
+            -(sigma.rr * e.x * e.x + 2.0 * sigma.rz * e.x * e.y + sigma.zz * e.y * e.y)
+        }
+        _ => -(sigma.rr + sigma.zz + sigma.tt) / 3.0,
+    }
+}
+
+/// Smallest |h sum_b V_b grad W| taken as a surface normal (0.5 at a flat surface, 0 in the
+/// bulk up to round-off).
+pub const NORMAL_THRESHOLD: f64 = 0.05;
+
 /// Adds one neighbour's term to the velocity gradient sum: -V_b v_ab (x) g, with
 /// l[i][j] = d v_i / d x_j and g = L_a grad_a W_ab (physics-notes §3.3).
 #[inline(always)]

@@ -4,6 +4,7 @@
 pub mod bubble_odes;
 pub mod calculix;
 pub mod halfspace;
+pub mod impedance;
 pub mod ode;
 pub mod profile;
 pub mod spherical1d;

@@ -3,6 +3,7 @@
 pub mod indentation;
 pub mod mass_loss;
 pub mod rayleigh_plesset;
+pub mod wave_transmission;
 
 use crate::case::Case;
 use crate::output::{line_plot, Series, Style};
