@@ -30,8 +30,8 @@ use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_a
 use crate::physics::eos::Tait;
 use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
 use crate::physics::solid::{
-    artificial_stress, artificial_stress_weight, coupling_pressure, stress_dot,
-    velocity_gradient_pair,
+    artificial_stress, artificial_stress_weight, coupling_pressure, interface_coefficient,
+    stress_dot, velocity_gradient_pair,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -1417,6 +1417,12 @@ impl Simulation {
                             } else {
                                 symmetric_pressure_coefficient(pa, pb, 1.0)
                             };
+                            // the liquid-solid interface carries no tension (it opens)
+                            let coef = if solid_b {
+                                interface_coefficient(coef)
+                            } else {
+                                coef
+                            };
                             force += gw * (vb * (coef + q));
                             if solid_b && coupling == Coupling::NoSlip {
                                 // full solid stress: replace -p_b by sigma_b (shear too)
@@ -1627,7 +1633,7 @@ impl SolidPairs<'_> {
                     self.num.alpha,
                     self.num.beta,
                 );
-                force -= gw * ((pa + pb + q) * vb);
+                force -= gw * ((interface_coefficient(pa + pb) + q) * vb);
                 if self.num.coupling == Coupling::NoSlip {
                     force += (stress_dot(&sa, gw) + gw * pa) * vb;
                 }

@@ -69,6 +69,18 @@ pub fn coupling_pressure(
     }
 }
 
+/// Pressure coefficient p_liquid + p_solid of a liquid-solid pair, clipped at zero: the
+/// interface transmits compression but no tension. When the liquid pulls on the wall (both
+/// sides in tension after a rebound) the pair force vanishes and the liquid separates from
+/// the surface, as a cavitating film would; the liquid's own p_min still bounds its tension.
+/// Measured: without the clip, a 100 m/s water column rebounding from a steel plate (coarse,
+/// tests/fsi.rs) collapsed onto the plate under tension at 0.9 us (tensile instability of the
+/// attractive pair force) and penetrated it by 2 dx.
+#[inline(always)]
+pub fn interface_coefficient(p_sum: f64) -> f64 {
+    p_sum.max(0.0)
+}
+
 /// Smallest |h sum_b V_b grad W| taken as a surface normal (0.5 at a flat surface, 0 in the
 /// bulk up to round-off).
 pub const NORMAL_THRESHOLD: f64 = 0.05;

@@ -1,0 +1,187 @@
+//! Fluid–structure interaction in the one pair loop (issue 5, acceptance 2). Each test asserts
+//! physics with a stated tolerance and can fail.
+
+use cavisph::geometry::Geometry;
+use cavisph::material::{MaterialLibrary, SolidMaterial, Strength, SymTensor};
+use cavisph::particles::{Kind, Particles};
+use cavisph::physics::eos::Tait;
+use cavisph::scene::{InitialPressure, SceneBuilder, Shape};
+use cavisph::simulation::{DamageSpec, Numerics, Setup, Simulation, SolidNumerics, SolidSetup};
+use cavisph::validate::wave_transmission::{run, WaveOptions};
+use glam::DVec2;
+
+const DX: f64 = 10e-6;
+
+fn steel() -> SolidMaterial {
+    let mut m = MaterialLibrary::builtin().get("steel").unwrap().clone();
+    m.strength = Strength::Elastic;
+    m
+}
+
+fn setup(periodic_x: f64, m: SolidMaterial) -> Setup {
+    Setup {
+        geometry: Geometry::Planar,
+        dx: DX,
+        tait: Tait::default(),
+        p_min: -10e6,
+        numerics: Numerics::default(),
+        gravity: DVec2::ZERO,
+        periodic: [Some((0.0, periodic_x)), None],
+        wavemaker: None,
+        piston: None,
+        solid: Some(SolidSetup {
+            material: m,
+            numerics: SolidNumerics::default(),
+            indenter: None,
+            damage: DamageSpec::default(),
+        }),
+        domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
+        threads: 2,
+    }
+}
+
+/// A flat water/steel interface at rest under 50 MPa (issue 5): the solid prestressed to
+/// -50 MPa hydrostatic (on a roller layer with the same stress), the water at its Tait
+/// density for 50 MPa under an Adami wall, laterally periodic. In 2000 steps no particle may
+/// reach 1 % of p/Z1 = 0.33 m/s: the multiphase pair formula balances a uniform pressure
+/// across the 7.8:1 density jump.
+#[test]
+fn flat_interface_under_uniform_pressure_stays_at_rest() {
+    let m = steel();
+    let p0 = 50e6;
+    let width = 10.0 * DX;
+    let tait = Tait::default();
+    let rho_s = m.density * (1.0 + p0 / m.bulk_modulus());
+    let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
+    let rect = |y0: f64, y1: f64| Shape::Rectangle {
+        min: [0.0, y0],
+        max: [width, y1],
+    };
+    sb.fill(
+        &rect(0.0, 40.0 * DX),
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: p0 },
+    );
+    sb.fill(
+        &rect(40.0 * DX, 44.0 * DX),
+        Kind::Wall,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: p0 },
+    );
+    sb.fill_with_density(&rect(-40.0 * DX, 0.0), Kind::Solid, DVec2::ZERO, |_| rho_s);
+    sb.fill_with_density(
+        &rect(-44.0 * DX, -40.0 * DX),
+        Kind::Roller,
+        DVec2::ZERO,
+        |_| rho_s,
+    );
+    let mut parts: Particles = sb.parts;
+    for i in 0..parts.n_owned {
+        if parts.kind[i].is_solid() {
+            parts.mass[i] = rho_s * DX * DX;
+            parts.stress[i] = SymTensor::default(); // hydrostatic: no deviator
+        }
+    }
+    let mut sim = Simulation::new(setup(width, m), parts).expect("start");
+    let mut vmax: f64 = 0.0;
+    for _ in 0..2000 {
+        sim.step().expect("stable");
+        let v = (0..sim.parts.n_owned)
+            .map(|i| sim.parts.v[i].length())
+            .fold(0.0, f64::max);
+        vmax = vmax.max(v);
+    }
+    println!("max |v| over 2000 steps: {vmax:.3e} m/s");
+    assert!(vmax < 0.33, "max |v| = {vmax} m/s");
+}
+
+/// The coarse water/steel transmission (1 MPa, planar) against the exact impedance matching:
+/// T, R within 8 % (the issue's CI bound; medium is held to 3 % by hand) and c_L within 1 %.
+#[test]
+fn coarse_water_steel_coefficients() {
+    let out = std::env::temp_dir().join(format!("cavisph-fsi-{}", std::process::id()));
+    let r = run(&WaveOptions {
+        solid: "steel".into(),
+        amplitude: 1e6,
+        resolution: "coarse".into(),
+        out,
+        threads: 0,
+    })
+    .expect("runs");
+    let et = r.transmission / r.transmission_reference - 1.0;
+    let er = r.reflection / r.reflection_reference - 1.0;
+    let ec = r.c_l_measured / r.c_l_theory - 1.0;
+    println!("T {et:+.4}, R {er:+.4}, c_L {ec:+.4}");
+    assert!(et.abs() <= 0.08 && er.abs() <= 0.08, "T {et}, R {er}");
+    assert!(ec.abs() <= 0.01, "c_L {ec}");
+}
+
+/// A 100 m/s water column hits a steel plate (coarse): no liquid particle ends below the
+/// surface through the top row of solid particles, nor closer than 0.5 dx to a solid particle.
+#[test]
+fn impacting_water_does_not_penetrate_the_plate() {
+    let m = steel();
+    let width = 20.0 * DX;
+    let tait = Tait::default();
+    let rho0 = m.density;
+    let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
+    let rect = |y0: f64, y1: f64| Shape::Rectangle {
+        min: [0.0, y0],
+        max: [width, y1],
+    };
+    sb.fill(
+        &rect(0.5 * DX, 30.5 * DX),
+        Kind::Fluid,
+        DVec2::new(0.0, -100.0),
+        &InitialPressure::Uniform { pressure: 0.0 },
+    );
+    sb.fill_with_density(&rect(-30.0 * DX, 0.0), Kind::Solid, DVec2::ZERO, |_| rho0);
+    sb.fill_with_density(
+        &rect(-34.0 * DX, -30.0 * DX),
+        Kind::Roller,
+        DVec2::ZERO,
+        |_| rho0,
+    );
+    let mut sim = Simulation::new(setup(width, m), sb.parts).expect("start");
+    let mut worst_gap = f64::INFINITY;
+    let mut worst_depth = f64::NEG_INFINITY;
+    for step in 0..1500 {
+        sim.step().expect("stable");
+        if step % 10 != 0 {
+            continue;
+        }
+        let n = sim.parts.n_owned;
+        // surface: the top row of solid particles, interpolated per lateral cell of dx
+        let cells = (width / DX).round() as usize;
+        let mut top = vec![f64::NEG_INFINITY; cells];
+        for i in (0..n).filter(|&i| sim.parts.kind[i] == Kind::Solid) {
+            let c = ((sim.parts.x[i].x / DX) as usize).min(cells - 1);
+            top[c] = top[c].max(sim.parts.x[i].y);
+        }
+        for i in (0..n).filter(|&i| sim.parts.kind[i] == Kind::Fluid) {
+            let x = sim.parts.x[i];
+            let c = ((x.x / DX) as usize).min(cells - 1);
+            worst_depth = worst_depth.max(top[c] - x.y);
+            for j in (0..n).filter(|&j| sim.parts.kind[j] == Kind::Solid) {
+                let mut d = x - sim.parts.x[j];
+                d.x -= width * (d.x / width).round();
+                worst_gap = worst_gap.min(d.length());
+            }
+        }
+    }
+    println!(
+        "closest liquid-solid distance {:.3} dx, deepest liquid below the top row {:.3} dx",
+        worst_gap / DX,
+        worst_depth / DX
+    );
+    assert!(
+        worst_depth < 0.0,
+        "liquid below the solid surface by {worst_depth:e} m"
+    );
+    assert!(
+        worst_gap >= 0.5 * DX,
+        "liquid {:.3} dx from a solid particle",
+        worst_gap / DX
+    );
+}
