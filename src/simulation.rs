@@ -31,7 +31,7 @@ use crate::physics::eos::Tait;
 use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
 use crate::physics::solid::{
     artificial_stress, artificial_stress_weight, coupling_pressure, interface_coefficient,
-    stress_dot, velocity_gradient_pair,
+    normal_approach, stress_dot, velocity_gradient_pair,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -1388,7 +1388,11 @@ impl Simulation {
                         let rb = rho[b];
                         // pressure (and viscous pressure) term
                         let q = monaghan_viscous_pressure(
-                            vab.dot(xab),
+                            if solid_b {
+                                normal_approach(vab, snormal[b], xab)
+                            } else {
+                                vab.dot(xab)
+                            },
                             r2,
                             h,
                             0.5 * (ca + c[b]),
@@ -1625,7 +1629,7 @@ impl SolidPairs<'_> {
                 let pa = coupling_pressure(self.num.coupling, &sa, self.snormal[a], xab);
                 let pb = self.p[b];
                 let q = monaghan_viscous_pressure(
-                    vab.dot(xab),
+                    normal_approach(vab, self.snormal[a], xab),
                     r2,
                     self.h,
                     0.5 * (self.c_l + self.c[b]),

@@ -185,3 +185,75 @@ fn impacting_water_does_not_penetrate_the_plate() {
         worst_gap / DX
     );
 }
+
+/// Free slip (issue 5): the solid slides tangentially under still water at 1 MPa (Adami wall
+/// on top, laterally periodic). The pair force is central with the solid's normal traction,
+/// so after 1000 steps the water's mean tangential velocity is < 1 % of the solid's.
+#[test]
+fn sliding_solid_leaves_the_water_at_rest() {
+    let m = steel();
+    let p0 = 1e6;
+    let width = 10.0 * DX;
+    let tait = Tait::default();
+    let rho_s = m.density * (1.0 + p0 / m.bulk_modulus());
+    let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
+    let rect = |y0: f64, y1: f64| Shape::Rectangle {
+        min: [0.0, y0],
+        max: [width, y1],
+    };
+    let v0 = 10.0;
+    sb.fill(
+        &rect(0.0, 20.0 * DX),
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: p0 },
+    );
+    sb.fill(
+        &rect(20.0 * DX, 24.0 * DX),
+        Kind::Wall,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: p0 },
+    );
+    sb.fill_with_density(
+        &rect(-20.0 * DX, 0.0),
+        Kind::Solid,
+        DVec2::new(v0, 0.0),
+        |_| rho_s,
+    );
+    sb.fill_with_density(
+        &rect(-24.0 * DX, -20.0 * DX),
+        Kind::Roller,
+        DVec2::new(v0, 0.0),
+        |_| rho_s,
+    );
+    let mut parts: Particles = sb.parts;
+    for i in 0..parts.n_owned {
+        if parts.kind[i].is_solid() {
+            parts.mass[i] = rho_s * DX * DX;
+        }
+    }
+    let mut sim = Simulation::new(setup(width, m), parts).expect("start");
+    for _ in 0..1000 {
+        sim.step().expect("stable");
+    }
+    let n = sim.parts.n_owned;
+    let (mut vw, mut k) = (0.0, 0);
+    let (mut vs, mut ks) = (0.0, 0);
+    for i in 0..n {
+        match sim.parts.kind[i] {
+            Kind::Fluid => {
+                vw += sim.parts.v[i].x;
+                k += 1;
+            }
+            Kind::Solid => {
+                vs += sim.parts.v[i].x;
+                ks += 1;
+            }
+            _ => {}
+        }
+    }
+    let (vw, vs) = (vw / k as f64, vs / ks as f64);
+    println!("mean tangential velocity: water {vw:.4e} m/s, solid {vs:.4e} m/s");
+    assert!(vw.abs() < 0.01 * v0, "water dragged to {vw} m/s");
+    assert!((vs - v0).abs() < 0.01 * v0, "solid slowed to {vs} m/s");
+}

@@ -81,6 +81,22 @@ pub fn interface_coefficient(p_sum: f64) -> f64 {
     p_sum.max(0.0)
 }
 
+/// v_ab . x_ab of a liquid-solid pair for the artificial viscosity, with v_ab replaced by its
+/// component along the solid's surface normal n (when the particle has one): the viscosity
+/// then damps the normal approach only and leaves the tangential slip free. Measured: with
+/// the full v_ab (Monaghan's form acts on approaching pairs only, so a sliding interface sees
+/// a net drag), a steel block sliding at 10 m/s under water dragged the water to 7.5 % of its
+/// speed in 1000 steps (tests/fsi.rs).
+#[inline(always)]
+pub fn normal_approach(v_ab: DVec2, normal: DVec2, x_ab: DVec2) -> f64 {
+    if normal.length_squared() > NORMAL_THRESHOLD * NORMAL_THRESHOLD {
+        let n = normal.normalize();
+        v_ab.dot(n) * n.dot(x_ab)
+    } else {
+        v_ab.dot(x_ab)
+    }
+}
+
 /// Smallest |h sum_b V_b grad W| taken as a surface normal (0.5 at a flat surface, 0 in the
 /// bulk up to round-off).
 pub const NORMAL_THRESHOLD: f64 = 0.05;
