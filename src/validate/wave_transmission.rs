@@ -114,6 +114,11 @@ snapshot_every = 0.0
     Case::from_toml(&text, "wave-transmission (built in)")
 }
 
+/// Piston speed behind a Tait shock of amplitude p, m/s.
+fn u_p_of(tait: &crate::physics::eos::Tait, p: f64) -> f64 {
+    tait.hugoniot(p).1
+}
+
 /// Mean of the samples whose time lies in [t0, t1] (NaN if none).
 fn window_mean(hist: &[(f64, f64)], t0: f64, t1: f64) -> f64 {
     let v: Vec<f64> = hist
@@ -187,18 +192,25 @@ pub fn run(opts: &WaveOptions) -> anyhow::Result<WaveReport> {
     // windows (see the module doc)
     let t_r = case.piston.map_or(0.0, |p| p.t_ramp);
     let (_, _, u_s) = tait.hugoniot(opts.amplitude);
+    // Window opening: one ramp time after the foot of the front (two for the reflected and
+    // transmitted signals, whose rise also contains the build-up at the interface), plus 5 dx
+    // of travel. Window closing: the earliest arrival of the next wave, with the fastest
+    // speed the water can have behind the reflected wave (sound speed at 2.2 p plus the
+    // piston speed), so that finite amplitudes cannot let an echo into a window.
+    let c_fast = tait.sound_speed_at_pressure(2.2 * opts.amplitude) + u_p_of(&tait, opts.amplitude);
     let t_inc = (L_WATER - y_w) / u_s;
-    let t_refl = t_inc + 2.0 * y_w / c0;
+    let t_refl = L_WATER / u_s + y_w / c_fast;
     let m_w = 5.0 * dx / c0;
     let inc_window = (t_inc + t_r + m_w, t_refl - m_w);
     let after_window = (
-        t_refl + t_r + m_w,
-        t_refl + 2.0 * (L_WATER - y_w) / c0 - m_w,
+        L_WATER / u_s + y_w / c0 + 2.0 * t_r + m_w,
+        t_refl + 2.0 * (L_WATER - y_w) / c_fast - m_w,
     );
     let t_trans = L_WATER / u_s - y_s / c_l;
     let sol_window = (
-        t_trans + t_r + 5.0 * dx / c_l,
-        (L_WATER / u_s + (2.0 * L_SOLID + y_s) / c_l).min(3.0 * L_WATER / c0) - m_w,
+        t_trans + 2.0 * t_r + 5.0 * dx / c_l,
+        (L_WATER / u_s + (2.0 * L_SOLID + y_s) / c_l).min(L_WATER / u_s + 2.0 * L_WATER / c_fast)
+            - m_w,
     );
     let pw: Vec<(f64, f64)> = hist.iter().map(|h| (h.0, h.1)).collect();
     let s1: Vec<(f64, f64)> = hist.iter().map(|h| (h.0, h.2)).collect();
