@@ -27,8 +27,17 @@ pub fn bench_case(name: &str) -> anyhow::Result<Case> {
         "bubble" => Case::from_toml(BUBBLE, "cases/bubble_collapse.toml (built in)")?,
         "dam-break" => Case::from_toml(DAM_BREAK, "cases/dam_break.toml (built in)")?,
         "indentation" => Case::from_toml(INDENTATION, "cases/indentation.toml (built in)")?,
+        "coupled" => crate::validate::wave_transmission::wave_case(
+            &crate::validate::wave_transmission::WaveOptions {
+                solid: "steel".into(),
+                amplitude: 1e6,
+                resolution: "coarse".into(),
+                out: std::path::PathBuf::new(),
+                threads: 1,
+            },
+        )?,
         other => anyhow::bail!(
-            "invalid value for `--case` = \"{other}\": use bubble, dam-break or indentation"
+            "invalid value for `--case` = \"{other}\": use bubble, dam-break, indentation or coupled"
         ),
     };
     Ok(case)

@@ -48,7 +48,7 @@ enum Command {
     },
     /// Benchmark full time steps and print one JSON line.
     Bench {
-        /// bubble, dam-break or indentation (the solid step).
+        /// bubble, dam-break, indentation (the solid step) or coupled (water on steel).
         #[arg(long, default_value = "bubble")]
         case: String,
         /// Resolution name.
