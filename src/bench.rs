@@ -34,6 +34,7 @@ pub fn bench_case(name: &str) -> anyhow::Result<Case> {
                 resolution: "coarse".into(),
                 out: std::path::PathBuf::new(),
                 threads: 1,
+                geometry: crate::geometry::Geometry::Planar,
             },
         )?,
         other => anyhow::bail!(

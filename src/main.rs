@@ -118,6 +118,9 @@ enum Validation {
         /// coarse (dx = 10 um) or medium (5 um).
         #[arg(long, default_value = "coarse")]
         resolution: String,
+        /// planar or axisymmetric.
+        #[arg(long, default_value = "planar")]
+        geometry: String,
         /// Output directory.
         #[arg(long, default_value = "out/validate-wave-transmission")]
         out: PathBuf,
@@ -241,15 +244,29 @@ fn dispatch(cli: Cli) -> Result<u8> {
                 solid,
                 amplitude,
                 resolution,
+                geometry,
                 out,
                 threads,
             } => {
+                let geometry = match geometry.as_str() {
+                    "planar" => cavisph::geometry::Geometry::Planar,
+                    "axisymmetric" => cavisph::geometry::Geometry::Axisymmetric,
+                    other => {
+                        return Err(cavisph::case::CaseError::Invalid {
+                            key: "--geometry".into(),
+                            value: format!("\"{other}\""),
+                            reason: "must be planar or axisymmetric".into(),
+                        }
+                        .into())
+                    }
+                };
                 let opts = cavisph::validate::wave_transmission::WaveOptions {
                     solid,
                     amplitude,
                     resolution,
                     out,
                     threads,
+                    geometry,
                 };
                 let r = cavisph::validate::wave_transmission::run(&opts)?;
                 Ok(if r.passed { 0 } else { 1 })

@@ -30,6 +30,9 @@ pub enum Kind {
     Indenter = 5,
     /// Solid layer with v_z = 0 and v_r free: a roller support (FEM u_z = 0).
     Roller = 6,
+    /// Solid layer with v_r = 0 and v_z free: a lateral guide (frictionless side support that
+    /// keeps a column in uniaxial strain).
+    Guide = 7,
 }
 
 impl Kind {
@@ -38,7 +41,7 @@ impl Kind {
     pub fn is_dynamic(self) -> bool {
         matches!(
             self,
-            Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller
+            Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller | Kind::Guide
         )
     }
     /// True for boundary particles of the liquid (pressure set from the liquid or from a
@@ -50,12 +53,15 @@ impl Kind {
     /// True for particles carrying solid stress (the solid and its constrained layers).
     #[inline]
     pub fn is_solid(self) -> bool {
-        matches!(self, Kind::Solid | Kind::Indenter | Kind::Roller)
+        matches!(
+            self,
+            Kind::Solid | Kind::Indenter | Kind::Roller | Kind::Guide
+        )
     }
     /// True for solid layers whose normal velocity component is prescribed.
     #[inline]
     pub fn is_constrained_solid(self) -> bool {
-        matches!(self, Kind::Indenter | Kind::Roller)
+        matches!(self, Kind::Indenter | Kind::Roller | Kind::Guide)
     }
     /// Decodes `code()`.
     pub fn from_code(code: u8) -> Option<Kind> {
@@ -67,6 +73,7 @@ impl Kind {
             4 => Kind::Solid,
             5 => Kind::Indenter,
             6 => Kind::Roller,
+            7 => Kind::Guide,
             _ => return None,
         })
     }

@@ -276,6 +276,7 @@ impl SolidSetup {
     pub fn constrain(&self, kind: Kind, x: DVec2, v: &mut DVec2, t: f64) {
         match kind {
             Kind::Roller => v.y = 0.0,
+            Kind::Guide => v.x = 0.0,
             Kind::Indenter => {
                 let Some(law) = self.indenter.as_ref() else {
                     return;
@@ -578,7 +579,7 @@ impl Simulation {
                         *v += 0.5 * dt * acc[i];
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                     }
-                    Kind::Solid | Kind::Indenter | Kind::Roller => {
+                    Kind::Solid | Kind::Indenter | Kind::Roller | Kind::Guide => {
                         *v += 0.5 * dt * acc[i];
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                         *st += dstress[i] * (0.5 * dt);
@@ -1173,7 +1174,7 @@ impl Simulation {
             .for_each(|(a, (bnd, lm))| {
                 let xa = x[a];
                 match kind[a] {
-                    Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller => {}
+                    Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller | Kind::Guide => {}
                     Kind::Wall | Kind::Piston => {
                         let mut sums = WallSums::default();
                         let mut m = [0.0; 3];

@@ -107,6 +107,7 @@ fn coarse_water_steel_coefficients() {
         resolution: "coarse".into(),
         out,
         threads: 0,
+        geometry: Geometry::Planar,
     })
     .expect("runs");
     let et = r.transmission / r.transmission_reference - 1.0;

@@ -32,6 +32,9 @@ pub struct WaveOptions {
     pub out: PathBuf,
     /// Worker threads.
     pub threads: usize,
+    /// Planar (laterally periodic) or axisymmetric (a column on the axis with a frictionless
+    /// rigid wall around the water and a radial guide, v_r = 0, around the solid).
+    pub geometry: crate::geometry::Geometry,
 }
 
 /// Result of the validation.
@@ -71,11 +74,32 @@ pub fn wave_case(opts: &WaveOptions) -> Result<Case, CaseError> {
     let (_, u_p, _) = tait.hugoniot(opts.amplitude);
     let t_ramp = 20.0 * DX_COARSE / tait.c0;
     let t_end = 3.0 * L_WATER / tait.c0;
+    let axi = opts.geometry.is_axisymmetric();
+    let lateral = if axi {
+        format!(
+            r#"
+[[particles]]
+name = "lateral wall"
+kind = "wall"
+shape = {{ type = "rectangle", min = [{w:e}, 0.0], max = [{wo:e}, {lw:e}] }}
+[[particles]]
+name = "lateral guide"
+kind = "guide"
+shape = {{ type = "rectangle", min = [{w:e}, {ls:e}], max = [{wo:e}, 0.0] }}
+"#,
+            w = WIDTH,
+            wo = WIDTH + 40e-6,
+            lw = L_WATER,
+            ls = -L_SOLID,
+        )
+    } else {
+        format!("[periodic]\nx = [0.0, {:e}]\n", WIDTH)
+    };
     let text = format!(
         r#"
 name = "wave_transmission"
 description = "plane wave from water into {solid}"
-geometry = "planar"
+geometry = "{geometry}"
 [resolution]
 default = "coarse"
 dx = {{ coarse = 10e-6, medium = 5e-6 }}
@@ -87,8 +111,7 @@ plasticity = false
 [piston]
 velocity = [0.0, {vp:e}]
 t_ramp = {t_ramp:e}
-[periodic]
-x = [0.0, {w:e}]
+{lateral}
 [[particles]]
 name = "water"
 kind = "fluid"
@@ -96,7 +119,7 @@ shape = {{ type = "rectangle", min = [0.0, 0.0], max = [{w:e}, {lw:e}] }}
 [[particles]]
 name = "piston"
 kind = "piston"
-shape = {{ type = "rectangle", min = [0.0, {lw:e}], max = [{w:e}, {lp:e}] }}
+shape = {{ type = "rectangle", min = [0.0, {lw:e}], max = [{wp:e}, {lp:e}] }}
 [[particles]]
 name = "solid"
 kind = "solid"
@@ -105,6 +128,8 @@ shape = {{ type = "rectangle", min = [0.0, {ls:e}], max = [{w:e}, 0.0] }}
 snapshot_every = 0.0
 "#,
         solid = opts.solid,
+        geometry = if axi { "axisymmetric" } else { "planar" },
+        wp = if axi { WIDTH + 40e-6 } else { WIDTH },
         vp = -u_p,
         w = WIDTH,
         lw = L_WATER,
@@ -160,7 +185,12 @@ pub fn run(opts: &WaveOptions) -> anyhow::Result<WaveReport> {
     let y_w = 20.0 * DX_COARSE;
     let y_s = -20.0 * DX_COARSE;
     let y_s2 = y_s - 1.0e-3;
-    let x_mid = 0.5 * WIDTH;
+    // probes on the axis (axisymmetric) or mid-width (planar)
+    let x_mid = if opts.geometry.is_axisymmetric() {
+        0.0
+    } else {
+        0.5 * WIDTH
+    };
     let mut hist: Vec<(f64, f64, f64, f64)> = Vec::new();
     let mut observer = |sim: &Simulation| -> bool {
         let pw = sim
@@ -176,10 +206,15 @@ pub fn run(opts: &WaveOptions) -> anyhow::Result<WaveReport> {
         false
     };
     let dir = opts.out.join(format!(
-        "{}-{:.0}MPa-{}",
+        "{}-{:.0}MPa-{}-{}",
         opts.solid,
         opts.amplitude * 1e-6,
-        opts.resolution
+        opts.resolution,
+        if opts.geometry.is_axisymmetric() {
+            "axisymmetric"
+        } else {
+            "planar"
+        }
     ));
     let run_opts = RunOptions {
         out: Some(dir.join("run")),
