@@ -12,6 +12,7 @@ pub mod case;
 pub mod geometry;
 pub mod kernel;
 pub mod material;
+pub mod messages;
 pub mod neighbours;
 pub mod observe;
 pub mod output;

@@ -9,6 +9,7 @@ use crate::boundary::piston::Piston;
 use crate::boundary::wavemaker::{Wavemaker, WavemakerSpec};
 use crate::geometry::Geometry;
 use crate::material::{MaterialLibrary, SolidMaterial};
+use crate::messages::{flatten_toml_error, one_line};
 use crate::particles::{Kind, Particles};
 use crate::physics::eos::Tait;
 use crate::scene::{InitialPressure, SceneBuilder, Shape};
@@ -59,17 +60,6 @@ fn invalid(
         value: one_line(&value.to_string()),
         reason: one_line(&reason.into()),
     }
-}
-
-/// Control characters (a newline or carriage return in a quoted key or string of the file)
-/// escaped, so that a message stays on one line.
-fn one_line(s: &str) -> String {
-    s.chars()
-        .map(|c| match c {
-            c if c.is_control() => c.escape_default().to_string(),
-            c => c.to_string(),
-        })
-        .collect()
 }
 
 /// The liquid (Tait water by default; materials.md).
@@ -967,22 +957,4 @@ fn nonneg(key: &str, v: f64) -> Result<(), CaseError> {
     } else {
         Err(invalid(key, v, "must be finite and >= 0"))
     }
-}
-
-/// toml's messages span several lines (position, the source line, a caret, the reason); keep
-/// them on one line: "TOML parse error at line L, column C: `source line`: reason".
-fn flatten_toml_error(msg: &str) -> String {
-    let mut out: Vec<String> = Vec::new();
-    for l in msg.lines().map(str::trim).filter(|l| !l.is_empty()) {
-        if let Some((num, src)) = l.split_once('|') {
-            let num = num.trim();
-            let src = src.trim();
-            if !num.is_empty() && num.chars().all(|c| c.is_ascii_digit()) && !src.is_empty() {
-                out.push(format!("`{src}`"));
-            }
-            continue; // gutter and caret lines
-        }
-        out.push(l.to_string());
-    }
-    one_line(&out.join(": "))
 }

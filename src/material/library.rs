@@ -6,6 +6,7 @@
 
 use super::johnson_cook::JohnsonCook;
 use super::plasticity::Strength;
+use crate::messages::{flatten_toml_error, one_line};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -249,35 +250,6 @@ struct LibraryFile {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MaterialLibrary {
     materials: BTreeMap<String, SolidMaterial>,
-}
-
-/// Flattens a toml error (multi-line, with a source excerpt) to one line, keeping the
-/// offending source line in backticks (same rule as the case-file reader).
-fn flatten_toml_error(msg: &str) -> String {
-    let mut out: Vec<String> = Vec::new();
-    for l in msg.lines().map(str::trim).filter(|l| !l.is_empty()) {
-        if let Some((num, src)) = l.split_once('|') {
-            let num = num.trim();
-            let src = src.trim();
-            if !num.is_empty() && num.chars().all(|c| c.is_ascii_digit()) && !src.is_empty() {
-                out.push(format!("`{src}`"));
-            }
-            continue;
-        }
-        out.push(l.to_string());
-    }
-    one_line(&out.join(": "))
-}
-
-/// Control characters (a newline or carriage return in a quoted name or in the file)
-/// escaped, so that a message stays on one line.
-fn one_line(s: &str) -> String {
-    s.chars()
-        .map(|c| match c {
-            c if c.is_control() => c.escape_default().to_string(),
-            c => c.to_string(),
-        })
-        .collect()
 }
 
 impl MaterialLibrary {
