@@ -10,6 +10,13 @@
 //! next wave (reflection, piston echo, bottom echo) arrives; c_L from the half-amplitude
 //! arrival times at solid probes 20 dx and 20 dx + 1 mm below the interface. References:
 //! reference::impedance (linear acoustics and the exact Tait/elastic matching).
+//!
+//! `--geometry axisymmetric` runs a column on the axis (r < 80 um) inside an Adami wall
+//! (water) and a radial guide (solid). Measured off (coarse, 1 MPa steel: T = 0.94 instead of
+//! 1.94): disturbances from the corner where wall, guide and interface meet focus on the axis
+//! (a flat axisymmetric interface at rest under 50 MPa reaches 24 m/s on the axis within 400
+//! steps, all of it arriving from r = R), and the wall drags the water through its artificial
+//! viscosity. Open: a free-slip lateral boundary without corners (mirror ghosts at r = R).
 
 use crate::case::{Case, CaseError};
 use crate::output::{line_plot, write_csv, Series, Style};
