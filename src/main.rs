@@ -46,6 +46,11 @@ enum Command {
         #[command(subcommand)]
         which: Validation,
     },
+    /// Print one hash of the final particle state of a run directory (its checkpoint.bin).
+    Checksum {
+        /// Run directory (written by `cavisph run --out DIR`).
+        dir: PathBuf,
+    },
     /// Benchmark full time steps and print one JSON line.
     Bench {
         /// bubble, dam-break, indentation (the solid step) or coupled (water on steel).
@@ -303,6 +308,24 @@ fn dispatch(cli: Cli) -> Result<u8> {
                 Ok(if passed { 0 } else { 1 })
             }
         },
+        Command::Checksum { dir } => {
+            let path = dir.join("checkpoint.bin");
+            let state = cavisph::output::checkpoint::read_state(&path).map_err(|e| {
+                cavisph::case::CaseError::Invalid {
+                    key: "DIR".into(),
+                    value: format!("\"{}\"", dir.display()),
+                    reason: e.to_string(),
+                }
+            })?;
+            println!(
+                "{:016x}  {} particles, t = {:e} s, step {}",
+                cavisph::output::checkpoint::state_hash(&state),
+                state.particles.n_owned,
+                state.time,
+                state.step
+            );
+            Ok(0)
+        }
         Command::Bench {
             case,
             resolution,

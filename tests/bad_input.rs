@@ -222,3 +222,44 @@ fn particle_sets_load_by_kind_from_an_earlier_run() {
         "{err}"
     );
 }
+
+/// `cavisph checksum DIR` prints one hash of the final state; runs with 1 and 2 threads
+/// agree (bitwise determinism), a missing directory is one line with exit code 2.
+#[test]
+fn checksum_of_runs_with_one_and_two_threads_agree() {
+    let dir = tmpdir("checksum");
+    let mut sums = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.join(format!("t{threads}"));
+        let o = Command::new(env!("CARGO_BIN_EXE_cavisph"))
+            .args([
+                "run",
+                "cases/dam_break.toml",
+                "--end-time",
+                "2e-4",
+                "--threads",
+                threads,
+            ])
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let c = Command::new(env!("CARGO_BIN_EXE_cavisph"))
+            .arg("checksum")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(c.status.success());
+        let line = String::from_utf8_lossy(&c.stdout).into_owned();
+        sums.push(line.split_whitespace().next().unwrap().to_string());
+    }
+    assert_eq!(sums[0], sums[1]);
+    let c = Command::new(env!("CARGO_BIN_EXE_cavisph"))
+        .arg("checksum")
+        .arg(dir.join("missing"))
+        .output()
+        .unwrap();
+    assert_eq!(c.status.code(), Some(2));
+    assert_eq!(String::from_utf8_lossy(&c.stderr).lines().count(), 1);
+}

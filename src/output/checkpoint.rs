@@ -90,6 +90,39 @@ fn bad(path: &Path, why: &str) -> io::Error {
     )
 }
 
+/// One hash of a particle state (FNV-1a over every particle's fields in id order, after the
+/// header), printed by `cavisph checksum DIR`: two runs agree bitwise iff their hashes do
+/// (up to the hash's collisions).
+pub fn state_hash(state: &ParticleState) -> u64 {
+    let p = &state.particles;
+    let mut order: Vec<usize> = (0..p.n_owned).collect();
+    order.sort_by_key(|&i| p.id[i]);
+    let mut b = Vec::with_capacity(16 + p.n_owned * RECORD);
+    b.extend_from_slice(&state.time.to_le_bytes());
+    b.extend_from_slice(&state.step.to_le_bytes());
+    for i in order {
+        for v in [
+            p.x[i].x,
+            p.x[i].y,
+            p.v[i].x,
+            p.v[i].y,
+            p.rho[i],
+            p.mass[i],
+            p.stress[i].rr,
+            p.stress[i].zz,
+            p.stress[i].rz,
+            p.stress[i].tt,
+            p.eps_p[i],
+            p.damage[i],
+        ] {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        b.push(p.kind[i] as u8);
+        b.extend_from_slice(&p.id[i].to_le_bytes());
+    }
+    fnv1a(&b)
+}
+
 /// Reads a particle-state file, checking magic, version, length and checksum.
 pub fn read_state(path: &Path) -> io::Result<ParticleState> {
     let b = std::fs::read(path)
