@@ -138,6 +138,11 @@ pub fn run_case_observed(
         history: Vec::new(),
     };
     probes.sample(&sim);
+    // a virtual pressure sensor on a wetted solid surface: 101 points, 200 samples per run
+    let mut wall = crate::observe::solid::WallSensor::new(&sim, 101, case.run.end_time / 200.0);
+    if let Some(w) = wall.as_mut() {
+        w.sample(&sim);
+    }
     let mut pvd = out.as_ref().map(|d| PvdSeries::new(d, "particles"));
     if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
         write_snapshot(&sim, dir, pvd)?;
@@ -156,6 +161,9 @@ pub fn run_case_observed(
             b.sample(&sim);
         }
         probes.sample(&sim);
+        if let Some(w) = wall.as_mut() {
+            w.sample(&sim);
+        }
         let stop = observer(&sim);
         if case.output.snapshot_every > 0.0 && sim.t >= next_snapshot {
             if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
@@ -193,6 +201,14 @@ pub fn run_case_observed(
         }
         write_series(dir, bubble.as_ref(), &probes)?;
         write_removed(dir, &sim)?;
+        if let Some(w) = &wall {
+            write_wall(dir, w)?;
+        }
+    }
+    if let Some(w) = &wall {
+        summary.set("max_wall_pressure", w.peak.0);
+        summary.set("t_max_wall_pressure", w.peak.1);
+        summary.set("r_max_wall_pressure", w.peak.2);
     }
     if sim.setup.solid.is_some() {
         summary.set("removed_particles", sim.removed.len() as f64);
@@ -325,6 +341,50 @@ fn write_series(
         if let Err(e) = line_plot(&png, "Probe pressures", "t (ns)", "p (MPa)", &series) {
             eprintln!("warning: could not draw {}: {e}", png.display());
         }
+    }
+    Ok(())
+}
+
+/// `wall.csv` (`t,r,p_wall`): the normal stress on the wetted solid surface, and its map
+/// p(r, t) as a PNG (one curve per 20th sample).
+fn write_wall(dir: &Path, w: &crate::observe::solid::WallSensor) -> Result<(), RunError> {
+    let p = dir.join("wall.csv");
+    let rows: Vec<Vec<f64>> = w
+        .history
+        .iter()
+        .flat_map(|(t, row)| w.r.iter().zip(row).map(move |(&r, &pw)| vec![*t, r, pw]))
+        .collect();
+    write_csv(
+        &p,
+        &["t", "r", "p_wall"],
+        &["normal stress -sigma_zz on the top row of the solid (a virtual pressure sensor); SI (s, m, Pa)"],
+        &rows,
+    )
+    .map_err(io_err(&p))?;
+    let step = (w.history.len() / 10).max(1);
+    let series: Vec<Series> = w
+        .history
+        .iter()
+        .step_by(step)
+        .map(|(t, row)| {
+            let pts =
+                w.r.iter()
+                    .zip(row)
+                    .filter(|(_, p)| p.is_finite())
+                    .map(|(&r, &pw)| (r * 1e3, pw * 1e-6))
+                    .collect();
+            Series::new(format!("t = {:.0} ns", t * 1e9), pts, Style::Line)
+        })
+        .collect();
+    let png = dir.join("wall_pressure.png");
+    if let Err(e) = line_plot(
+        &png,
+        "Wall pressure p(r, t)",
+        "r (mm)",
+        "p_wall (MPa)",
+        &series,
+    ) {
+        eprintln!("warning: could not draw {}: {e}", png.display());
     }
     Ok(())
 }

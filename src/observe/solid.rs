@@ -177,3 +177,79 @@ pub fn solid_energy(sim: &Simulation) -> SolidEnergy {
     }
     e
 }
+
+/// A virtual pressure sensor on a solid surface wetted by liquid: the normal stress
+/// p_wall = -sigma_zz Shepard-interpolated at `n` radii along the top row of the solid (the
+/// highest solid row at t = 0, within the radial extent of the liquid), sampled every
+/// `every` seconds; `peak` keeps the largest value seen at any time and radius.
+#[derive(Clone, Debug)]
+pub struct WallSensor {
+    /// Radii (or x) of the sensor points, m.
+    pub r: Vec<f64>,
+    /// Height of the sensor line (the top solid row), m.
+    pub z: f64,
+    /// Samples (t, p_wall at each radius), Pa.
+    pub history: Vec<(f64, Vec<f64>)>,
+    /// Largest p_wall seen and its (t, r).
+    pub peak: (f64, f64, f64),
+    every: f64,
+    next: f64,
+}
+
+impl WallSensor {
+    /// A sensor for a case with both liquid and solid particles (None otherwise).
+    pub fn new(sim: &Simulation, n: usize, every: f64) -> Option<Self> {
+        let p = &sim.parts;
+        let solid_top = (0..p.n_owned)
+            .filter(|&i| p.kind[i] == Kind::Solid)
+            .map(|i| p.x[i].y)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let (lo, hi) = (0..p.n_owned)
+            .filter(|&i| p.kind[i] == Kind::Fluid)
+            .map(|i| p.x[i].x)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+        if !solid_top.is_finite() || !lo.is_finite() {
+            return None;
+        }
+        let lo = if sim.setup.geometry.is_axisymmetric() {
+            0.0
+        } else {
+            lo
+        };
+        let r = (0..n)
+            .map(|k| lo + (hi - lo) * k as f64 / (n.max(2) - 1) as f64)
+            .collect();
+        Some(WallSensor {
+            r,
+            z: solid_top,
+            history: Vec::new(),
+            peak: (f64::NEG_INFINITY, 0.0, 0.0),
+            every,
+            next: 0.0,
+        })
+    }
+
+    /// Samples when due.
+    pub fn sample(&mut self, sim: &Simulation) {
+        if sim.t < self.next {
+            return;
+        }
+        self.next = sim.t + self.every;
+        let row: Vec<f64> = self
+            .r
+            .iter()
+            .map(|&r| {
+                sim.sample_solid_stress(DVec2::new(r, self.z))
+                    .map_or(f64::NAN, |s| -s.zz)
+            })
+            .collect();
+        for (k, &p) in row.iter().enumerate() {
+            if p > self.peak.0 {
+                self.peak = (p, sim.t, self.r[k]);
+            }
+        }
+        self.history.push((sim.t, row));
+    }
+}
