@@ -37,7 +37,7 @@ fn jet_points_at_the_wall_and_no_liquid_enters_the_solid() {
             }
             last = Some(v);
         }
-        if sim.step % 20 == 0 {
+        if sim.step.is_multiple_of(20) {
             let p = &sim.parts;
             let solid: Vec<usize> = (0..p.n_owned)
                 .filter(|&i| p.kind[i] == Kind::Solid)
