@@ -14,15 +14,19 @@
 //! Every gather loop sums each particle's neighbours in a fixed order, so results are bitwise
 //! independent of the number of threads.
 
-use crate::boundary::indenter::{IndentPhase, Indenter};
+mod solid_pass;
+mod solid_setup;
+
+use solid_pass::SolidPairs;
+pub use solid_setup::{Coupling, DamageSpec, KahanSum, RemovedParticle, SolidNumerics, SolidSetup};
+
+use crate::boundary::indenter::IndentPhase;
 use crate::boundary::piston::Piston;
 use crate::boundary::wall::WallSums;
 use crate::boundary::wavemaker::Wavemaker;
 use crate::geometry::Geometry;
 use crate::kernel::Kernel;
-use crate::material::{
-    deviatoric_stress_rate, DamageModel, ReturnResult, SolidMaterial, SymTensor, VelocityGradient,
-};
+use crate::material::{DamageModel, SymTensor};
 use crate::neighbours::CellGrid;
 use crate::particles::{permute, HaloMap, Kind, Particles, PermuteScratch};
 use crate::physics::continuity::velocity_divergence_pair;
@@ -30,8 +34,7 @@ use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_a
 use crate::physics::eos::Tait;
 use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
 use crate::physics::solid::{
-    artificial_stress, artificial_stress_weight, coupling_pressure, interface_coefficient,
-    normal_approach, stress_dot, velocity_gradient_pair,
+    artificial_stress, coupling_pressure, interface_coefficient, normal_approach, stress_dot,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -109,189 +112,6 @@ impl Default for Numerics {
             corrected_divergence: true,
             momentum_form: MomentumForm::Symmetric,
             kernel_correction: false,
-        }
-    }
-}
-
-/// Numerical parameters of the solid (case table `[solid.numerics]`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SolidNumerics {
-    /// Monaghan artificial viscosity alpha of solid pairs, with c = c_L (default 0.2).
-    /// physics-notes §3.8 suggests alpha = beta = 1; measured on the longitudinal-wave test
-    /// (tests/solid_engine.rs, a 60 dx sin^2 pulse over 100 dx) that loses 7.9 % of the peak,
-    /// above the 5 % bar, while alpha = 0.2, beta = 0 loses 2.1 % and keeps c_L within 0.4 %.
-    pub alpha: f64,
-    /// Monaghan artificial viscosity beta of solid pairs (default 0).
-    pub beta: f64,
-    /// Gray–Monaghan–Swift artificial stress epsilon (default 0.3; 0 turns it off).
-    pub artificial_stress: f64,
-    /// Exponent n of the artificial-stress pair weight (W/W(dx))^n (default 4).
-    pub artificial_stress_power: i32,
-    /// Axisymmetric: alpha of pairs with a member within `axis_band` of the axis (default 1).
-    ///
-    /// Why: the area-weighted stress divergence with explicit hoop terms
-    /// ((S_rr - S_tt)/r, S_rz/r) is not the adjoint of the velocity gradient with D_tt = v_r/r,
-    /// so the discrete system is not energy-conserving near the axis, where the hoop terms
-    /// scale with 1/r. Measured on the coarse seed indentation (elastic, dx = 10 um): with
-    /// alpha = 0.2 everywhere a mode with v_r alternating along z grows from the first row
-    /// (S_tt +-1.3 GPa, divergence at 0.78 us); switching the hoop terms off removes it; alpha
-    /// = beta = 1 within 2h still diverges (the mode moves to r = 1.5-2.2 h), within 6h the
-    /// run stays at rest to round-off apart from the prescribed motion. In the spirit of the
-    /// near-axis regularisations of Spheral (XSPH near the axis) and AxisSPHYNX (v_r of r < 2h
-    /// replaced by the neighbour mean), physics-notes §2.8; it acts only on approaching pairs,
-    /// so quasi-static stresses are unaffected.
-    pub axis_alpha: f64,
-    /// Axisymmetric: beta of those pairs (default 1).
-    pub axis_beta: f64,
-    /// Width of the axis band in units of h (default 6).
-    pub axis_band: f64,
-    /// Liquid-solid pair law (default `normal`).
-    pub coupling: Coupling,
-}
-
-/// How a liquid-solid pair couples (case key `solid.numerics.coupling`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum Coupling {
-    /// The solid acts with its normal stress along the pair line, -e.sigma.e: a central
-    /// force, so no shear reaches the liquid (free slip) and the normal traction is
-    /// continuous (physics::solid::coupling_pressure).
-    #[default]
-    Normal,
-    /// The solid acts with its pressure p_s only (isotropic part of its stress).
-    Isotropic,
-    /// The full solid stress acts on the liquid (no slip).
-    NoSlip,
-}
-
-impl Default for SolidNumerics {
-    fn default() -> Self {
-        SolidNumerics {
-            alpha: 0.2,
-            beta: 0.0,
-            artificial_stress: 0.3,
-            artificial_stress_power: 4,
-            axis_alpha: 1.0,
-            axis_beta: 1.0,
-            axis_band: 6.0,
-            coupling: Coupling::Normal,
-        }
-    }
-}
-
-/// Damage and removal of the solid (case table `[solid.damage]`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DamageSpec {
-    /// Criterion: none, fracture_strain (D = eps_p / eps_f), johnson_cook (1985).
-    pub model: DamageModel,
-    /// Steps over which a failed particle's stress is ramped to zero before it is removed
-    /// (default 5; no shock is injected).
-    pub ramp_steps: u16,
-}
-
-impl Default for DamageSpec {
-    fn default() -> Self {
-        DamageSpec {
-            model: DamageModel::None,
-            ramp_steps: 5,
-        }
-    }
-}
-
-/// A solid particle removed by damage.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RemovedParticle {
-    /// Its id.
-    pub id: u32,
-    /// Position at removal, m.
-    pub x: DVec2,
-    /// Time of removal, s.
-    pub time: f64,
-    /// Mass, kg.
-    pub mass: f64,
-    /// Plastic strain at removal.
-    pub eps_p: f64,
-}
-
-/// Compensated (Kahan–Babuska) sum, so that removed + remaining mass equals the initial mass
-/// to round-off however many particles are removed.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct KahanSum {
-    sum: f64,
-    c: f64,
-}
-
-impl KahanSum {
-    /// Adds x.
-    pub fn add(&mut self, x: f64) {
-        let t = self.sum + x;
-        if self.sum.abs() >= x.abs() {
-            self.c += (self.sum - t) + x;
-        } else {
-            self.c += (x - t) + self.sum;
-        }
-        self.sum = t;
-    }
-    /// The sum.
-    pub fn value(&self) -> f64 {
-        self.sum + self.c
-    }
-}
-
-/// The solid of a case: its material, numerics and prescribed-motion layers.
-#[derive(Clone, Debug)]
-pub struct SolidSetup {
-    /// Material (strength, equation of state).
-    pub material: SolidMaterial,
-    /// Numerical parameters.
-    pub numerics: SolidNumerics,
-    /// Motion of the `indenter` layer, if any.
-    pub indenter: Option<Indenter>,
-    /// Damage and removal.
-    pub damage: DamageSpec,
-}
-
-impl SolidSetup {
-    /// Phase of the indenter schedule at time t (always driving without an indenter).
-    #[inline]
-    pub fn phase(&self, t: f64) -> IndentPhase {
-        self.indenter
-            .map(|l| l.phase(t))
-            .unwrap_or(IndentPhase::Driving)
-    }
-
-    /// J2 radial return of a trial deviator with the material's strength law at the room
-    /// temperature (the thermal term is off by default, physics-notes §3.5-5).
-    #[inline]
-    pub fn return_map(&self, s_trial: SymTensor, eps_p: f64, dt: f64) -> ReturnResult {
-        let m = &self.material;
-        m.strength
-            .return_map(s_trial, eps_p, dt, m.shear_modulus(), room_temperature(m))
-    }
-
-    /// Applies the prescribed components of a constrained layer's velocity at time t.
-    #[inline]
-    pub fn constrain(&self, kind: Kind, x: DVec2, v: &mut DVec2, t: f64) {
-        match kind {
-            Kind::Roller => v.y = 0.0,
-            Kind::Guide => v.x = 0.0,
-            Kind::Indenter => {
-                let Some(law) = self.indenter.as_ref() else {
-                    return;
-                };
-                match law.phase(t) {
-                    IndentPhase::Driving => {
-                        v.y = law.velocity_z(x.x, t);
-                        if law.sticking {
-                            v.x = 0.0;
-                        }
-                    }
-                    _ => *v = DVec2::ZERO,
-                }
-            }
-            _ => {}
         }
     }
 }
@@ -1540,184 +1360,6 @@ impl Simulation {
             }
         });
         (sw > 0.0).then(|| st * (1.0 / sw))
-    }
-}
-
-/// Temperature at which the strength law is evaluated, K (the Johnson–Cook room temperature;
-/// the thermal term is off by default, so it only matters when a case turns it on).
-fn room_temperature(m: &SolidMaterial) -> f64 {
-    m.strength.johnson_cook().map_or(293.0, |jc| jc.t_room)
-}
-
-/// What one solid particle's pair sums give.
-struct SolidRates {
-    acc: DVec2,
-    drho: f64,
-    div: f64,
-    dstress: SymTensor,
-    lmat: [f64; 3],
-    lambda: f64,
-    /// Specimen particles: the part of `acc` due to indenter-layer neighbours.
-    layer_acc: DVec2,
-    /// -sum_b V_b grad W over the solid neighbours (outward surface direction).
-    normal: DVec2,
-}
-
-/// Read-only view of the evaluation fields that the solid pair sums need.
-struct SolidPairs<'a> {
-    x: &'a [DVec2],
-    v: &'a [DVec2],
-    kind: &'a [Kind],
-    rho: &'a [f64],
-    area: &'a [f64],
-    sigma: &'a [SymTensor],
-    astress: &'a [SymTensor],
-    p: &'a [f64],
-    c: &'a [f64],
-    snormal: &'a [DVec2],
-    stress: &'a [SymTensor],
-    lmat: &'a [[f64; 3]],
-    grid: &'a CellGrid,
-    ke: crate::kernel::KernelEval,
-    s2: f64,
-    h: f64,
-    geom: Geometry,
-    r_floor: f64,
-    inv_w_dx: f64,
-    num: SolidNumerics,
-    shear_modulus: f64,
-    c_l: f64,
-    /// The released indenter layer no longer enters the specimen's velocity gradient.
-    exclude_layer: bool,
-    /// During the release: the factor (1 -> 0) on the layer's frozen traction and the layer
-    /// acceleration of each specimen particle at the last driving evaluation.
-    release: Option<(f64, &'a [DVec2])>,
-    /// Mass-proportional damping rate, 1/s.
-    damping: f64,
-    axisymmetric: bool,
-    /// Pairs with a member closer to the axis than this use the axis viscosity, m.
-    axis_band: f64,
-}
-
-impl SolidPairs<'_> {
-    /// Acceleration, density rate, Jaumann stress rate and next renormalisation matrix of
-    /// solid particle a, from its solid neighbours only (physics::solid for the equations).
-    fn rates(&self, a: usize) -> SolidRates {
-        let (xa, va, ra) = (self.x[a], self.v[a], self.rho[a]);
-        let (sa, ra_st, la) = (self.sigma[a], self.astress[a], self.lmat[a]);
-        let own_layer = self.kind[a] == Kind::Indenter;
-        let n_pow = self.num.artificial_stress_power;
-        let with_as = self.num.artificial_stress > 0.0;
-        let mut force = DVec2::ZERO;
-        let mut layer_force = DVec2::ZERO;
-        let mut color = DVec2::ZERO;
-        let mut l = [[0.0; 2]; 2];
-        let mut m = [0.0; 3];
-        let releasing = self.release.is_some();
-        self.grid.for_each_candidate(xa, |b| {
-            let kb = self.kind[b];
-            let xab = xa - self.x[b];
-            let r2 = xab.length_squared();
-            if r2 >= self.s2 || b == a || !kb.is_dynamic() {
-                return;
-            }
-            if kb == Kind::Fluid {
-                // solid-liquid pair (the same formula as seen from the liquid particle)
-                let (_, f) = self.ke.w_and_f(r2.sqrt());
-                let gw = xab * f;
-                let vb = self.area[b];
-                let vab = va - self.v[b];
-                let pa = coupling_pressure(self.num.coupling, &sa, self.snormal[a], xab);
-                let pb = self.p[b];
-                let q = monaghan_viscous_pressure(
-                    normal_approach(vab, self.snormal[a], xab),
-                    r2,
-                    self.h,
-                    0.5 * (self.c_l + self.c[b]),
-                    0.5 * (ra + self.rho[b]),
-                    self.num.alpha,
-                    self.num.beta,
-                );
-                force -= gw * ((interface_coefficient(pa + pb) + q) * vb);
-                if self.num.coupling == Coupling::NoSlip {
-                    force += (stress_dot(&sa, gw) + gw * pa) * vb;
-                }
-                return;
-            }
-            // released layer: no pair term at all; its traction is applied below
-            if releasing && (kb == Kind::Indenter) != own_layer {
-                return;
-            }
-            let (wk, f) = self.ke.w_and_f(r2.sqrt());
-            let gw = xab * f;
-            let vb = self.area[b];
-            let vab = va - self.v[b];
-            let mut st = sa + self.sigma[b];
-            if with_as {
-                st +=
-                    (ra_st + self.astress[b]) * artificial_stress_weight(wk, self.inv_w_dx, n_pow);
-            }
-            let near_axis = self.axisymmetric && xa.x.abs().min(self.x[b].x.abs()) < self.axis_band;
-            let (alpha, beta) = if near_axis {
-                (self.num.axis_alpha, self.num.axis_beta)
-            } else {
-                (self.num.alpha, self.num.beta)
-            };
-            let q = monaghan_viscous_pressure(
-                vab.dot(xab),
-                r2,
-                self.h,
-                self.c_l,
-                0.5 * (ra + self.rho[b]),
-                alpha,
-                beta,
-            );
-            let df = (stress_dot(&st, gw) - gw * q) * vb;
-            force += df;
-            if kb == Kind::Indenter && !own_layer {
-                layer_force += df;
-            }
-            if self.exclude_layer && kb == Kind::Indenter && !own_layer {
-                return;
-            }
-            velocity_gradient_pair(&mut l, vb, vab, sym_apply(la, gw));
-            color -= gw * vb;
-            let fv = f * vb;
-            m[0] -= fv * xab.x * xab.x;
-            m[1] -= fv * xab.x * xab.y;
-            m[2] -= fv * xab.y * xab.y;
-        });
-        let mut acc = force / ra
-            + self
-                .geom
-                .hoop_stress_acceleration(xa, &sa, ra, self.r_floor)
-            - va * self.damping;
-        if let (Some((factor, frozen)), false) = (self.release, own_layer) {
-            acc += frozen[a] * factor;
-        }
-        let grad = VelocityGradient {
-            l,
-            d_tt: self.geom.hoop_strain_rate(xa, va, self.r_floor),
-        };
-        let div = grad.divergence();
-        let (drho, dstress) = if own_layer && self.exclude_layer {
-            (0.0, SymTensor::default())
-        } else {
-            (
-                -ra * div,
-                deviatoric_stress_rate(self.stress[a], &grad, self.shear_modulus),
-            )
-        };
-        SolidRates {
-            acc,
-            drho,
-            div,
-            dstress,
-            lmat: renormalisation_matrix(m),
-            lambda: smallest_eigenvalue(m),
-            layer_acc: layer_force / ra,
-            normal: color * self.h,
-        }
     }
 }
 

@@ -1,0 +1,190 @@
+//! The solid's part of the one pair loop: for a solid particle, the stress divergence (with
+//! the artificial stress and viscosity), the liquid-solid pair terms, the renormalised
+//! velocity gradient and from it the density rate and the Jaumann stress rate
+//! (physics::solid and material:: hold the equations).
+
+use super::smallest_eigenvalue;
+use super::solid_setup::{Coupling, SolidNumerics};
+use crate::geometry::Geometry;
+use crate::material::{deviatoric_stress_rate, SymTensor, VelocityGradient};
+use crate::neighbours::CellGrid;
+use crate::particles::Kind;
+use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
+use crate::physics::solid::{
+    artificial_stress_weight, coupling_pressure, interface_coefficient, normal_approach,
+    stress_dot, velocity_gradient_pair,
+};
+use crate::physics::viscosity::monaghan_viscous_pressure;
+use glam::DVec2;
+
+/// What one solid particle's pair sums give.
+pub(super) struct SolidRates {
+    pub(super) acc: DVec2,
+    pub(super) drho: f64,
+    pub(super) div: f64,
+    pub(super) dstress: SymTensor,
+    pub(super) lmat: [f64; 3],
+    pub(super) lambda: f64,
+    /// Specimen particles: the part of `acc` due to indenter-layer neighbours.
+    pub(super) layer_acc: DVec2,
+    /// -sum_b V_b grad W over the solid neighbours (outward surface direction).
+    pub(super) normal: DVec2,
+}
+
+/// Read-only view of the evaluation fields that the solid pair sums need.
+pub(super) struct SolidPairs<'a> {
+    pub(super) x: &'a [DVec2],
+    pub(super) v: &'a [DVec2],
+    pub(super) kind: &'a [Kind],
+    pub(super) rho: &'a [f64],
+    pub(super) area: &'a [f64],
+    pub(super) sigma: &'a [SymTensor],
+    pub(super) astress: &'a [SymTensor],
+    pub(super) p: &'a [f64],
+    pub(super) c: &'a [f64],
+    pub(super) snormal: &'a [DVec2],
+    pub(super) stress: &'a [SymTensor],
+    pub(super) lmat: &'a [[f64; 3]],
+    pub(super) grid: &'a CellGrid,
+    pub(super) ke: crate::kernel::KernelEval,
+    pub(super) s2: f64,
+    pub(super) h: f64,
+    pub(super) geom: Geometry,
+    pub(super) r_floor: f64,
+    pub(super) inv_w_dx: f64,
+    pub(super) num: SolidNumerics,
+    pub(super) shear_modulus: f64,
+    pub(super) c_l: f64,
+    /// The released indenter layer no longer enters the specimen's velocity gradient.
+    pub(super) exclude_layer: bool,
+    /// During the release: the factor (1 -> 0) on the layer's frozen traction and the layer
+    /// acceleration of each specimen particle at the last driving evaluation.
+    pub(super) release: Option<(f64, &'a [DVec2])>,
+    /// Mass-proportional damping rate, 1/s.
+    pub(super) damping: f64,
+    pub(super) axisymmetric: bool,
+    /// Pairs with a member closer to the axis than this use the axis viscosity, m.
+    pub(super) axis_band: f64,
+}
+
+impl SolidPairs<'_> {
+    /// Acceleration, density rate, Jaumann stress rate and next renormalisation matrix of
+    /// solid particle a, from its solid neighbours only (physics::solid for the equations).
+    pub(super) fn rates(&self, a: usize) -> SolidRates {
+        let (xa, va, ra) = (self.x[a], self.v[a], self.rho[a]);
+        let (sa, ra_st, la) = (self.sigma[a], self.astress[a], self.lmat[a]);
+        let own_layer = self.kind[a] == Kind::Indenter;
+        let n_pow = self.num.artificial_stress_power;
+        let with_as = self.num.artificial_stress > 0.0;
+        let mut force = DVec2::ZERO;
+        let mut layer_force = DVec2::ZERO;
+        let mut color = DVec2::ZERO;
+        let mut l = [[0.0; 2]; 2];
+        let mut m = [0.0; 3];
+        let releasing = self.release.is_some();
+        self.grid.for_each_candidate(xa, |b| {
+            let kb = self.kind[b];
+            let xab = xa - self.x[b];
+            let r2 = xab.length_squared();
+            if r2 >= self.s2 || b == a || !kb.is_dynamic() {
+                return;
+            }
+            if kb == Kind::Fluid {
+                // solid-liquid pair (the same formula as seen from the liquid particle)
+                let (_, f) = self.ke.w_and_f(r2.sqrt());
+                let gw = xab * f;
+                let vb = self.area[b];
+                let vab = va - self.v[b];
+                let pa = coupling_pressure(self.num.coupling, &sa, self.snormal[a], xab);
+                let pb = self.p[b];
+                let q = monaghan_viscous_pressure(
+                    normal_approach(vab, self.snormal[a], xab),
+                    r2,
+                    self.h,
+                    0.5 * (self.c_l + self.c[b]),
+                    0.5 * (ra + self.rho[b]),
+                    self.num.alpha,
+                    self.num.beta,
+                );
+                force -= gw * ((interface_coefficient(pa + pb) + q) * vb);
+                if self.num.coupling == Coupling::NoSlip {
+                    force += (stress_dot(&sa, gw) + gw * pa) * vb;
+                }
+                return;
+            }
+            // released layer: no pair term at all; its traction is applied below
+            if releasing && (kb == Kind::Indenter) != own_layer {
+                return;
+            }
+            let (wk, f) = self.ke.w_and_f(r2.sqrt());
+            let gw = xab * f;
+            let vb = self.area[b];
+            let vab = va - self.v[b];
+            let mut st = sa + self.sigma[b];
+            if with_as {
+                st +=
+                    (ra_st + self.astress[b]) * artificial_stress_weight(wk, self.inv_w_dx, n_pow);
+            }
+            let near_axis = self.axisymmetric && xa.x.abs().min(self.x[b].x.abs()) < self.axis_band;
+            let (alpha, beta) = if near_axis {
+                (self.num.axis_alpha, self.num.axis_beta)
+            } else {
+                (self.num.alpha, self.num.beta)
+            };
+            let q = monaghan_viscous_pressure(
+                vab.dot(xab),
+                r2,
+                self.h,
+                self.c_l,
+                0.5 * (ra + self.rho[b]),
+                alpha,
+                beta,
+            );
+            let df = (stress_dot(&st, gw) - gw * q) * vb;
+            force += df;
+            if kb == Kind::Indenter && !own_layer {
+                layer_force += df;
+            }
+            if self.exclude_layer && kb == Kind::Indenter && !own_layer {
+                return;
+            }
+            velocity_gradient_pair(&mut l, vb, vab, sym_apply(la, gw));
+            color -= gw * vb;
+            let fv = f * vb;
+            m[0] -= fv * xab.x * xab.x;
+            m[1] -= fv * xab.x * xab.y;
+            m[2] -= fv * xab.y * xab.y;
+        });
+        let mut acc = force / ra
+            + self
+                .geom
+                .hoop_stress_acceleration(xa, &sa, ra, self.r_floor)
+            - va * self.damping;
+        if let (Some((factor, frozen)), false) = (self.release, own_layer) {
+            acc += frozen[a] * factor;
+        }
+        let grad = VelocityGradient {
+            l,
+            d_tt: self.geom.hoop_strain_rate(xa, va, self.r_floor),
+        };
+        let div = grad.divergence();
+        let (drho, dstress) = if own_layer && self.exclude_layer {
+            (0.0, SymTensor::default())
+        } else {
+            (
+                -ra * div,
+                deviatoric_stress_rate(self.stress[a], &grad, self.shear_modulus),
+            )
+        };
+        SolidRates {
+            acc,
+            drho,
+            div,
+            dstress,
+            lmat: renormalisation_matrix(m),
+            lambda: smallest_eigenvalue(m),
+            layer_acc: layer_force / ra,
+            normal: color * self.h,
+        }
+    }
+}

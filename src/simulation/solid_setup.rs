@@ -1,0 +1,197 @@
+//! The solid's configuration: numerics, coupling law, damage settings, the prescribed
+//! layers' constraints, and the compensated sum of the removed mass.
+
+use crate::boundary::indenter::{IndentPhase, Indenter};
+use crate::material::{DamageModel, ReturnResult, SolidMaterial, SymTensor};
+use crate::particles::Kind;
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// Numerical parameters of the solid (case table `[solid.numerics]`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolidNumerics {
+    /// Monaghan artificial viscosity alpha of solid pairs, with c = c_L (default 0.2).
+    /// physics-notes §3.8 suggests alpha = beta = 1; measured on the longitudinal-wave test
+    /// (tests/solid_engine.rs, a 60 dx sin^2 pulse over 100 dx) that loses 7.9 % of the peak,
+    /// above the 5 % bar, while alpha = 0.2, beta = 0 loses 2.1 % and keeps c_L within 0.4 %.
+    pub alpha: f64,
+    /// Monaghan artificial viscosity beta of solid pairs (default 0).
+    pub beta: f64,
+    /// Gray–Monaghan–Swift artificial stress epsilon (default 0.3; 0 turns it off).
+    pub artificial_stress: f64,
+    /// Exponent n of the artificial-stress pair weight (W/W(dx))^n (default 4).
+    pub artificial_stress_power: i32,
+    /// Axisymmetric: alpha of pairs with a member within `axis_band` of the axis (default 1).
+    ///
+    /// Why: the area-weighted stress divergence with explicit hoop terms
+    /// ((S_rr - S_tt)/r, S_rz/r) is not the adjoint of the velocity gradient with D_tt = v_r/r,
+    /// so the discrete system is not energy-conserving near the axis, where the hoop terms
+    /// scale with 1/r. Measured on the coarse seed indentation (elastic, dx = 10 um): with
+    /// alpha = 0.2 everywhere a mode with v_r alternating along z grows from the first row
+    /// (S_tt +-1.3 GPa, divergence at 0.78 us); switching the hoop terms off removes it; alpha
+    /// = beta = 1 within 2h still diverges (the mode moves to r = 1.5-2.2 h), within 6h the
+    /// run stays at rest to round-off apart from the prescribed motion. In the spirit of the
+    /// near-axis regularisations of Spheral (XSPH near the axis) and AxisSPHYNX (v_r of r < 2h
+    /// replaced by the neighbour mean), physics-notes §2.8; it acts only on approaching pairs,
+    /// so quasi-static stresses are unaffected.
+    pub axis_alpha: f64,
+    /// Axisymmetric: beta of those pairs (default 1).
+    pub axis_beta: f64,
+    /// Width of the axis band in units of h (default 6).
+    pub axis_band: f64,
+    /// Liquid-solid pair law (default `normal`).
+    pub coupling: Coupling,
+}
+
+/// How a liquid-solid pair couples (case key `solid.numerics.coupling`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Coupling {
+    /// The solid acts with its normal stress along the pair line, -e.sigma.e: a central
+    /// force, so no shear reaches the liquid (free slip) and the normal traction is
+    /// continuous (physics::solid::coupling_pressure).
+    #[default]
+    Normal,
+    /// The solid acts with its pressure p_s only (isotropic part of its stress).
+    Isotropic,
+    /// The full solid stress acts on the liquid (no slip).
+    NoSlip,
+}
+
+impl Default for SolidNumerics {
+    fn default() -> Self {
+        SolidNumerics {
+            alpha: 0.2,
+            beta: 0.0,
+            artificial_stress: 0.3,
+            artificial_stress_power: 4,
+            axis_alpha: 1.0,
+            axis_beta: 1.0,
+            axis_band: 6.0,
+            coupling: Coupling::Normal,
+        }
+    }
+}
+
+/// Damage and removal of the solid (case table `[solid.damage]`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DamageSpec {
+    /// Criterion: none, fracture_strain (D = eps_p / eps_f), johnson_cook (1985).
+    pub model: DamageModel,
+    /// Steps over which a failed particle's stress is ramped to zero before it is removed
+    /// (default 5; no shock is injected).
+    pub ramp_steps: u16,
+}
+
+impl Default for DamageSpec {
+    fn default() -> Self {
+        DamageSpec {
+            model: DamageModel::None,
+            ramp_steps: 5,
+        }
+    }
+}
+
+/// A solid particle removed by damage.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RemovedParticle {
+    /// Its id.
+    pub id: u32,
+    /// Position at removal, m.
+    pub x: DVec2,
+    /// Time of removal, s.
+    pub time: f64,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Plastic strain at removal.
+    pub eps_p: f64,
+}
+
+/// Compensated (Kahan–Babuska) sum, so that removed + remaining mass equals the initial mass
+/// to round-off however many particles are removed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct KahanSum {
+    sum: f64,
+    c: f64,
+}
+
+impl KahanSum {
+    /// Adds x.
+    pub fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        if self.sum.abs() >= x.abs() {
+            self.c += (self.sum - t) + x;
+        } else {
+            self.c += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+    /// The sum.
+    pub fn value(&self) -> f64 {
+        self.sum + self.c
+    }
+}
+
+/// The solid of a case: its material, numerics and prescribed-motion layers.
+#[derive(Clone, Debug)]
+pub struct SolidSetup {
+    /// Material (strength, equation of state).
+    pub material: SolidMaterial,
+    /// Numerical parameters.
+    pub numerics: SolidNumerics,
+    /// Motion of the `indenter` layer, if any.
+    pub indenter: Option<Indenter>,
+    /// Damage and removal.
+    pub damage: DamageSpec,
+}
+
+impl SolidSetup {
+    /// Phase of the indenter schedule at time t (always driving without an indenter).
+    #[inline]
+    pub fn phase(&self, t: f64) -> IndentPhase {
+        self.indenter
+            .map(|l| l.phase(t))
+            .unwrap_or(IndentPhase::Driving)
+    }
+
+    /// J2 radial return of a trial deviator with the material's strength law at the room
+    /// temperature (the thermal term is off by default, physics-notes §3.5-5).
+    #[inline]
+    pub fn return_map(&self, s_trial: SymTensor, eps_p: f64, dt: f64) -> ReturnResult {
+        let m = &self.material;
+        m.strength
+            .return_map(s_trial, eps_p, dt, m.shear_modulus(), room_temperature(m))
+    }
+
+    /// Applies the prescribed components of a constrained layer's velocity at time t.
+    #[inline]
+    pub fn constrain(&self, kind: Kind, x: DVec2, v: &mut DVec2, t: f64) {
+        match kind {
+            Kind::Roller => v.y = 0.0,
+            Kind::Guide => v.x = 0.0,
+            Kind::Indenter => {
+                let Some(law) = self.indenter.as_ref() else {
+                    return;
+                };
+                match law.phase(t) {
+                    IndentPhase::Driving => {
+                        v.y = law.velocity_z(x.x, t);
+                        if law.sticking {
+                            v.x = 0.0;
+                        }
+                    }
+                    _ => *v = DVec2::ZERO,
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+/// Temperature at which the strength law is evaluated, K (the Johnson–Cook room temperature;
+/// the thermal term is off by default, so it only matters when a case turns it on).
+fn room_temperature(m: &SolidMaterial) -> f64 {
+    m.strength.johnson_cook().map_or(293.0, |jc| jc.t_room)
+}
