@@ -145,6 +145,21 @@ pub fn run(opts: &MassLossOptions) -> anyhow::Result<(Vec<RadiusResult>, bool)> 
         };
         let mut m0 = None;
         let mut last_t = f64::NEG_INFINITY;
+        // eps_p field near the indent: before damage (end of the first down stroke, if none
+        // yet), at damage initiation (first removal) and after material loss (the end)
+        let window = |sim: &Simulation| -> (Vec<[f64; 2]>, Vec<f64>) {
+            let p = &sim.parts;
+            (0..p.n_owned)
+                .filter(|&i| {
+                    p.kind[i] == crate::particles::Kind::Solid
+                        && p.x[i].x < 2.0 * a
+                        && p.x[i].y > -1.5 * a
+                })
+                .map(|i| ([p.x[i].x * 1e6, p.x[i].y * 1e6], p.eps_p[i]))
+                .unzip()
+        };
+        let t_first_stroke = case.indenter.map_or(0.0, |i| i.t_load);
+        let mut shots: Vec<(&str, f64, (Vec<[f64; 2]>, Vec<f64>))> = Vec::new();
         let every = case.indenter.map_or(1e-9, |i| i.t_load / 50.0);
         let mut observer = |sim: &Simulation| -> bool {
             let removed = sim.removed_mass.value();
@@ -153,6 +168,10 @@ pub fn run(opts: &MassLossOptions) -> anyhow::Result<(Vec<RadiusResult>, bool)> 
             r.mass_error = r.mass_error.max(err);
             if r.incubation.is_none() && !sim.removed.is_empty() {
                 r.incubation = Some(sim.removed[0].time);
+                shots.push(("initiation", sim.t, window(sim)));
+            }
+            if r.incubation.is_none() && shots.is_empty() && sim.t >= t_first_stroke {
+                shots.push(("before_damage", sim.t, window(sim)));
             }
             if sim.t - last_t >= every {
                 r.history.push((sim.t, removed));
@@ -169,6 +188,20 @@ pub fn run(opts: &MassLossOptions) -> anyhow::Result<(Vec<RadiusResult>, bool)> 
         };
         let res = run_case_observed(case, &run_opts, &mut observer)?;
         let sim = &res.sim;
+        shots.push(("after", sim.t, window(sim)));
+        for (label, t, (pts, vals)) in &shots {
+            let path = opts
+                .out
+                .join(format!("eps_p_r{:.1}mm_{label}.png", a * 1e3));
+            let title = format!(
+                "eps_p, a = {:.1} mm, t = {:.2} us ({label}); r, z in um",
+                a * 1e3,
+                t * 1e6
+            );
+            if let Err(e) = crate::output::scatter_field_plot(&path, &title, pts, vals, "eps_p") {
+                eprintln!("warning: could not draw {}: {e}", path.display());
+            }
+        }
         r.history.push((sim.t, sim.removed_mass.value()));
         r.max_eps_p = (0..sim.parts.n_owned)
             .map(|i| sim.parts.eps_p[i])
