@@ -37,6 +37,9 @@ pub struct MassLossOptions {
     pub threads: usize,
 }
 
+/// Positions (um) and eps_p of the solid particles near the indent at one time.
+type FieldShot = (Vec<[f64; 2]>, Vec<f64>);
+
 /// One radius's history.
 #[derive(Clone, Debug, Default)]
 pub struct RadiusResult {
@@ -159,7 +162,7 @@ pub fn run(opts: &MassLossOptions) -> anyhow::Result<(Vec<RadiusResult>, bool)> 
                 .unzip()
         };
         let t_first_stroke = case.indenter.map_or(0.0, |i| i.t_load);
-        let mut shots: Vec<(&str, f64, (Vec<[f64; 2]>, Vec<f64>))> = Vec::new();
+        let mut shots: Vec<(&str, f64, FieldShot)> = Vec::new();
         let every = case.indenter.map_or(1e-9, |i| i.t_load / 50.0);
         let mut observer = |sim: &Simulation| -> bool {
             let removed = sim.removed_mass.value();
