@@ -43,6 +43,7 @@ fn setup(m: SolidMaterial, indenter: Option<Indenter>, threads: usize) -> Setup 
                 ramp_steps: 5,
             },
         }),
+        slip_plane_x: None,
         domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
         threads,
     }

@@ -22,6 +22,7 @@ fn setup(geometry: Geometry, periodic: [Option<(f64, f64)>; 2], threads: usize) 
         wavemaker: None,
         piston: None,
         solid: None,
+        slip_plane_x: None,
         domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
         threads,
     }

@@ -35,6 +35,7 @@ fn setup(periodic_x: f64, m: SolidMaterial) -> Setup {
             indenter: None,
             damage: DamageSpec::default(),
         }),
+        slip_plane_x: None,
         domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
         threads: 2,
     }

@@ -44,6 +44,7 @@ fn setup(
             indenter,
             damage: DamageSpec::default(),
         }),
+        slip_plane_x: None,
         domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
         threads: 2,
     }

@@ -340,6 +340,10 @@ pub struct Case {
     /// Periodic directions.
     #[serde(default)]
     pub periodic: PeriodicSpec,
+    /// x (or r) of a free-slip symmetry plane, m: particles within one support of it see
+    /// their mirror images (v_x, sigma_xy odd), a frictionless wall without corners.
+    #[serde(default)]
+    pub slip_plane_x: Option<f64>,
     /// Observers.
     #[serde(default)]
     pub observe: ObserveSpec,
@@ -731,6 +735,16 @@ impl Case {
                 "needs a [[bubble]]",
             ));
         }
+        if let Some(xp) = self.slip_plane_x {
+            positive("slip_plane_x", xp)?;
+            if self.periodic.x.is_some() {
+                return Err(invalid(
+                    "slip_plane_x",
+                    xp,
+                    "cannot be combined with periodic.x",
+                ));
+            }
+        }
         nonneg("output.snapshot_every", self.output.snapshot_every)?;
         positive("output.status_every", self.output.status_every)?;
         Ok(())
@@ -916,6 +930,7 @@ impl Case {
             wavemaker: self.wavemaker.map(Wavemaker::new),
             piston: self.piston,
             solid,
+            slip_plane_x: self.slip_plane_x,
             domain: (lo - margin, hi + margin),
             threads,
         };

@@ -192,6 +192,9 @@ pub struct Setup {
     pub piston: Option<Piston>,
     /// The solid, if the case has solid particles.
     pub solid: Option<SolidSetup>,
+    /// A free-slip symmetry plane x = X (or r = R): particles within one support of it see
+    /// their mirror images, so it acts as a frictionless wall for liquid and solid alike.
+    pub slip_plane_x: Option<f64>,
     /// Box outside which a particle is reported as escaped.
     pub domain: (DVec2, DVec2),
     /// Worker threads (1 = serial).
@@ -372,6 +375,7 @@ impl Simulation {
         let shift_scale = self.shift_scale();
         let cap = 0.1 * self.setup.dx;
         let periodic = self.setup.periodic;
+        let slip_plane = self.setup.slip_plane_x;
         // kick and drift
         let (acc, drho, xsph, shift, grad) = (
             &self.acc,
@@ -418,6 +422,12 @@ impl Simulation {
                     *rho += dr.dot(grad[i]);
                 }
                 let reflected = geom.reflect_at_axis(&mut xn, v);
+                if let Some(xp) = slip_plane {
+                    if xn.x > xp {
+                        xn.x = 2.0 * xp - xn.x;
+                        v.x = -v.x;
+                    }
+                }
                 *x = wrap_periodic(xn, &periodic);
                 reflected as u64
             })
@@ -822,6 +832,18 @@ impl Simulation {
                         };
                         self.parts.push_halo(i, map);
                     }
+                }
+            }
+            // free-slip symmetry plane x = X: the image (2X - x, y), v_x and sigma_xy odd
+            if let Some(xp) = self.setup.slip_plane_x {
+                if x.x > xp - s {
+                    self.parts.push_halo(
+                        i,
+                        HaloMap {
+                            mirror: true,
+                            shift: DVec2::new(2.0 * xp, 0.0),
+                        },
+                    );
                 }
             }
         }

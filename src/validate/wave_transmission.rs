@@ -11,12 +11,12 @@
 //! arrival times at solid probes 20 dx and 20 dx + 1 mm below the interface. References:
 //! reference::impedance (linear acoustics and the exact Tait/elastic matching).
 //!
-//! `--geometry axisymmetric` runs a column on the axis (r < 80 um) inside an Adami wall
-//! (water) and a radial guide (solid). Measured off (coarse, 1 MPa steel: T = 0.94 instead of
-//! 1.94): disturbances from the corner where wall, guide and interface meet focus on the axis
-//! (a flat axisymmetric interface at rest under 50 MPa reaches 24 m/s on the axis within 400
-//! steps, all of it arriving from r = R), and the wall drags the water through its artificial
-//! viscosity. Open: a free-slip lateral boundary without corners (mirror ghosts at r = R).
+//! `--geometry axisymmetric` runs a column on the axis, r < 80 um, inside a free-slip
+//! symmetry plane at r = 80 um (`slip_plane_x`: mirror images for liquid and solid alike, so
+//! there is no corner where the interface meets a side wall). A first version with an Adami
+//! wall around the water and a radial guide around the solid measured T = 0.94 instead of
+//! 1.94 at coarse: disturbances from that corner focus on the axis, and the wall dragged the
+//! water through its artificial viscosity.
 
 use crate::case::{Case, CaseError};
 use crate::output::{line_plot, write_csv, Series, Style};
@@ -82,31 +82,20 @@ pub fn wave_case(opts: &WaveOptions) -> Result<Case, CaseError> {
     let t_ramp = 20.0 * DX_COARSE / tait.c0;
     let t_end = 3.0 * L_WATER / tait.c0;
     let axi = opts.geometry.is_axisymmetric();
-    let lateral = if axi {
-        format!(
-            r#"
-[[particles]]
-name = "lateral wall"
-kind = "wall"
-shape = {{ type = "rectangle", min = [{w:e}, 0.0], max = [{wo:e}, {lw:e}] }}
-[[particles]]
-name = "lateral guide"
-kind = "guide"
-shape = {{ type = "rectangle", min = [{w:e}, {ls:e}], max = [{wo:e}, 0.0] }}
-"#,
-            w = WIDTH,
-            wo = WIDTH + 40e-6,
-            lw = L_WATER,
-            ls = -L_SOLID,
-        )
+    let (top, lateral) = if axi {
+        (format!("slip_plane_x = {:e}", WIDTH), String::new())
     } else {
-        format!("[periodic]\nx = [0.0, {:e}]\n", WIDTH)
+        (
+            String::new(),
+            format!("[periodic]\nx = [0.0, {:e}]\n", WIDTH),
+        )
     };
     let text = format!(
         r#"
 name = "wave_transmission"
 description = "plane wave from water into {solid}"
 geometry = "{geometry}"
+{top}
 [resolution]
 default = "coarse"
 dx = {{ coarse = 10e-6, medium = 5e-6 }}
@@ -136,7 +125,7 @@ snapshot_every = 0.0
 "#,
         solid = opts.solid,
         geometry = if axi { "axisymmetric" } else { "planar" },
-        wp = if axi { WIDTH + 40e-6 } else { WIDTH },
+        wp = WIDTH,
         vp = -u_p,
         w = WIDTH,
         lw = L_WATER,
