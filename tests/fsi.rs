@@ -193,6 +193,19 @@ fn impacting_water_does_not_penetrate_the_plate() {
 /// so after 1000 steps the water's mean tangential velocity is < 1 % of the solid's.
 #[test]
 fn sliding_solid_leaves_the_water_at_rest() {
+    tangential_motion_under_water(false);
+}
+
+/// Free slip for a tangential shear wave: the solid starts with v_x = v0 cos(pi d / (2 L)),
+/// d the depth below its surface, L = 20 dx (a standing shear wave, largest at the surface,
+/// fixed at the roller); over 1000 steps (several shear periods) the water's mean tangential
+/// velocity never exceeds 1 % of v0.
+#[test]
+fn tangential_shear_wave_puts_under_one_percent_into_the_water() {
+    tangential_motion_under_water(true);
+}
+
+fn tangential_motion_under_water(wave: bool) {
     let m = steel();
     let p0 = 1e6;
     let width = 10.0 * DX;
@@ -234,9 +247,34 @@ fn sliding_solid_leaves_the_water_at_rest() {
             parts.mass[i] = rho_s * DX * DX;
         }
     }
+    if wave {
+        for i in 0..parts.n_owned {
+            if parts.kind[i].is_solid() {
+                let d = (-parts.x[i].y).max(0.0);
+                let f = (std::f64::consts::FRAC_PI_2 * d / (20.0 * DX))
+                    .cos()
+                    .max(0.0);
+                parts.v[i] = DVec2::new(v0 * f, 0.0);
+            }
+        }
+    }
     let mut sim = Simulation::new(setup(width, m), parts).expect("start");
+    let mut worst: f64 = 0.0;
     for _ in 0..1000 {
         sim.step().expect("stable");
+        let (mut s, mut k) = (0.0, 0);
+        for i in 0..sim.parts.n_owned {
+            if sim.parts.kind[i] == Kind::Fluid {
+                s += sim.parts.v[i].x;
+                k += 1;
+            }
+        }
+        worst = worst.max((s / k as f64).abs());
+    }
+    println!("largest mean tangential water velocity over the run: {worst:.3e} m/s");
+    assert!(worst < 0.01 * v0, "water dragged to {worst} m/s");
+    if wave {
+        return;
     }
     let n = sim.parts.n_owned;
     let (mut vw, mut k) = (0.0, 0);
