@@ -18,7 +18,39 @@ use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"CAVISPH\0";
 const VERSION: u32 = 3;
-const RECORD: usize = 13 * 8 + 2 + 1 + 4;
+/// f64 fields per particle record (see `encode_record`).
+const F64_FIELDS: usize = 13;
+/// Byte offsets inside a record: steps since failure (u16), kind (u8), id (u32).
+const FAILING_AT: usize = 8 * F64_FIELDS;
+const KIND_AT: usize = FAILING_AT + 2;
+const ID_AT: usize = KIND_AT + 1;
+const RECORD: usize = ID_AT + 4;
+
+/// Appends particle i's record: x, y, v_x, v_y, rho, mass, area0, S_rr, S_zz, S_rz, S_tt,
+/// eps_p, damage (f64), steps since failure (u16), kind (u8), id (u32).
+fn encode_record(p: &Particles, i: usize, b: &mut Vec<u8>) {
+    let s = p.stress[i];
+    for v in [
+        p.x[i].x,
+        p.x[i].y,
+        p.v[i].x,
+        p.v[i].y,
+        p.rho[i],
+        p.mass[i],
+        p.area0[i],
+        s.rr,
+        s.zz,
+        s.rz,
+        s.tt,
+        p.eps_p[i],
+        p.damage[i],
+    ] {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    b.extend_from_slice(&p.failing[i].to_le_bytes());
+    b.push(p.kind[i] as u8);
+    b.extend_from_slice(&p.id[i].to_le_bytes());
+}
 
 /// FNV-1a 64-bit hash.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
@@ -57,26 +89,7 @@ pub fn write_state(
     b.extend_from_slice(&step.to_le_bytes());
     b.extend_from_slice(&(n as u64).to_le_bytes());
     for i in 0..n {
-        for v in [
-            p.x[i].x,
-            p.x[i].y,
-            p.v[i].x,
-            p.v[i].y,
-            p.rho[i],
-            p.mass[i],
-            p.area0[i],
-            p.stress[i].rr,
-            p.stress[i].zz,
-            p.stress[i].rz,
-            p.stress[i].tt,
-            p.eps_p[i],
-            p.damage[i],
-        ] {
-            b.extend_from_slice(&v.to_le_bytes());
-        }
-        b.extend_from_slice(&p.failing[i].to_le_bytes());
-        b.push(p.kind[i] as u8);
-        b.extend_from_slice(&p.id[i].to_le_bytes());
+        encode_record(p, i, &mut b);
     }
     let sum = fnv1a(&b);
     b.extend_from_slice(&sum.to_le_bytes());
@@ -90,8 +103,8 @@ fn bad(path: &Path, why: &str) -> io::Error {
     )
 }
 
-/// One hash of a particle state (FNV-1a over every particle's fields in id order, after the
-/// header), printed by `cavisph checksum DIR`: two runs agree bitwise iff their hashes do
+/// One hash of a particle state (FNV-1a over time, step and every particle's record in id
+/// order), printed by `cavisph checksum DIR`: two runs agree bitwise iff their hashes do
 /// (up to the hash's collisions).
 pub fn state_hash(state: &ParticleState) -> u64 {
     let p = &state.particles;
@@ -101,24 +114,7 @@ pub fn state_hash(state: &ParticleState) -> u64 {
     b.extend_from_slice(&state.time.to_le_bytes());
     b.extend_from_slice(&state.step.to_le_bytes());
     for i in order {
-        for v in [
-            p.x[i].x,
-            p.x[i].y,
-            p.v[i].x,
-            p.v[i].y,
-            p.rho[i],
-            p.mass[i],
-            p.stress[i].rr,
-            p.stress[i].zz,
-            p.stress[i].rz,
-            p.stress[i].tt,
-            p.eps_p[i],
-            p.damage[i],
-        ] {
-            b.extend_from_slice(&v.to_le_bytes());
-        }
-        b.push(p.kind[i] as u8);
-        b.extend_from_slice(&p.id[i].to_le_bytes());
+        encode_record(p, i, &mut b);
     }
     fnv1a(&b)
 }
@@ -156,7 +152,8 @@ pub fn read_state(path: &Path) -> io::Result<ParticleState> {
     for i in 0..n {
         let o = 37 + i * RECORD;
         let f = |k: usize| f64_at(o + 8 * k);
-        let kind = Kind::from_code(b[o + 106]).ok_or_else(|| bad(path, "unknown particle kind"))?;
+        let kind =
+            Kind::from_code(b[o + KIND_AT]).ok_or_else(|| bad(path, "unknown particle kind"))?;
         particles.push(
             DVec2::new(f(0), f(1)),
             DVec2::new(f(2), f(3)),
@@ -165,7 +162,7 @@ pub fn read_state(path: &Path) -> io::Result<ParticleState> {
             kind,
             f(6),
         );
-        let id = u32_at(o + 107);
+        let id = u32_at(o + ID_AT);
         *particles.id.last_mut().expect("pushed") = id;
         *particles.stress.last_mut().expect("pushed") = SymTensor {
             rr: f(7),
@@ -176,7 +173,7 @@ pub fn read_state(path: &Path) -> io::Result<ParticleState> {
         *particles.eps_p.last_mut().expect("pushed") = f(11);
         *particles.damage.last_mut().expect("pushed") = f(12);
         *particles.failing.last_mut().expect("pushed") =
-            u16::from_le_bytes(b[o + 104..o + 106].try_into().expect("2 bytes"));
+            u16::from_le_bytes(b[o + FAILING_AT..o + KIND_AT].try_into().expect("2 bytes"));
     }
     Ok(ParticleState {
         geometry,
@@ -209,12 +206,36 @@ mod tests {
             Kind::Wall,
             1e-12,
         );
+        p.push(
+            DVec2::new(7e-6, -1e-6),
+            DVec2::new(0.5, 0.25),
+            7805.0,
+            3e-12,
+            Kind::Solid,
+            1e-12,
+        );
+        p.stress[2] = SymTensor {
+            rr: -1.5e8,
+            zz: 2.5e8,
+            rz: 3.25e7,
+            tt: -1e8,
+        };
+        p.eps_p[2] = 0.0125;
+        p.damage[2] = 0.4375;
+        p.failing[2] = 3;
+        p.id[2] = 77;
         let dir = std::env::temp_dir().join(format!("cavisph-ckpt-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("state.bin");
         write_state(&path, Geometry::Axisymmetric, 1.5e-7, 42, &p).unwrap();
         let s = read_state(&path).unwrap();
-        assert_eq!((s.time, s.step, s.particles.n_owned), (1.5e-7, 42, 2));
+        assert_eq!((s.time, s.step, s.particles.n_owned), (1.5e-7, 42, 3));
+        // the solid's state survives exactly (scene composition and hashes rely on it)
+        let q = &s.particles;
+        assert_eq!(q.stress[2], p.stress[2]);
+        assert_eq!((q.eps_p[2], q.damage[2], q.failing[2]), (0.0125, 0.4375, 3));
+        assert_eq!((q.kind[2], q.id[2], q.v[2]), (Kind::Solid, 77, p.v[2]));
+        assert_eq!(state_hash(&s), state_hash(&read_state(&path).unwrap()));
         assert_eq!(s.particles.x[1], p.x[1]);
         assert_eq!(s.particles.kind[1], Kind::Wall);
         assert_eq!(s.particles.rho[0].to_bits(), p.rho[0].to_bits());
