@@ -231,6 +231,29 @@ fn default_pressure() -> InitialPressure {
     InitialPressure::Uniform { pressure: 0.0 }
 }
 
+impl ParticleSetSpec {
+    /// The region a generated set fills at spacing dx (None for a loaded set): its `shape`,
+    /// with an annulus's `layers` turned into r_outer = r_inner + layers dx ("auto": ceil(2h /
+    /// dx) + 1 layers, more than one kernel support `support`).
+    pub fn generated_shape(&self, dx: f64, support: f64) -> Option<Shape> {
+        let mut shape = self.shape?;
+        if let (
+            Some(layers),
+            Shape::Annulus {
+                r_inner, r_outer, ..
+            },
+        ) = (self.layers, &mut shape)
+        {
+            let count = match layers {
+                Layers::Count(c) => c as f64,
+                Layers::Auto(_) => (support / dx).ceil() + 1.0,
+            };
+            *r_outer = *r_inner + count * dx;
+        }
+        Some(shape)
+    }
+}
+
 /// Particles loaded from an earlier run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -760,20 +783,9 @@ impl Case {
         let support = self.numerics.kernel.support(self.numerics.h_over_dx * dx);
         let mut total = 0.0;
         for set in &self.particles {
-            let Some(mut shape) = set.shape else { continue };
-            if let (
-                Some(layers),
-                Shape::Annulus {
-                    r_inner, r_outer, ..
-                },
-            ) = (set.layers, &mut shape)
-            {
-                let count = match layers {
-                    Layers::Count(c) => c as f64,
-                    Layers::Auto(_) => (support / dx).ceil() + 1.0,
-                };
-                *r_outer = *r_inner + count * dx;
-            }
+            let Some(shape) = set.generated_shape(dx, support) else {
+                continue;
+            };
             let (lo, hi) = shape.bounds();
             let idx = |v: f64| v / dx - 0.5;
             let (i0, i1) = (idx(lo.x).floor() - 1.0, idx(hi.x).ceil() + 1.0);
@@ -882,20 +894,9 @@ impl Case {
                 }
                 continue;
             }
-            let Some(mut shape) = set.shape else { continue };
-            if let (
-                Some(layers),
-                Shape::Annulus {
-                    r_inner, r_outer, ..
-                },
-            ) = (set.layers, &mut shape)
-            {
-                let count = match layers {
-                    Layers::Count(c) => c as f64,
-                    Layers::Auto(_) => (support / dx).ceil() + 1.0,
-                };
-                *r_outer = *r_inner + count * dx;
-            }
+            let Some(shape) = set.generated_shape(dx, support) else {
+                continue;
+            };
             let v0 = DVec2::from(set.velocity);
             let added = match &solid {
                 Some(sd) if set.kind.is_solid() => {
