@@ -2,8 +2,11 @@
 //! (2 bad input, 3 diverged run, 4 output failure, 1 anything else).
 
 use anyhow::Result;
-use cavisph::case::Case;
+use cavisph::case::{Case, CaseError};
+use cavisph::geometry::Geometry;
+use cavisph::material::DamageModel;
 use cavisph::run::{RunError, RunOptions};
+use cavisph::validate::indentation;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -156,6 +159,22 @@ enum Validation {
     },
 }
 
+/// The option among `options` named `value`, or a one-line error naming the flag (exit 2).
+fn choice<T: Copy>(key: &str, value: &str, options: &[(&str, T)]) -> Result<T, CaseError> {
+    options
+        .iter()
+        .find(|(name, _)| *name == value)
+        .map(|&(_, v)| v)
+        .ok_or_else(|| CaseError::Invalid {
+            key: key.into(),
+            value: format!("\"{value}\""),
+            reason: format!(
+                "must be one of: {}",
+                options.iter().map(|o| o.0).collect::<Vec<_>>().join(", ")
+            ),
+        })
+}
+
 fn exit_code(e: &anyhow::Error) -> u8 {
     if let Some(r) = e.downcast_ref::<RunError>() {
         return match r {
@@ -234,7 +253,14 @@ fn dispatch(cli: Cli) -> Result<u8> {
                 threads,
             } => {
                 let opts = cavisph::validate::indentation::IndentOptions {
-                    variant: variant.parse()?,
+                    variant: choice(
+                        "--variant",
+                        &variant,
+                        &[
+                            ("elastic", indentation::Variant::Elastic),
+                            ("plastic", indentation::Variant::Plastic),
+                        ],
+                    )?,
                     resolution,
                     radius,
                     depth,
@@ -253,18 +279,14 @@ fn dispatch(cli: Cli) -> Result<u8> {
                 out,
                 threads,
             } => {
-                let geometry = match geometry.as_str() {
-                    "planar" => cavisph::geometry::Geometry::Planar,
-                    "axisymmetric" => cavisph::geometry::Geometry::Axisymmetric,
-                    other => {
-                        return Err(cavisph::case::CaseError::Invalid {
-                            key: "--geometry".into(),
-                            value: format!("\"{other}\""),
-                            reason: "must be planar or axisymmetric".into(),
-                        }
-                        .into())
-                    }
-                };
+                let geometry = choice(
+                    "--geometry",
+                    &geometry,
+                    &[
+                        ("planar", Geometry::Planar),
+                        ("axisymmetric", Geometry::Axisymmetric),
+                    ],
+                )?;
                 let opts = cavisph::validate::wave_transmission::WaveOptions {
                     solid,
                     amplitude,
@@ -284,18 +306,14 @@ fn dispatch(cli: Cli) -> Result<u8> {
                 out,
                 threads,
             } => {
-                let model = match model.as_str() {
-                    "fracture_strain" => cavisph::material::DamageModel::FractureStrain,
-                    "johnson_cook" => cavisph::material::DamageModel::JohnsonCook,
-                    other => {
-                        return Err(cavisph::case::CaseError::Invalid {
-                            key: "--model".into(),
-                            value: format!("\"{other}\""),
-                            reason: "must be fracture_strain or johnson_cook".into(),
-                        }
-                        .into())
-                    }
-                };
+                let model = choice(
+                    "--model",
+                    &model,
+                    &[
+                        ("fracture_strain", DamageModel::FractureStrain),
+                        ("johnson_cook", DamageModel::JohnsonCook),
+                    ],
+                )?;
                 let opts = cavisph::validate::mass_loss::MassLossOptions {
                     resolution,
                     cycles,

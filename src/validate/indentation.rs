@@ -40,21 +40,6 @@ pub enum Variant {
     Plastic,
 }
 
-impl std::str::FromStr for Variant {
-    type Err = CaseError;
-    fn from_str(s: &str) -> Result<Self, CaseError> {
-        match s {
-            "elastic" => Ok(Variant::Elastic),
-            "plastic" => Ok(Variant::Plastic),
-            _ => Err(CaseError::Invalid {
-                key: "--variant".into(),
-                value: format!("\"{s}\""),
-                reason: "must be elastic or plastic".into(),
-            }),
-        }
-    }
-}
-
 /// What the validation runs.
 #[derive(Clone, Debug)]
 pub struct IndentOptions {
