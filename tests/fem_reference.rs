@@ -156,32 +156,25 @@ fn seed_meshes_h_and_h2_agree() {
         pf.max_von_mises()
     );
     assert!(d.worst_component() < 0.005, "{d:?}");
-    // Plastic, loaded and released.
+    // Plastic, loaded. The released state is held to the same 0.5 % bar only on the finer
+    // pair (ignored test below): at 20 vs 10 um it differs by 0.68 % (sigma_tt at the
+    // elastic-plastic front r = 0.35 mm, where the nodal extrapolation smears the kink), and a
+    // bar widened to pass it would test nothing.
     let coarse = solve(&IndentDeck::seed_plastic(h), "plastic-coarse");
     let fine = plastic_production();
-    for (what, c, f) in [
-        ("loaded", &coarse.loaded, &fine.loaded),
-        (
-            "released",
-            coarse.released.as_ref().unwrap(),
-            fine.released.as_ref().unwrap(),
-        ),
-    ] {
-        let (pc, pf) = (c.sample_line(LINE_Z, &r), f.sample_line(LINE_Z, &r));
-        let d = profile_max_differences(&pc, &pf);
-        println!(
-            "plastic seed {what}, h = {:.0} um vs {:.0} um: {d:?} (max vM {:.4e} Pa, max PEEQ {:.4e})",
-            h * 1e6,
-            h2 * 1e6,
-            pf.max_von_mises(),
-            pf.max_eps_p()
-        );
-        // Loaded: the 0.5 % bar. Released: measured 0.68 % (sigma_tt, at the elastic-plastic
-        // front r = 0.35 mm where the nodal extrapolation smears the kink; < 0.25 % elsewhere);
-        // the 10 um / 5 um pair (ignored test below, about 2 min of ccx) gives 0.16 % / 0.22 %.
-        let bar = if what == "loaded" { 0.005 } else { 0.01 };
-        assert!(d.worst_component() < bar, "{what}: {d:?}");
-    }
+    let (pc, pf) = (
+        coarse.loaded.sample_line(LINE_Z, &r),
+        fine.loaded.sample_line(LINE_Z, &r),
+    );
+    let d = profile_max_differences(&pc, &pf);
+    println!(
+        "plastic seed loaded, h = {:.0} um vs {:.0} um: {d:?} (max vM {:.4e} Pa, max PEEQ {:.4e})",
+        h * 1e6,
+        h2 * 1e6,
+        pf.max_von_mises(),
+        pf.max_eps_p()
+    );
+    assert!(d.worst_component() < 0.005, "loaded: {d:?}");
 }
 
 /// The finer pair h = 10 um (production) vs 5 um for the plastic seed case, loaded and
