@@ -30,9 +30,6 @@ pub enum Kind {
     Indenter = 5,
     /// Solid layer with v_z = 0 and v_r free: a roller support (FEM u_z = 0).
     Roller = 6,
-    /// Solid layer with v_r = 0 and v_z free: a lateral guide (frictionless side support that
-    /// keeps a column in uniaxial strain).
-    Guide = 7,
 }
 
 impl Kind {
@@ -41,7 +38,7 @@ impl Kind {
     pub fn is_dynamic(self) -> bool {
         matches!(
             self,
-            Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller | Kind::Guide
+            Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller
         )
     }
     /// True for boundary particles of the liquid (pressure set from the liquid or from a
@@ -53,15 +50,12 @@ impl Kind {
     /// True for particles carrying solid stress (the solid and its constrained layers).
     #[inline]
     pub fn is_solid(self) -> bool {
-        matches!(
-            self,
-            Kind::Solid | Kind::Indenter | Kind::Roller | Kind::Guide
-        )
+        matches!(self, Kind::Solid | Kind::Indenter | Kind::Roller)
     }
     /// True for solid layers whose normal velocity component is prescribed.
     #[inline]
     pub fn is_constrained_solid(self) -> bool {
-        matches!(self, Kind::Indenter | Kind::Roller | Kind::Guide)
+        matches!(self, Kind::Indenter | Kind::Roller)
     }
     /// Decodes `code()`.
     pub fn from_code(code: u8) -> Option<Kind> {
@@ -73,7 +67,6 @@ impl Kind {
             4 => Kind::Solid,
             5 => Kind::Indenter,
             6 => Kind::Roller,
-            7 => Kind::Guide,
             _ => return None,
         })
     }
@@ -237,36 +230,36 @@ impl Particles {
         permute(&mut self.failing, perm, scratch);
     }
 
-    /// Removes the owned particles for which `remove(i)` is true, keeping the order of the
-    /// rest (only outside an evaluation: the halo must be empty). Returns how many went.
-    pub fn remove_owned(&mut self, remove: impl Fn(usize) -> bool) -> usize {
-        debug_assert!(self.halo_src.is_empty());
-        let n = self.n_owned;
-        let keep: Vec<bool> = (0..n).map(|i| !remove(i)).collect();
-        fn compact<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-            let mut k = 0;
-            for i in 0..keep.len() {
-                if keep[i] {
-                    v[k] = v[i];
-                    k += 1;
-                }
-            }
-            v.truncate(k);
-        }
-        compact(&mut self.x, &keep);
-        compact(&mut self.v, &keep);
-        compact(&mut self.rho, &keep);
-        compact(&mut self.mass, &keep);
-        compact(&mut self.kind, &keep);
-        compact(&mut self.id, &keep);
-        compact(&mut self.area0, &keep);
-        compact(&mut self.stress, &keep);
-        compact(&mut self.eps_p, &keep);
-        compact(&mut self.damage, &keep);
-        compact(&mut self.failing, &keep);
+    /// Keeps the owned particles with keep[i] = true, in their order (only outside an
+    /// evaluation: any halo is dropped first).
+    pub fn retain_owned(&mut self, keep: &[bool]) {
+        self.clear_halo();
+        compact(&mut self.x, keep);
+        compact(&mut self.v, keep);
+        compact(&mut self.rho, keep);
+        compact(&mut self.mass, keep);
+        compact(&mut self.kind, keep);
+        compact(&mut self.id, keep);
+        compact(&mut self.area0, keep);
+        compact(&mut self.stress, keep);
+        compact(&mut self.eps_p, keep);
+        compact(&mut self.damage, keep);
+        compact(&mut self.failing, keep);
         self.n_owned = self.x.len();
-        n - self.n_owned
     }
+}
+
+/// Keeps the entries i < keep.len() with keep[i] = true, in order, and drops everything after
+/// them (halo entries beyond keep.len() included).
+pub fn compact<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+    let mut k = 0;
+    for i in 0..keep.len().min(v.len()) {
+        if keep[i] {
+            v[k] = v[i];
+            k += 1;
+        }
+    }
+    v.truncate(k);
 }
 
 /// Reusable buffer for in-place permutations (one flag per particle: no array is copied).

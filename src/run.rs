@@ -212,7 +212,7 @@ pub fn run_case_observed(
     }
     if sim.setup.solid.is_some() {
         summary.set("removed_particles", sim.removed.len() as f64);
-        summary.set("mass_loss", sim.removed_mass.value());
+        summary.set("mass_loss", sim.removed_mass());
         let eps_max = (0..sim.parts.n_owned)
             .filter(|&i| sim.parts.kind[i] == crate::particles::Kind::Solid)
             .map(|i| sim.parts.eps_p[i])
@@ -435,7 +435,7 @@ pub fn write_snapshot(sim: &Simulation, dir: &Path, pvd: &mut PvdSeries) -> Resu
     let (stress, vm): (Vec<[f64; 4]>, Vec<f64>) = if solid {
         (0..n)
             .map(|i| {
-                let s = crate::observe::solid::total_stress(sim.parts.stress[i], sim.p[i]);
+                let s = sim.parts.stress[i] + crate::material::SymTensor::isotropic(-sim.p[i]);
                 let s = if sim.parts.kind[i].is_solid() {
                     s
                 } else {

@@ -8,9 +8,7 @@ use cavisph::material::{DamageModel, JohnsonCook, MaterialLibrary, SolidMaterial
 use cavisph::particles::Kind;
 use cavisph::physics::eos::Tait;
 use cavisph::scene::{SceneBuilder, Shape};
-use cavisph::simulation::{
-    DamageSpec, KahanSum, Numerics, Setup, Simulation, SolidNumerics, SolidSetup,
-};
+use cavisph::simulation::{DamageSpec, KahanSum, Setup, Simulation, SolidSetup};
 use glam::DVec2;
 use std::collections::HashSet;
 
@@ -25,27 +23,16 @@ fn soft_steel(eps_f: f64) -> SolidMaterial {
 
 fn setup(m: SolidMaterial, indenter: Option<Indenter>, threads: usize) -> Setup {
     Setup {
-        geometry: Geometry::Axisymmetric,
-        dx: DX,
-        tait: Tait::default(),
-        p_min: -10e6,
-        numerics: Numerics::default(),
-        gravity: DVec2::ZERO,
-        periodic: [None, None],
-        wavemaker: None,
-        piston: None,
         solid: Some(SolidSetup {
-            material: m,
-            numerics: SolidNumerics::default(),
             indenter,
             damage: DamageSpec {
                 model: DamageModel::FractureStrain,
                 ramp_steps: 5,
             },
+            ..SolidSetup::new(m)
         }),
-        slip_plane_x: None,
-        domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
         threads,
+        ..Setup::new(Geometry::Axisymmetric, DX)
     }
 }
 
@@ -92,7 +79,7 @@ fn failed_particles_are_removed_once_and_mass_is_conserved() {
     let mut worst: f64 = 0.0;
     for _ in 0..600 {
         sim.step().expect("stable");
-        let err = ((kahan_mass(&sim) + sim.removed_mass.value()) - m0).abs() / m0;
+        let err = ((kahan_mass(&sim) + sim.removed_mass()) - m0).abs() / m0;
         worst = worst.max(err);
     }
     let ids: Vec<u32> = sim.removed.iter().map(|r| r.id).collect();

@@ -12,19 +12,9 @@ const DX: f64 = 1e-6;
 
 fn setup(geometry: Geometry, periodic: [Option<(f64, f64)>; 2], threads: usize) -> Setup {
     Setup {
-        geometry,
-        dx: DX,
-        tait: Tait::default(),
-        p_min: -10e6,
-        numerics: Numerics::default(),
-        gravity: DVec2::ZERO,
         periodic,
-        wavemaker: None,
-        piston: None,
-        solid: None,
-        slip_plane_x: None,
-        domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
         threads,
+        ..Setup::new(geometry, DX)
     }
 }
 

@@ -6,7 +6,7 @@ use cavisph::material::{MaterialLibrary, SolidMaterial, Strength, SymTensor};
 use cavisph::particles::{Kind, Particles};
 use cavisph::physics::eos::Tait;
 use cavisph::scene::{InitialPressure, SceneBuilder, Shape};
-use cavisph::simulation::{DamageSpec, Numerics, Setup, Simulation, SolidNumerics, SolidSetup};
+use cavisph::simulation::{Setup, Simulation, SolidSetup};
 use cavisph::validate::wave_transmission::{run, WaveOptions};
 use glam::DVec2;
 
@@ -20,24 +20,10 @@ fn steel() -> SolidMaterial {
 
 fn setup(periodic_x: f64, m: SolidMaterial) -> Setup {
     Setup {
-        geometry: Geometry::Planar,
-        dx: DX,
-        tait: Tait::default(),
-        p_min: -10e6,
-        numerics: Numerics::default(),
-        gravity: DVec2::ZERO,
         periodic: [Some((0.0, periodic_x)), None],
-        wavemaker: None,
-        piston: None,
-        solid: Some(SolidSetup {
-            material: m,
-            numerics: SolidNumerics::default(),
-            indenter: None,
-            damage: DamageSpec::default(),
-        }),
-        slip_plane_x: None,
-        domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
+        solid: Some(SolidSetup::new(m)),
         threads: 2,
+        ..Setup::new(Geometry::Planar, DX)
     }
 }
 

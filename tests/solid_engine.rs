@@ -8,7 +8,7 @@ use cavisph::material::{MaterialLibrary, SolidMaterial, Strength, SymTensor};
 use cavisph::particles::{Kind, Particles};
 use cavisph::physics::eos::Tait;
 use cavisph::scene::{SceneBuilder, Shape};
-use cavisph::simulation::{DamageSpec, Numerics, Setup, Simulation, SolidNumerics, SolidSetup};
+use cavisph::simulation::{Numerics, Setup, Simulation, SolidSetup};
 use glam::DVec2;
 
 const DX: f64 = 10e-6;
@@ -29,24 +29,13 @@ fn setup(
     indenter: Option<Indenter>,
 ) -> Setup {
     Setup {
-        geometry,
-        dx: DX,
-        tait: Tait::default(),
-        p_min: -10e6,
-        numerics: Numerics::default(),
-        gravity: DVec2::ZERO,
         periodic,
-        wavemaker: None,
-        piston: None,
         solid: Some(SolidSetup {
-            material,
-            numerics: SolidNumerics::default(),
             indenter,
-            damage: DamageSpec::default(),
+            ..SolidSetup::new(material)
         }),
-        slip_plane_x: None,
-        domain: (DVec2::splat(-1.0), DVec2::splat(1.0)),
         threads: 2,
+        ..Setup::new(geometry, DX)
     }
 }
 

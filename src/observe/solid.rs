@@ -90,7 +90,7 @@ impl LineSampler {
                     continue; // removed particle
                 }
                 let i = i as usize;
-                let sig = total_stress(p.stress[i], sd.material.pressure(p.rho[i]));
+                let sig = p.stress[i] + SymTensor::isotropic(-sd.material.pressure(p.rho[i]));
                 acc[0] += w * sig.rr;
                 acc[1] += w * sig.zz;
                 acc[2] += w * sig.tt;
@@ -123,17 +123,6 @@ impl LineSampler {
             out.push(self.r[i], s[0] * k, s[1] * k, s[2] * k, s[3] * k, s[4] * k);
         }
         out
-    }
-}
-
-/// Total stress sigma = S - p I.
-#[inline]
-pub fn total_stress(s: SymTensor, p: f64) -> SymTensor {
-    SymTensor {
-        rr: s.rr - p,
-        zz: s.zz - p,
-        rz: s.rz,
-        tt: s.tt - p,
     }
 }
 

@@ -28,7 +28,7 @@ use crate::geometry::Geometry;
 use crate::kernel::Kernel;
 use crate::material::{DamageModel, SymTensor};
 use crate::neighbours::CellGrid;
-use crate::particles::{permute, HaloMap, Kind, Particles, PermuteScratch};
+use crate::particles::{compact, permute, HaloMap, Kind, Particles, PermuteScratch};
 use crate::physics::continuity::velocity_divergence_pair;
 use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_apply};
 use crate::physics::eos::Tait;
@@ -201,6 +201,29 @@ pub struct Setup {
     pub threads: usize,
 }
 
+impl Setup {
+    /// Tait water (materials.md) with p_min = -10 MPa and the default numerics, no gravity, no
+    /// boundaries, no solid, no periodicity, an unbounded domain, one thread: the start for
+    /// setups built in code (cases build theirs from the case file).
+    pub fn new(geometry: Geometry, dx: f64) -> Self {
+        Setup {
+            geometry,
+            dx,
+            tait: Tait::default(),
+            p_min: -10e6,
+            numerics: Numerics::default(),
+            gravity: DVec2::ZERO,
+            periodic: [None, None],
+            wavemaker: None,
+            piston: None,
+            solid: None,
+            slip_plane_x: None,
+            domain: (DVec2::splat(f64::NEG_INFINITY), DVec2::splat(f64::INFINITY)),
+            threads: 1,
+        }
+    }
+}
+
 /// The simulation state and its reusable buffers.
 pub struct Simulation {
     /// Configuration.
@@ -258,8 +281,7 @@ pub struct Simulation {
     layer_next: Vec<DVec2>,
     /// Solid particles removed by damage, in order of removal.
     pub removed: Vec<RemovedParticle>,
-    /// Their total mass (compensated sum), kg.
-    pub removed_mass: KahanSum,
+    keep: Vec<bool>,
     pass1: Vec<([f64; 3], DVec2, DVec2, f64)>,
     grid: CellGrid,
     perm: Vec<u32>,
@@ -303,7 +325,7 @@ impl Simulation {
             layer_acc: vec![DVec2::ZERO; n],
             layer_next: vec![DVec2::ZERO; n],
             removed: Vec::new(),
-            removed_mass: KahanSum::default(),
+            keep: Vec::new(),
             xsph_dv: vec![DVec2::ZERO; n],
             alpha: vec![setup.numerics.alpha; n],
             divv: vec![0.0; n],
@@ -403,7 +425,7 @@ impl Simulation {
                         *v += 0.5 * dt * acc[i];
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                     }
-                    Kind::Solid | Kind::Indenter | Kind::Roller | Kind::Guide => {
+                    Kind::Solid | Kind::Indenter | Kind::Roller => {
                         *v += 0.5 * dt * acc[i];
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                         *st += dstress[i] * (0.5 * dt);
@@ -498,10 +520,7 @@ impl Simulation {
                         if *failing > 0 {
                             *failing = failing.saturating_add(1);
                         } else if sd.damage.model != DamageModel::None && kind[i] == Kind::Solid {
-                            let sigma = crate::observe::solid::total_stress(
-                                *st,
-                                sd.material.pressure(*rho),
-                            );
+                            let sigma = *st + SymTensor::isotropic(-sd.material.pressure(*rho));
                             *dmg += sd.damage.model.increment(
                                 &sd.material,
                                 rr.d_eps_p,
@@ -549,14 +568,21 @@ impl Simulation {
             return;
         }
         self.layer_removed = true;
-        let n = self.parts.n_owned;
-        let keep: Vec<bool> = (0..n)
-            .map(|i| self.parts.kind[i] != Kind::Indenter)
-            .collect();
-        if keep.iter().all(|&k| k) {
+        let mut keep = std::mem::take(&mut self.keep);
+        keep.clear();
+        keep.extend(
+            self.parts.kind[..self.parts.n_owned]
+                .iter()
+                .map(|&k| k != Kind::Indenter),
+        );
+        let any = !keep.iter().all(|&k| k);
+        if any {
+            self.compact_owned(&keep);
+        }
+        self.keep = keep;
+        if !any {
             return;
         }
-        self.compact_owned(&keep);
         let n = self.parts.n_owned;
         self.v_eval[..n].copy_from_slice(&self.parts.v[..n]);
         self.rho_eval[..n].copy_from_slice(&self.parts.rho[..n]);
@@ -580,7 +606,9 @@ impl Simulation {
         if !self.parts.failing[..n].iter().any(|&f| f > ramp) {
             return;
         }
-        let keep: Vec<bool> = (0..n).map(|i| self.parts.failing[i] <= ramp).collect();
+        let mut keep = std::mem::take(&mut self.keep);
+        keep.clear();
+        keep.extend(self.parts.failing[..n].iter().map(|&f| f <= ramp));
         for i in (0..n).filter(|&i| !keep[i]) {
             self.removed.push(RemovedParticle {
                 id: self.parts.id[i],
@@ -589,24 +617,14 @@ impl Simulation {
                 mass: self.parts.mass[i],
                 eps_p: self.parts.eps_p[i],
             });
-            self.removed_mass.add(self.parts.mass[i]);
         }
         self.compact_owned(&keep);
+        self.keep = keep;
     }
 
     /// Drops the owned particles with keep[i] = false from the particles and from every
     /// per-particle buffer, keeping the order of the rest.
     fn compact_owned(&mut self, keep: &[bool]) {
-        fn compact<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-            let mut k = 0;
-            for i in 0..keep.len().min(v.len()) {
-                if keep[i] {
-                    v[k] = v[i];
-                    k += 1;
-                }
-            }
-            v.truncate(k);
-        }
         compact(&mut self.acc, keep);
         compact(&mut self.drho, keep);
         compact(&mut self.xsph_dv, keep);
@@ -626,8 +644,7 @@ impl Simulation {
         compact(&mut self.stress_eval, keep);
         compact(&mut self.sigma, keep);
         compact(&mut self.astress, keep);
-        self.parts.clear_halo();
-        self.parts.remove_owned(|i| !keep[i]);
+        self.parts.retain_owned(keep);
     }
 
     /// Shock switch: advances each liquid particle's alpha over dt (Morris & Monaghan 1997),
@@ -945,12 +962,7 @@ impl Simulation {
                     *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
                     *p = m.pressure(r);
                     let s = s_eval[i];
-                    let mut total = SymTensor {
-                        rr: s.rr - *p,
-                        zz: s.zz - *p,
-                        rz: s.rz,
-                        tt: s.tt - *p,
-                    };
+                    let mut total = s + SymTensor::isotropic(-*p);
                     if kind == Kind::Indenter {
                         total = total * layer_factor;
                     }
@@ -1016,7 +1028,7 @@ impl Simulation {
             .for_each(|(a, (bnd, lm))| {
                 let xa = x[a];
                 match kind[a] {
-                    Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller | Kind::Guide => {}
+                    Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller => {}
                     Kind::Wall | Kind::Piston => {
                         let mut sums = WallSums::default();
                         let mut m = [0.0; 3];
@@ -1153,7 +1165,6 @@ impl Simulation {
             num: sd.numerics,
             shear_modulus: sd.material.shear_modulus(),
             c_l: sd.material.longitudinal_speed(),
-            exclude_layer: !matches!(sd.phase(self.t), IndentPhase::Driving),
             release: match sd.phase(self.t) {
                 IndentPhase::Driving => None,
                 IndentPhase::Releasing(f) => Some((f, &self.layer_acc[..])),
@@ -1343,6 +1354,16 @@ impl Simulation {
                 self.shift[a] = (gc, lam);
             }
         }
+    }
+
+    /// Total mass of the particles removed by damage (compensated sum, so that removed +
+    /// remaining mass equals the initial mass to round-off), kg.
+    pub fn removed_mass(&self) -> f64 {
+        let mut k = KahanSum::default();
+        for r in &self.removed {
+            k.add(r.mass);
+        }
+        k.value()
     }
 
     /// Shepard-interpolated liquid pressure at a point, Pa (None if no liquid within reach).

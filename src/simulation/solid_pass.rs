@@ -55,8 +55,6 @@ pub(super) struct SolidPairs<'a> {
     pub(super) num: SolidNumerics,
     pub(super) shear_modulus: f64,
     pub(super) c_l: f64,
-    /// The released indenter layer no longer enters the specimen's velocity gradient.
-    pub(super) exclude_layer: bool,
     /// During the release: the factor (1 -> 0) on the layer's frozen traction and the layer
     /// acceleration of each specimen particle at the last driving evaluation.
     pub(super) release: Option<(f64, &'a [DVec2])>,
@@ -145,9 +143,6 @@ impl SolidPairs<'_> {
             if kb == Kind::Indenter && !own_layer {
                 layer_force += df;
             }
-            if self.exclude_layer && kb == Kind::Indenter && !own_layer {
-                return;
-            }
             velocity_gradient_pair(&mut l, vb, vab, sym_apply(la, gw));
             color -= gw * vb;
             let fv = f * vb;
@@ -168,7 +163,7 @@ impl SolidPairs<'_> {
             d_tt: self.geom.hoop_strain_rate(xa, va, self.r_floor),
         };
         let div = grad.divergence();
-        let (drho, dstress) = if own_layer && self.exclude_layer {
+        let (drho, dstress) = if own_layer && releasing {
             (0.0, SymTensor::default())
         } else {
             (

@@ -148,6 +148,16 @@ pub struct SolidSetup {
 }
 
 impl SolidSetup {
+    /// A solid of `material` with the default numerics, no indenter and no damage.
+    pub fn new(material: SolidMaterial) -> Self {
+        SolidSetup {
+            material,
+            numerics: SolidNumerics::default(),
+            indenter: None,
+            damage: DamageSpec::default(),
+        }
+    }
+
     /// Phase of the indenter schedule at time t (always driving without an indenter).
     #[inline]
     pub fn phase(&self, t: f64) -> IndentPhase {
@@ -170,7 +180,6 @@ impl SolidSetup {
     pub fn constrain(&self, kind: Kind, x: DVec2, v: &mut DVec2, t: f64) {
         match kind {
             Kind::Roller => v.y = 0.0,
-            Kind::Guide => v.x = 0.0,
             Kind::Indenter => {
                 let Some(law) = self.indenter.as_ref() else {
                     return;

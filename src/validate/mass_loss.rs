@@ -165,9 +165,10 @@ pub fn run(opts: &MassLossOptions) -> anyhow::Result<(Vec<RadiusResult>, bool)> 
         let mut shots: Vec<(&str, f64, FieldShot)> = Vec::new();
         let every = case.indenter.map_or(1e-9, |i| i.t_load / 50.0);
         let mut observer = |sim: &Simulation| -> bool {
-            let removed = sim.removed_mass.value();
-            let m_init = *m0.get_or_insert_with(|| mass_of(sim) + removed);
-            let err = ((mass_of(sim) + removed) - m_init).abs() / m_init;
+            let removed = sim.removed_mass();
+            let total = mass_of(sim) + removed;
+            let m_init = *m0.get_or_insert(total);
+            let err = (total - m_init).abs() / m_init;
             r.mass_error = r.mass_error.max(err);
             if r.incubation.is_none() && !sim.removed.is_empty() {
                 r.incubation = Some(sim.removed[0].time);
@@ -205,7 +206,7 @@ pub fn run(opts: &MassLossOptions) -> anyhow::Result<(Vec<RadiusResult>, bool)> 
                 eprintln!("warning: could not draw {}: {e}", path.display());
             }
         }
-        r.history.push((sim.t, sim.removed_mass.value()));
+        r.history.push((sim.t, sim.removed_mass()));
         r.max_eps_p = (0..sim.parts.n_owned)
             .map(|i| sim.parts.eps_p[i])
             .chain(sim.removed.iter().map(|p| p.eps_p))

@@ -14,9 +14,9 @@
 //! `--geometry axisymmetric` runs a column on the axis, r < 80 um, inside a free-slip
 //! symmetry plane at r = 80 um (`slip_plane_x`: mirror images for liquid and solid alike, so
 //! there is no corner where the interface meets a side wall). A first version with an Adami
-//! wall around the water and a radial guide around the solid measured T = 0.94 instead of
-//! 1.94 at coarse: disturbances from that corner focus on the axis, and the wall dragged the
-//! water through its artificial viscosity.
+//! wall around the water and a radial guide (a solid layer with v_r = 0) around the solid
+//! measured T = 0.94 instead of 1.94 at coarse: disturbances from that corner focus on the
+//! axis, and the wall dragged the water through its artificial viscosity.
 
 use crate::case::{Case, CaseError};
 use crate::output::{line_plot, write_csv, Series, Style};
@@ -39,8 +39,8 @@ pub struct WaveOptions {
     pub out: PathBuf,
     /// Worker threads.
     pub threads: usize,
-    /// Planar (laterally periodic) or axisymmetric (a column on the axis with a frictionless
-    /// rigid wall around the water and a radial guide, v_r = 0, around the solid).
+    /// Planar (laterally periodic) or axisymmetric (a column on the axis inside a free-slip
+    /// symmetry plane `slip_plane_x`).
     pub geometry: crate::geometry::Geometry,
 }
 
