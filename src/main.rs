@@ -43,6 +43,10 @@ enum Command {
         /// End time override, s.
         #[arg(long)]
         end_time: Option<f64>,
+        /// Continue the run in this directory from its newest intact checkpoint (case,
+        /// resolution and end time come from the checkpoint).
+        #[arg(long, conflicts_with_all = ["case", "out", "resolution", "end_time"])]
+        resume: Option<PathBuf>,
     },
     /// Built-in validations against references computed in the project.
     Validate {
@@ -181,6 +185,8 @@ fn exit_code(e: &anyhow::Error) -> u8 {
             RunError::Case(_) => 2,
             RunError::Diverged(_) => 3,
             RunError::Io { .. } => 4,
+            RunError::Resume(_) => 2,
+            RunError::Interrupted { signal, .. } => (128 + signal) as u8,
         };
     }
     if e.downcast_ref::<cavisph::case::CaseError>().is_some() {
@@ -208,7 +214,22 @@ fn dispatch(cli: Cli) -> Result<u8> {
             threads,
             resolution,
             end_time,
+            resume,
         } => {
+            if let Err(e) = cavisph::run::install_signal_handlers() {
+                eprintln!("warning: SIGINT/SIGTERM will not checkpoint: {e}");
+            }
+            if let Some(dir) = resume {
+                let opts = RunOptions {
+                    threads,
+                    progress: true,
+                    ..RunOptions::default()
+                };
+                let res = cavisph::validate::resume_with_reference(&dir, &opts)?;
+                eprintln!("results in {}", dir.display());
+                println!("{}", res.summary.to_json());
+                return Ok(0);
+            }
             let case = match &case {
                 Some(p) => Case::load(p)?,
                 None => Case::from_toml(DEFAULT_CASE, "cases/bubble_collapse.toml (built in)")?,

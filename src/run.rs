@@ -7,7 +7,10 @@
 //! written under a temporary name and renamed when complete.
 
 use crate::case::{Case, CaseError, StopRule};
+use crate::observe::solid::WallSensor;
 use crate::observe::{BubbleObserver, Probes};
+use crate::output::bytes::{Dec, Persist};
+use crate::output::restart::{self, Restart, RestartHeader};
 use crate::output::{
     line_plot, write_atomic, write_csv, write_vtu, Field, FieldData, PvdSeries, Series, Style,
     Summary,
@@ -16,6 +19,8 @@ use crate::simulation::{SimError, Simulation};
 use glam::DVec2;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
 /// Command-line overrides and run control.
@@ -42,6 +47,23 @@ pub enum RunError {
     /// The run diverged (exit code 3); a diagnosis snapshot was written if there is a run dir.
     #[error(transparent)]
     Diverged(#[from] SimError),
+    /// No usable checkpoint to resume from (exit code 2).
+    #[error("cannot resume: {0}")]
+    Resume(String),
+    /// SIGINT or SIGTERM: a final checkpoint was written (exit code 128 + signal).
+    #[error("{}", interrupted_message(*signal, *step, *time, checkpoint.as_deref(), dir.as_deref()))]
+    Interrupted {
+        /// The signal.
+        signal: i32,
+        /// Last step taken.
+        step: u64,
+        /// Its time, s.
+        time: f64,
+        /// The checkpoint written, if the run has a directory.
+        checkpoint: Option<String>,
+        /// The run directory.
+        dir: Option<String>,
+    },
     /// Writing results failed (exit code 4).
     #[error("cannot write {path}: {source}")]
     Io {
@@ -50,6 +72,27 @@ pub enum RunError {
         /// Cause.
         source: std::io::Error,
     },
+}
+
+fn interrupted_message(
+    signal: i32,
+    step: u64,
+    time: f64,
+    checkpoint: Option<&str>,
+    dir: Option<&str>,
+) -> String {
+    let name = match signal {
+        2 => "SIGINT",
+        15 => "SIGTERM",
+        _ => "a signal",
+    };
+    match (checkpoint, dir) {
+        (Some(c), Some(d)) => format!(
+            "stopped by {name} after step {step} (t = {time:.6e} s); checkpoint {c} written; \
+             continue with: cavisph run --resume {d}"
+        ),
+        _ => format!("stopped by {name} after step {step} (t = {time:.6e} s); no run directory, nothing saved"),
+    }
 }
 
 /// What a finished run measured.
@@ -100,6 +143,152 @@ pub fn run_case_observed(
     opts: &RunOptions,
     observer: &mut dyn FnMut(&Simulation) -> bool,
 ) -> Result<RunResult, RunError> {
+    run_inner(case, opts, observer, None)
+}
+
+/// Continues the run in `dir` from its newest intact checkpoint (`cavisph run --resume DIR`):
+/// the case, resolution and state come from the checkpoint; `opts.threads` may differ (the
+/// results do not depend on it); a checkpoint written by another build is used with a warning.
+pub fn resume_case(dir: &Path, opts: &RunOptions) -> Result<(Case, RunResult), RunError> {
+    let (restart, warnings) = restart::newest_valid(dir).map_err(RunError::Resume)?;
+    for w in warnings {
+        eprintln!("{w}");
+    }
+    let h = &restart.header;
+    let case = Case::from_toml(&h.case_toml, &restart.path.display().to_string())?;
+    if h.build != restart::build_hash() {
+        eprintln!(
+            "warning: {} was written by a different build of cavisph (build hash {:016x}, this \
+             one {:016x}); the continuation may differ from an uninterrupted run",
+            restart.path.display(),
+            h.build,
+            restart::build_hash()
+        );
+    }
+    let threads = if opts.threads > 0 {
+        opts.threads
+    } else {
+        h.threads
+    };
+    if threads != h.threads {
+        eprintln!(
+            "warning: resuming with {threads} threads, the run was started with {} (results \
+             are independent of the thread count by design)",
+            h.threads
+        );
+    }
+    eprintln!(
+        "resuming {} from step {} (t = {:.6e} s): {}",
+        case.name,
+        h.step,
+        h.time,
+        restart.path.display()
+    );
+    let o = RunOptions {
+        out: Some(dir.to_path_buf()),
+        threads,
+        resolution: Some(h.resolution.clone()),
+        end_time: None,
+        progress: opts.progress,
+    };
+    let res = run_inner(&case, &o, &mut |_| false, Some(restart))?;
+    Ok((case, res))
+}
+
+/// Signal number of a pending SIGINT/SIGTERM (0: none), set by `install_signal_handlers`.
+static INTERRUPT: OnceLock<Arc<AtomicUsize>> = OnceLock::new();
+
+/// Makes SIGINT and SIGTERM stop `cavisph run` after the current step with a final
+/// checkpoint (a second signal exits at once). Call once, from the binary.
+pub fn install_signal_handlers() -> std::io::Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let which = INTERRUPT.get_or_init(|| Arc::new(AtomicUsize::new(0)));
+    let seen = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, seen.clone())?;
+        signal_hook::flag::register(sig, seen.clone())?;
+        signal_hook::flag::register_usize(sig, which.clone(), sig as usize)?;
+    }
+    Ok(())
+}
+
+fn pending_signal() -> Option<i32> {
+    INTERRUPT
+        .get()
+        .map(|a| a.load(Ordering::Relaxed))
+        .filter(|&s| s != 0)
+        .map(|s| s as i32)
+}
+
+/// What the run loop observes, saved in every restart checkpoint.
+struct Observers {
+    bubble: Option<BubbleObserver>,
+    probes: Probes,
+    wall: Option<WallSensor>,
+    snapshots: Vec<(f64, String)>,
+    next_snapshot: f64,
+    next_checkpoint: f64,
+}
+
+impl Observers {
+    fn encode(&self, pvd: Option<&PvdSeries>) -> Vec<u8> {
+        let mut b = Vec::new();
+        self.bubble.put(&mut b);
+        self.probes.put(&mut b);
+        self.wall.put(&mut b);
+        pvd.map(|p| p.entries().to_vec())
+            .unwrap_or_default()
+            .put(&mut b);
+        (self.next_snapshot, self.next_checkpoint).put(&mut b);
+        b
+    }
+
+    fn decode(bytes: &[u8]) -> Result<Self, String> {
+        let mut d = Dec::new(bytes);
+        let o = Observers {
+            bubble: d.get()?,
+            probes: d.get()?,
+            wall: d.get()?,
+            snapshots: d.get()?,
+            next_snapshot: d.get()?,
+            next_checkpoint: d.get()?,
+        };
+        if !d.is_done() {
+            return Err("observer state: trailing bytes".into());
+        }
+        Ok(o)
+    }
+}
+
+/// Writes a restart checkpoint of the current state into `dir/checkpoints`.
+fn write_checkpoint(
+    dir: &Path,
+    sim: &Simulation,
+    header: &RestartHeader,
+    obs: &Observers,
+    pvd: Option<&PvdSeries>,
+    keep: usize,
+) -> Result<PathBuf, RunError> {
+    let mut state = Vec::new();
+    sim.encode_state(&mut state);
+    let header = RestartHeader {
+        time: sim.t,
+        step: sim.step,
+        ..header.clone()
+    };
+    let cdir = restart::checkpoint_dir(dir);
+    restart::write_restart(dir, &header, &state, &obs.encode(pvd), keep).map_err(|e| RunError::Io {
+        path: cdir.display().to_string(),
+        source: e,
+    })
+}
+
+fn run_inner(
+    case: &Case,
+    opts: &RunOptions,
+    observer: &mut dyn FnMut(&Simulation) -> bool,
+    resumed: Option<Restart>,
+) -> Result<RunResult, RunError> {
     let mut case = case.clone();
     if let Some(t) = opts.end_time {
         if !(t > 0.0 && t.is_finite()) {
@@ -114,68 +303,135 @@ pub fn run_case_observed(
     }
     let threads = thread_count(opts.threads);
     let built = case.build(opts.resolution.as_deref(), threads)?;
+    let case_toml = case.resolved_toml();
     // everything that can be checked is checked: now the run directory may be created
     let out = opts.out.clone();
-    if let Some(dir) = &out {
+    if let (Some(dir), None) = (&out, &resumed) {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let p = dir.join("case.resolved.toml");
-        write_atomic(&p, case.resolved_toml().as_bytes()).map_err(io_err(&p))?;
+        write_atomic(&p, case_toml.as_bytes()).map_err(io_err(&p))?;
     }
     let resolution = built.resolution.clone();
-    let mut sim = Simulation::new(built.setup, built.particles)?;
-    let particles = sim.parts.n_owned;
-    let mut bubble = case
-        .bubble
-        .first()
-        .map(|b| BubbleObserver::new(&sim, b.radius, DVec2::from(b.center)));
-    let mut probes = Probes {
-        points: case
-            .observe
-            .probes
-            .iter()
-            .map(|&p| DVec2::from(p))
-            .collect(),
-        history: Vec::new(),
+    let header = RestartHeader {
+        build: restart::build_hash(),
+        threads,
+        case_hash: crate::output::checkpoint::fnv1a(case_toml.as_bytes()),
+        resolution: resolution.clone(),
+        case_toml,
+        time: 0.0,
+        step: 0,
     };
-    probes.sample(&sim);
-    // a virtual pressure sensor on a wetted solid surface: 101 points, 200 samples per run
-    let mut wall = crate::observe::solid::WallSensor::new(&sim, 101, case.run.end_time / 200.0);
-    if let Some(w) = wall.as_mut() {
-        w.sample(&sim);
-    }
-    let mut pvd = out.as_ref().map(|d| PvdSeries::new(d, "particles"));
-    if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
-        write_snapshot(&sim, dir, pvd)?;
-    }
-    let mut next_snapshot = case.output.snapshot_every;
+    let mut sim = Simulation::new(built.setup, built.particles)?;
     let end = case.run.end_time;
+    let checkpoint_every = if case.output.checkpoint_every > 0.0 {
+        case.output.checkpoint_every
+    } else {
+        end / 10.0
+    };
+    let (mut obs, mut pvd, resumed_from) = match &resumed {
+        Some(r) => {
+            let bad = |e: String| RunError::Resume(format!("{}: {e}", r.path.display()));
+            sim.restore_state(&mut Dec::new(&r.state)).map_err(bad)?;
+            let obs = Observers::decode(&r.observers).map_err(bad)?;
+            let pvd = out
+                .as_ref()
+                .map(|d| PvdSeries::resume(d, "particles", obs.snapshots.clone()));
+            (obs, pvd, Some(r.header.step))
+        }
+        None => {
+            let mut probes = Probes {
+                points: case
+                    .observe
+                    .probes
+                    .iter()
+                    .map(|&p| DVec2::from(p))
+                    .collect(),
+                history: Vec::new(),
+            };
+            probes.sample(&sim);
+            // a virtual pressure sensor on a wetted solid surface: 101 points, 200 samples
+            let mut wall = WallSensor::new(&sim, 101, end / 200.0);
+            if let Some(w) = wall.as_mut() {
+                w.sample(&sim);
+            }
+            let obs = Observers {
+                bubble: case
+                    .bubble
+                    .first()
+                    .map(|b| BubbleObserver::new(&sim, b.radius, DVec2::from(b.center))),
+                probes,
+                wall,
+                snapshots: Vec::new(),
+                next_snapshot: case.output.snapshot_every,
+                next_checkpoint: checkpoint_every,
+            };
+            let mut pvd = out.as_ref().map(|d| PvdSeries::new(d, "particles"));
+            if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
+                write_snapshot(&sim, dir, pvd)?;
+            }
+            (obs, pvd, None)
+        }
+    };
+    let particles = sim.parts.n_owned;
+    let keep = case.output.checkpoint_keep as usize;
     let mut progress = Progress::new(opts.progress, end, case.output.status_every);
     let start = Instant::now();
+    let mut last_checkpoint = Instant::now();
     let mut failure = None;
     while sim.t < end && sim.step < case.run.max_steps {
         if let Err(e) = sim.step() {
             failure = Some(e);
             break;
         }
-        if let Some(b) = bubble.as_mut() {
+        if let Some(b) = obs.bubble.as_mut() {
             b.sample(&sim);
         }
-        probes.sample(&sim);
-        if let Some(w) = wall.as_mut() {
+        obs.probes.sample(&sim);
+        if let Some(w) = obs.wall.as_mut() {
             w.sample(&sim);
         }
         let stop = observer(&sim);
-        if case.output.snapshot_every > 0.0 && sim.t >= next_snapshot {
+        if case.output.snapshot_every > 0.0 && sim.t >= obs.next_snapshot {
             if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
                 write_snapshot(&sim, dir, pvd)?;
             }
-            next_snapshot += case.output.snapshot_every;
+            obs.next_snapshot += case.output.snapshot_every;
         }
-        progress.update(&sim, bubble.as_ref());
+        progress.update(&sim, obs.bubble.as_ref());
+        let signal = pending_signal();
+        let due = sim.t >= obs.next_checkpoint;
+        while obs.next_checkpoint <= sim.t {
+            obs.next_checkpoint += checkpoint_every;
+        }
+        let wall_due = case.output.checkpoint_wall > 0.0
+            && last_checkpoint.elapsed().as_secs_f64() >= case.output.checkpoint_wall;
+        let mut written = None;
+        if let (Some(dir), true) = (&out, due || wall_due || signal.is_some()) {
+            written = Some(write_checkpoint(
+                dir,
+                &sim,
+                &header,
+                &obs,
+                pvd.as_ref(),
+                keep,
+            )?);
+            last_checkpoint = Instant::now();
+        }
+        if let Some(signal) = signal {
+            progress.finish(&sim);
+            return Err(RunError::Interrupted {
+                signal,
+                step: sim.step,
+                time: sim.t,
+                checkpoint: written.map(|p| p.display().to_string()),
+                dir: out.as_ref().map(|d| d.display().to_string()),
+            });
+        }
         if stop {
             break;
         }
-        if case.run.stop == StopRule::FirstRebound && bubble.as_ref().is_some_and(|b| b.rebounded())
+        if case.run.stop == StopRule::FirstRebound
+            && obs.bubble.as_ref().is_some_and(|b| b.rebounded())
         {
             break;
         }
@@ -184,6 +440,15 @@ pub fn run_case_observed(
     progress.finish(&sim);
     let mut summary = Summary::new(case.name.clone());
     fill_run_metrics(&mut summary, &sim, particles, wall_seconds, &resolution);
+    if let Some(r) = resumed_from {
+        summary.set("resumed_from_step", r as f64);
+    }
+    let Observers {
+        bubble,
+        probes,
+        wall,
+        ..
+    } = obs;
     if let Some(b) = &bubble {
         summary.set("r0", b.r0);
         summary.set("r_min", b.r_min.0);

@@ -308,6 +308,12 @@ pub struct OutputSpec {
     pub snapshot_every: f64,
     /// Wall-clock seconds between plain status lines when stderr is not a terminal.
     pub status_every: f64,
+    /// Simulated time between restart checkpoints, s (0: every tenth of run.end_time).
+    pub checkpoint_every: f64,
+    /// Also a checkpoint after this many wall-clock seconds since the last one (0: off).
+    pub checkpoint_wall: f64,
+    /// Number of newest checkpoints kept (>= 2, so a corrupt newest one has a fallback).
+    pub checkpoint_keep: u32,
 }
 
 impl Default for OutputSpec {
@@ -315,6 +321,9 @@ impl Default for OutputSpec {
         OutputSpec {
             snapshot_every: 0.0,
             status_every: 10.0,
+            checkpoint_every: 0.0,
+            checkpoint_wall: 0.0,
+            checkpoint_keep: 3,
         }
     }
 }
@@ -770,6 +779,15 @@ impl Case {
         }
         nonneg("output.snapshot_every", self.output.snapshot_every)?;
         positive("output.status_every", self.output.status_every)?;
+        nonneg("output.checkpoint_every", self.output.checkpoint_every)?;
+        nonneg("output.checkpoint_wall", self.output.checkpoint_wall)?;
+        if self.output.checkpoint_keep < 2 {
+            return Err(CaseError::Invalid {
+                key: "output.checkpoint_keep".into(),
+                value: self.output.checkpoint_keep.to_string(),
+                reason: "must be at least 2 (a corrupt newest checkpoint needs a fallback)".into(),
+            });
+        }
         Ok(())
     }
 

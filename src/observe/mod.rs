@@ -152,3 +152,35 @@ impl Probes {
             .fold(f64::NAN, f64::max)
     }
 }
+
+impl crate::output::bytes::Persist for BubbleObserver {
+    fn put(&self, b: &mut Vec<u8>) {
+        (self.r0, self.center, self.history.clone()).put(b);
+        (self.r_min, self.control, self.s0).put(b);
+    }
+    fn get(d: &mut crate::output::bytes::Dec) -> Result<Self, String> {
+        let (r0, center, history) = d.get()?;
+        let (r_min, control, s0) = d.get()?;
+        Ok(BubbleObserver {
+            r0,
+            center,
+            history,
+            r_min,
+            control,
+            s0,
+        })
+    }
+}
+
+impl crate::output::bytes::Persist for Probes {
+    fn put(&self, b: &mut Vec<u8>) {
+        self.points.put(b);
+        self.history.put(b);
+    }
+    fn get(d: &mut crate::output::bytes::Dec) -> Result<Self, String> {
+        Ok(Probes {
+            points: d.get()?,
+            history: d.get()?,
+        })
+    }
+}

@@ -242,3 +242,22 @@ impl WallSensor {
         self.history.push((sim.t, row));
     }
 }
+
+impl crate::output::bytes::Persist for WallSensor {
+    fn put(&self, b: &mut Vec<u8>) {
+        (self.r.clone(), self.z, self.history.clone()).put(b);
+        (self.peak, self.every, self.next).put(b);
+    }
+    fn get(d: &mut crate::output::bytes::Dec) -> Result<Self, String> {
+        let (r, z, history) = d.get()?;
+        let (peak, every, next) = d.get()?;
+        Ok(WallSensor {
+            r,
+            z,
+            history,
+            peak,
+            every,
+            next,
+        })
+    }
+}

@@ -1,9 +1,11 @@
 //! Writers: VTU/PVD particle snapshots, CSV time series, summary JSON, PNG plots.
 
 pub mod atomic;
+pub mod bytes;
 pub mod checkpoint;
 pub mod csv;
 pub mod plot;
+pub mod restart;
 pub mod summary;
 pub mod vtu;
 

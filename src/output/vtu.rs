@@ -209,6 +209,19 @@ impl PvdSeries {
         self.entries.is_empty()
     }
 
+    /// The datasets listed so far (time, file name), for restart checkpoints.
+    pub fn entries(&self) -> &[(f64, String)] {
+        &self.entries
+    }
+
+    /// Continues a series whose first datasets were `entries` (a resumed run).
+    pub fn resume(dir: impl Into<PathBuf>, basename: &str, entries: Vec<(f64, String)>) -> Self {
+        Self {
+            entries,
+            ..Self::new(dir, basename)
+        }
+    }
+
     /// Append a dataset (`file_name` relative to the `.pvd` directory) and rewrite the file.
     pub fn add(&mut self, time: f64, file_name: &str) -> io::Result<()> {
         if !time.is_finite() {

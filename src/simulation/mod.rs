@@ -14,6 +14,7 @@
 //! Every gather loop sums each particle's neighbours in a fixed order, so results are bitwise
 //! independent of the number of threads.
 
+mod restart;
 mod solid_pass;
 mod solid_setup;
 
@@ -342,7 +343,7 @@ impl Simulation {
             scratch: PermuteScratch::default(),
             pool: Some(pool),
             dt_floor: 0.0,
-            dt_cause: "acoustic CFL",
+            dt_cause: restart::DT_ACOUSTIC,
             frozen: false,
         };
         // boundary particles start with the pressure of their initial density
@@ -720,10 +721,10 @@ impl Simulation {
             f64::INFINITY
         };
         if dt_f < dt_cfl {
-            self.dt_cause = "force criterion 0.25 sqrt(h/|a|)";
+            self.dt_cause = restart::DT_FORCE;
             dt_f
         } else {
-            self.dt_cause = "acoustic CFL";
+            self.dt_cause = restart::DT_ACOUSTIC;
             dt_cfl
         }
     }

@@ -15,6 +15,7 @@ use crate::reference::spherical1d::{
 use crate::run::{run_case, RunError, RunOptions, RunResult};
 use crate::scene::{InitialPressure, Shape};
 use glam::DVec2;
+use std::path::Path;
 
 /// The 1-D spherical problem equivalent to a case with one bubble at the centre of a circular
 /// wall or wavemaker shell (same EOS, same initial field, same outer law), or None.
@@ -91,7 +92,28 @@ pub fn front_arrival_time(case: &Case) -> f64 {
 /// problem and compares t(0.2 R0) from the front's arrival and the probe peaks. Writes
 /// summary.json (and radius_vs_reference.png) into the run directory.
 pub fn run_with_reference(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
-    let mut res = run_case(case, opts)?;
+    let res = run_case(case, opts)?;
+    with_reference(case, opts, res)
+}
+
+/// `cavisph run --resume DIR`: continues the run in DIR from its newest intact checkpoint,
+/// then adds the references like `run_with_reference`.
+pub fn resume_with_reference(dir: &Path, opts: &RunOptions) -> Result<RunResult, RunError> {
+    let (case, res) = crate::run::resume_case(dir, opts)?;
+    let opts = RunOptions {
+        out: Some(dir.to_path_buf()),
+        ..opts.clone()
+    };
+    with_reference(&case, &opts, res)
+}
+
+/// Adds the 1-D reference comparison (when the case asks for it) to a finished run and
+/// writes its summary.json.
+fn with_reference(
+    case: &Case,
+    opts: &RunOptions,
+    mut res: RunResult,
+) -> Result<RunResult, RunError> {
     if case.observe.reference_1d {
         if let (Some(cfg), Some(b)) = (spherical_equivalent(case), res.bubble.as_ref()) {
             let (sol, rep) = converged_reference(&cfg);
