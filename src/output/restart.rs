@@ -100,6 +100,14 @@ pub fn write_restart(
     for old in list_restarts(&dir).into_iter().rev().skip(keep.max(1)) {
         let _ = std::fs::remove_file(old);
     }
+    // temporary files of writes a kill interrupted (never read: they are not `restart_*`;
+    // this run's own write is complete here)
+    for e in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        if name.starts_with(".restart_") && name.ends_with(".tmp") {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
     Ok(path)
 }
 
