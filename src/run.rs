@@ -8,7 +8,7 @@
 
 use crate::case::{Case, CaseError, StopRule};
 use crate::observe::solid::WallSensor;
-use crate::observe::{BubbleObserver, Probes};
+use crate::observe::{BubbleObserver, EnergyLog, Probes};
 use crate::output::bytes::{Dec, Persist};
 use crate::output::restart::{self, Restart, RestartHeader};
 use crate::output::{
@@ -225,6 +225,7 @@ struct Observers {
     bubble: Option<BubbleObserver>,
     probes: Probes,
     wall: Option<WallSensor>,
+    energy: EnergyLog,
     snapshots: Vec<(f64, String)>,
     next_snapshot: f64,
     next_checkpoint: f64,
@@ -236,6 +237,7 @@ impl Observers {
         self.bubble.put(&mut b);
         self.probes.put(&mut b);
         self.wall.put(&mut b);
+        self.energy.put(&mut b);
         pvd.map(|p| p.entries().to_vec())
             .unwrap_or_default()
             .put(&mut b);
@@ -249,6 +251,7 @@ impl Observers {
             bubble: d.get()?,
             probes: d.get()?,
             wall: d.get()?,
+            energy: d.get()?,
             snapshots: d.get()?,
             next_snapshot: d.get()?,
             next_checkpoint: d.get()?,
@@ -321,7 +324,7 @@ fn run_inner(
         time: 0.0,
         step: 0,
     };
-    let mut sim = Simulation::new(built.setup, built.particles)?;
+    let mut sim = Simulation::new_unchecked(built.setup, built.particles);
     let end = case.run.end_time;
     let checkpoint_every = if case.output.checkpoint_every > 0.0 {
         case.output.checkpoint_every
@@ -361,24 +364,25 @@ fn run_inner(
                     .map(|b| BubbleObserver::new(&sim, b.radius, DVec2::from(b.center))),
                 probes,
                 wall,
+                energy: EnergyLog::new(&sim, end / 200.0),
                 snapshots: Vec::new(),
                 next_snapshot: case.output.snapshot_every,
                 next_checkpoint: checkpoint_every,
             };
-            let mut pvd = out.as_ref().map(|d| PvdSeries::new(d, "particles"));
-            if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
-                write_snapshot(&sim, dir, pvd)?;
-            }
+            let pvd = out.as_ref().map(|d| PvdSeries::new(d, "particles"));
             (obs, pvd, None)
         }
     };
+    let mut failure = sim.check_state().err();
+    if let (Some(dir), Some(pvd), None, None) = (&out, pvd.as_mut(), &resumed, &failure) {
+        write_snapshot(&sim, dir, pvd)?;
+    }
     let particles = sim.parts.n_owned;
     let keep = case.output.checkpoint_keep as usize;
     let mut progress = Progress::new(opts.progress, end, case.output.status_every);
     let start = Instant::now();
     let mut last_checkpoint = Instant::now();
-    let mut failure = None;
-    while sim.t < end && sim.step < case.run.max_steps {
+    while failure.is_none() && sim.t < end && sim.step < case.run.max_steps {
         if let Err(e) = sim.step() {
             failure = Some(e);
             break;
@@ -390,6 +394,7 @@ fn run_inner(
         if let Some(w) = obs.wall.as_mut() {
             w.sample(&sim);
         }
+        obs.energy.sample(&sim);
         let stop = observer(&sim);
         if case.output.snapshot_every > 0.0 && sim.t >= obs.next_snapshot {
             if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
@@ -447,8 +452,17 @@ fn run_inner(
         bubble,
         probes,
         wall,
+        mut energy,
         ..
     } = obs;
+    if failure.is_none() {
+        energy.record(&sim);
+    }
+    let e0 = energy.initial_energy();
+    summary.set("energy_initial", e0);
+    summary.set("energy_error_max", energy.max_error());
+    summary.set("energy_external_work", energy.last("external"));
+    summary.set("energy_viscous_dissipation", -energy.last("viscous"));
     if let Some(b) = &bubble {
         summary.set("r0", b.r0);
         summary.set("r_min", b.r_min.0);
@@ -461,10 +475,12 @@ fn run_inner(
         summary.set(format!("probe{k}_peak_pressure"), probes.peak(k));
     }
     if let Some(dir) = &out {
-        if let (Some(pvd), true) = (pvd.as_mut(), case.output.snapshot_every >= 0.0) {
+        // a diverged state goes to diagnosis.vtu only, never into the series
+        if let (Some(pvd), true) = (pvd.as_mut(), failure.is_none()) {
             write_snapshot(&sim, dir, pvd)?;
         }
         write_series(dir, bubble.as_ref(), &probes)?;
+        write_energy(dir, &energy)?;
         write_removed(dir, &sim)?;
         if let Some(w) = &wall {
             write_wall(dir, w)?;
@@ -491,6 +507,14 @@ fn run_inner(
     }
     if let Some(e) = failure {
         summary.set_value("error", e.to_string());
+        if let Some(dir) = &out {
+            let p = write_diagnosis(&sim, dir, &e)?;
+            eprintln!(
+                "diagnosis: the particles within 10 kernel supports of the offender are in {}",
+                p.display()
+            );
+            summary.set_value("diagnosis_snapshot", p.display().to_string());
+        }
         summary.passed = Some(false);
         if let Some(dir) = &out {
             let p = dir.join("summary.json");
@@ -610,6 +634,59 @@ fn write_series(
     Ok(())
 }
 
+/// `energy.csv`: the energy budget (observe::EnergyLog, simulation::energy) and its plot.
+fn write_energy(dir: &Path, log: &EnergyLog) -> Result<(), RunError> {
+    let p = dir.join("energy.csv");
+    let mut head = vec!["t"];
+    head.extend(EnergyLog::COLUMNS);
+    let rows: Vec<Vec<f64>> = log
+        .history
+        .iter()
+        .map(|(t, r)| std::iter::once(*t).chain(r.iter().copied()).collect())
+        .collect();
+    write_csv(
+        &p,
+        &head,
+        &[
+            "energy budget, J (planar: per metre of depth; axisymmetric: per full ring)",
+            "state: kinetic, tait_internal (int p/rho^2 drho), solid_volumetric, solid_deviatoric (S:S/4G)",
+            "ledger (energy given to the particles): viscous (AV and damping, <= 0), external (walls, piston, wavemaker, gravity, released layer), diffusion (density diffusion), artificial_stress, plastic (-plastic work), constraint (prescribed layer velocities), shifting, removed (-energy of removed particles)",
+            "balance = state - sum(ledger); error = balance - balance(t = 0)",
+        ],
+        &rows,
+    )
+    .map_err(io_err(&p))?;
+    let pick = |k: usize| -> Vec<(f64, f64)> {
+        log.history.iter().map(|(t, r)| (t * 1e9, r[k])).collect()
+    };
+    let series = vec![
+        Series::new("kinetic", pick(0), Style::Line),
+        Series::new(
+            "internal",
+            log.history
+                .iter()
+                .map(|(t, r)| (t * 1e9, r[1] + r[2] + r[3]))
+                .collect(),
+            Style::Line,
+        ),
+        Series::new("external work", pick(5), Style::Line),
+        Series::new(
+            "dissipated",
+            log.history
+                .iter()
+                .map(|(t, r)| (t * 1e9, -(r[4] + r[8])))
+                .collect(),
+            Style::Line,
+        ),
+        Series::new("error", pick(13), Style::Line),
+    ];
+    let png = dir.join("energy.png");
+    if let Err(e) = line_plot(&png, "Energy budget", "t (ns)", "E (J)", &series) {
+        eprintln!("warning: could not draw {}: {e}", png.display());
+    }
+    Ok(())
+}
+
 /// `wall.csv` (`t,r,p_wall`): the normal stress on the wetted solid surface, and its map
 /// p(r, t) as a PNG (one curve per 20th sample).
 fn write_wall(dir: &Path, w: &crate::observe::solid::WallSensor) -> Result<(), RunError> {
@@ -678,55 +755,70 @@ fn write_removed(dir: &Path, sim: &Simulation) -> Result<(), RunError> {
     .map_err(io_err(&p))
 }
 
-/// Writes one VTU snapshot (position, velocity, density, pressure, kind, id) and updates the
-/// .pvd series.
+/// Writes one VTU snapshot (position, velocity, density, pressure, kind, id; solids also
+/// stress, von Mises, plastic strain, damage) and updates the .pvd series.
 pub fn write_snapshot(sim: &Simulation, dir: &Path, pvd: &mut PvdSeries) -> Result<(), RunError> {
-    let n = sim.parts.n_owned;
-    let pts: Vec<[f64; 2]> = sim.parts.x[..n].iter().map(|x| x.to_array()).collect();
-    let vel: Vec<[f64; 2]> = sim.parts.v[..n].iter().map(|v| v.to_array()).collect();
-    let kind: Vec<i32> = sim.parts.kind[..n].iter().map(|k| k.code()).collect();
-    let id: Vec<u64> = sim.parts.id[..n].iter().map(|&i| i as u64).collect();
     let name = pvd.file_name(pvd.len());
     let path = dir.join(&name);
+    let all: Vec<usize> = (0..sim.parts.n_owned).collect();
+    write_particles_vtu(sim, &path, &all)?;
+    pvd.add(sim.t, &name).map_err(io_err(&pvd.path()))?;
+    Ok(())
+}
+
+/// A diverged run's evidence: `diagnosis.vtu` with the owned particles within 10 kernel
+/// supports of the offending particle, in the state the run stopped in.
+fn write_diagnosis(sim: &Simulation, dir: &Path, e: &SimError) -> Result<PathBuf, RunError> {
+    let (c, r) = (e.location(), 10.0 * sim.support());
+    let near: Vec<usize> = (0..sim.parts.n_owned)
+        .filter(|&i| {
+            let d = sim.parts.x[i] - c;
+            // a NaN position is the offender itself: keep it
+            !(d.length() > r)
+        })
+        .collect();
+    let path = dir.join("diagnosis.vtu");
+    write_particles_vtu(sim, &path, &near)?;
+    Ok(path)
+}
+
+/// Writes the particles `idx` (owned indices) to one VTU file.
+fn write_particles_vtu(sim: &Simulation, path: &Path, idx: &[usize]) -> Result<(), RunError> {
+    let p = &sim.parts;
+    let pts: Vec<[f64; 2]> = idx.iter().map(|&i| p.x[i].to_array()).collect();
+    let vel: Vec<[f64; 2]> = idx.iter().map(|&i| p.v[i].to_array()).collect();
+    let rho: Vec<f64> = idx.iter().map(|&i| p.rho[i]).collect();
+    let pres: Vec<f64> = idx.iter().map(|&i| sim.p[i]).collect();
+    let kind: Vec<i32> = idx.iter().map(|&i| p.kind[i].code()).collect();
+    let id: Vec<u64> = idx.iter().map(|&i| p.id[i] as u64).collect();
     let mut fields = vec![
         Field::new("velocity", FieldData::Vector2(&vel)),
-        Field::new("density", FieldData::Scalar(&sim.parts.rho[..n])),
-        Field::new("pressure", FieldData::Scalar(&sim.p[..n])),
+        Field::new("density", FieldData::Scalar(&rho)),
+        Field::new("pressure", FieldData::Scalar(&pres)),
         Field::new("kind", FieldData::Int32(&kind)),
         Field::new("id", FieldData::UInt64(&id)),
     ];
     // solid: total stress (rr, zz, rz, tt as a 3x3 tensor), von Mises, plastic strain
-    let solid = sim.parts.kind[..n].iter().any(|k| k.is_solid());
-    let (stress, vm): (Vec<[f64; 4]>, Vec<f64>) = if solid {
-        (0..n)
-            .map(|i| {
-                let s = sim.parts.stress[i] + crate::material::SymTensor::isotropic(-sim.p[i]);
-                let s = if sim.parts.kind[i].is_solid() {
-                    s
-                } else {
-                    crate::material::SymTensor::default()
-                };
-                ([s.rr, s.zz, s.rz, s.tt], sim.parts.stress[i].von_mises())
-            })
-            .unzip()
-    } else {
-        (Vec::new(), Vec::new())
-    };
+    let solid = p.kind[..p.n_owned].iter().any(|k| k.is_solid());
+    let (mut stress, mut vm, mut eps, mut dmg) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     if solid {
+        for &i in idx {
+            let s = if p.kind[i].is_solid() {
+                p.stress[i] + crate::material::SymTensor::isotropic(-sim.p[i])
+            } else {
+                crate::material::SymTensor::default()
+            };
+            stress.push([s.rr, s.zz, s.rz, s.tt]);
+            vm.push(p.stress[i].von_mises());
+            eps.push(p.eps_p[i]);
+            dmg.push(p.damage[i]);
+        }
         fields.push(Field::new("stress", FieldData::Tensor4(&stress)));
         fields.push(Field::new("von_mises", FieldData::Scalar(&vm)));
-        fields.push(Field::new(
-            "eps_p",
-            FieldData::Scalar(&sim.parts.eps_p[..n]),
-        ));
-        fields.push(Field::new(
-            "damage",
-            FieldData::Scalar(&sim.parts.damage[..n]),
-        ));
+        fields.push(Field::new("eps_p", FieldData::Scalar(&eps)));
+        fields.push(Field::new("damage", FieldData::Scalar(&dmg)));
     }
-    write_vtu(&path, &pts, &fields).map_err(io_err(&path))?;
-    pvd.add(sim.t, &name).map_err(io_err(&pvd.path()))?;
-    Ok(())
+    write_vtu(path, &pts, &fields).map_err(io_err(path))
 }
 
 /// Progress on stderr: an indicatif bar on a terminal, plain status lines otherwise.

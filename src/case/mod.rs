@@ -177,6 +177,15 @@ pub struct RunSpec {
     /// Hard cap on steps (default 10 000 000).
     #[serde(default = "default_max_steps")]
     pub max_steps: u64,
+    /// Sane band of rho / rho0 for liquid and solid particles; a run outside it stops with
+    /// a diagnosis (default [0.2, 2], see simulation::DEFAULT_DENSITY_BAND).
+    #[serde(default = "default_density_band")]
+    pub density_band: [f64; 2],
+}
+
+fn default_density_band() -> [f64; 2] {
+    let (lo, hi) = crate::simulation::DEFAULT_DENSITY_BAND;
+    [lo, hi]
 }
 
 fn default_max_steps() -> u64 {
@@ -780,6 +789,14 @@ impl Case {
         nonneg("output.snapshot_every", self.output.snapshot_every)?;
         positive("output.status_every", self.output.status_every)?;
         nonneg("output.checkpoint_every", self.output.checkpoint_every)?;
+        let [lo, hi] = self.run.density_band;
+        if !(lo > 0.0 && lo < 1.0 && hi > 1.0 && hi.is_finite()) {
+            return Err(CaseError::Invalid {
+                key: "run.density_band".into(),
+                value: format!("[{lo}, {hi}]"),
+                reason: "must be [lo, hi] with 0 < lo < 1 < hi < inf".into(),
+            });
+        }
         nonneg("output.checkpoint_wall", self.output.checkpoint_wall)?;
         if self.output.checkpoint_keep < 2 {
             return Err(CaseError::Invalid {
@@ -952,6 +969,7 @@ impl Case {
             slip_plane_x: self.slip_plane_x,
             domain: (lo - margin, hi + margin),
             threads,
+            density_band: (self.run.density_band[0], self.run.density_band[1]),
         };
         Ok(Built {
             setup,

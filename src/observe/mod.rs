@@ -184,3 +184,106 @@ impl crate::output::bytes::Persist for Probes {
         })
     }
 }
+
+/// The energy budget over time (`energy.csv`): state energies and the ledger terms
+/// (simulation::energy), sampled every `every` of simulated time.
+pub struct EnergyLog {
+    /// Samples: time and the row of `EnergyLog::COLUMNS` after t.
+    pub history: Vec<(f64, Vec<f64>)>,
+    every: f64,
+    next: f64,
+}
+
+impl EnergyLog {
+    /// Columns after t.
+    pub const COLUMNS: [&'static str; 14] = [
+        "kinetic",
+        "tait_internal",
+        "solid_volumetric",
+        "solid_deviatoric",
+        "viscous",
+        "external",
+        "diffusion",
+        "artificial_stress",
+        "plastic",
+        "constraint",
+        "shifting",
+        "removed",
+        "balance",
+        "error",
+    ];
+
+    /// A log sampling every `every` seconds, starting with the current state.
+    pub fn new(sim: &Simulation, every: f64) -> Self {
+        let mut log = EnergyLog {
+            history: Vec::new(),
+            every,
+            next: 0.0,
+        };
+        log.sample(sim);
+        log
+    }
+
+    /// Records a row when the next sampling time has come (and always at the first call).
+    pub fn sample(&mut self, sim: &Simulation) {
+        if sim.t < self.next && !self.history.is_empty() {
+            return;
+        }
+        self.record(sim);
+        while self.next <= sim.t {
+            self.next += self.every.max(f64::MIN_POSITIVE);
+        }
+    }
+
+    /// Records a row now (the last state of a run).
+    pub fn record(&mut self, sim: &Simulation) {
+        if self.history.last().is_some_and(|h| h.0 == sim.t) {
+            return;
+        }
+        let e = sim.state_energy();
+        let terms = sim.energy_ledger().terms();
+        let balance = e.total() - terms.iter().sum::<f64>();
+        let error = balance - self.history.first().map_or(balance, |h| h.1[12]);
+        let mut row = vec![e.kinetic, e.tait, e.solid_volumetric, e.solid_deviatoric];
+        row.extend_from_slice(&terms);
+        row.push(balance);
+        row.push(error);
+        self.history.push((sim.t, row));
+    }
+
+    /// Largest |error| over the run, J.
+    pub fn max_error(&self) -> f64 {
+        self.history
+            .iter()
+            .map(|h| h.1[13].abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Kinetic plus internal energy of the first sample, J.
+    pub fn initial_energy(&self) -> f64 {
+        self.history.first().map_or(0.0, |h| h.1[..4].iter().sum())
+    }
+
+    /// The last sample's value of column `name` (one of `COLUMNS`).
+    pub fn last(&self, name: &str) -> f64 {
+        let k = Self::COLUMNS
+            .iter()
+            .position(|&c| c == name)
+            .expect("column");
+        self.history.last().map_or(f64::NAN, |h| h.1[k])
+    }
+}
+
+impl crate::output::bytes::Persist for EnergyLog {
+    fn put(&self, b: &mut Vec<u8>) {
+        (self.history.clone(), self.every, self.next).put(b);
+    }
+    fn get(d: &mut crate::output::bytes::Dec) -> Result<Self, String> {
+        let (history, every, next) = d.get()?;
+        Ok(EnergyLog {
+            history,
+            every,
+            next,
+        })
+    }
+}

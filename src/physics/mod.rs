@@ -2,6 +2,7 @@
 //! (or one particle) with its source in the doc comment.
 pub mod continuity;
 pub mod diffusion;
+pub mod energy;
 pub mod eos;
 pub mod momentum;
 pub mod solid;

@@ -14,10 +14,12 @@
 //! Every gather loop sums each particle's neighbours in a fixed order, so results are bitwise
 //! independent of the number of threads.
 
+mod energy;
 mod restart;
 mod solid_pass;
 mod solid_setup;
 
+pub use energy::{EnergyLedger, StateEnergy, LEDGER_TERMS};
 use solid_pass::SolidPairs;
 pub use solid_setup::{Coupling, DamageSpec, KahanSum, RemovedParticle, SolidNumerics, SolidSetup};
 
@@ -32,6 +34,7 @@ use crate::neighbours::CellGrid;
 use crate::particles::{compact, permute, HaloMap, Kind, Particles, PermuteScratch};
 use crate::physics::continuity::velocity_divergence_pair;
 use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_apply};
+use crate::physics::energy::tait_specific_energy;
 use crate::physics::eos::Tait;
 use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
 use crate::physics::solid::{
@@ -144,7 +147,11 @@ pub enum SimError {
         value: f64,
     },
     /// The time step fell below the floor.
-    #[error("time step collapsed at step {step}, t = {time:.6e} s: dt = {dt:e} s < floor {floor:e} s (limited by {cause})")]
+    #[error(
+        "time step collapsed at step {step}, t = {time:.6e} s: dt = {dt:e} s < floor {floor:e} \
+         s (limited by {cause}; the limiting particle is id {id} ({kind:?}) at ({x:.6e}, \
+         {y:.6e}) m)"
+    )]
     DtCollapse {
         /// Step number.
         step: u64,
@@ -156,8 +163,40 @@ pub enum SimError {
         floor: f64,
         /// What limited it.
         cause: String,
+        /// The particle with the largest signal speed or acceleration (whichever limited).
+        id: u32,
+        /// Its kind.
+        kind: Kind,
+        /// Its position x (or r), m.
+        x: f64,
+        /// Its position y (or z), m.
+        y: f64,
     },
 }
+
+impl SimError {
+    /// Where it happened (the offending particle's position), m.
+    pub fn location(&self) -> DVec2 {
+        match self {
+            SimError::Diverged { x, y, .. } | SimError::DtCollapse { x, y, .. } => {
+                DVec2::new(*x, *y)
+            }
+        }
+    }
+}
+
+/// Default sane band of rho / rho0 (liquid: Tait rho0; solid: its reference density) outside
+/// which a run is stopped. Upper 2: Tait water at 41 GPa, far beyond any load of this code
+/// (5 GPa gives 1.49; a metal at 50 GPa about 1.2). Lower 0.2: a liquid particle flung off a
+/// free surface keeps the density it had when it lost its neighbours, which the continuity
+/// equation takes well below rho0 (0.46 within 3 steps for a particle leaving at 4 km/s) while
+/// its pressure is clipped at p_min; such spray is legitimate, so the lower bound is lax.
+pub const DEFAULT_DENSITY_BAND: (f64, f64) = (0.2, 2.0);
+
+/// A liquid particle closer than this fraction of dx to a solid particle has entered the
+/// solid (the interface keeps them about dx apart: closest approach 0.96 dx in the 100 m/s
+/// impact test of issue 5).
+pub const PENETRATION_DISTANCE_DX: f64 = 0.5;
 
 /// Counters reported in summary.json.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
@@ -200,6 +239,8 @@ pub struct Setup {
     pub domain: (DVec2, DVec2),
     /// Worker threads (1 = serial).
     pub threads: usize,
+    /// Sane band of rho / rho0 for dynamic particles (case key `run.density_band`).
+    pub density_band: (f64, f64),
 }
 
 impl Setup {
@@ -221,6 +262,7 @@ impl Setup {
             slip_plane_x: None,
             domain: (DVec2::splat(f64::NEG_INFINITY), DVec2::splat(f64::INFINITY)),
             threads: 1,
+            density_band: DEFAULT_DENSITY_BAND,
         }
     }
 }
@@ -290,14 +332,37 @@ pub struct Simulation {
     pool: Option<rayon::ThreadPool>,
     dt_floor: f64,
     dt_cause: &'static str,
+    /// Energy budget: per-particle powers of the last evaluation (viscous, external,
+    /// diffusion, artificial stress; W), per-step increments (plastic, constraint, shifting;
+    /// J) and the integrated ledger.
+    power: Vec<[f64; 4]>,
+    work: Vec<[f64; 3]>,
+    energy: EnergyLedger,
+    /// The cell grid indexes the current particles (false after a compaction until the next
+    /// evaluation).
+    grid_current: bool,
     /// Test hook: when true, positions and velocities are frozen and only densities evolve
     /// (used to test the density diffusion on a fixed field). Never set by a case.
     pub frozen: bool,
 }
 
 impl Simulation {
-    /// Builds a simulation from owned particles and evaluates the initial rates.
+    /// Builds a simulation from owned particles and evaluates the initial rates; fails if
+    /// the initial state is not sane (see `check_state`).
     pub fn new(setup: Setup, parts: Particles) -> Result<Self, SimError> {
+        let mut sim = Self::new_unchecked(setup, parts);
+        sim.check_state()?;
+        Ok(sim)
+    }
+
+    /// Checks the current state as every step does (finite fields, density band, domain,
+    /// no liquid inside the solid), naming the first offender.
+    pub fn check_state(&mut self) -> Result<(), SimError> {
+        self.with_pool(|s| s.check_finite())
+    }
+
+    /// Like `new`, without the check (a run checks itself so that it can write a diagnosis).
+    pub fn new_unchecked(setup: Setup, parts: Particles) -> Self {
         let h = setup.numerics.h_over_dx * setup.dx;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(setup.threads.max(1))
@@ -344,6 +409,10 @@ impl Simulation {
             pool: Some(pool),
             dt_floor: 0.0,
             dt_cause: restart::DT_ACOUSTIC,
+            grid_current: false,
+            power: vec![[0.0; 4]; n],
+            work: vec![[0.0; 3]; n],
+            energy: EnergyLedger::default(),
             frozen: false,
         };
         // boundary particles start with the pressure of their initial density
@@ -358,10 +427,11 @@ impl Simulation {
             s.evaluate()
         });
         sim.stats.force_evaluations = 1;
-        sim.with_pool(|s| s.check_finite())?;
+        let n = sim.parts.n_owned;
+        sim.energy.start(&sim.power[..n]);
         sim.dt = sim.with_pool(|s| s.stable_dt());
         sim.dt_floor = 1e-4 * sim.dt;
-        Ok(sim)
+        sim
     }
 
     fn with_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
@@ -409,14 +479,18 @@ impl Simulation {
         );
         let kind = &self.parts.kind;
         let (dstress, solid) = (&self.dstress, self.setup.solid.as_ref());
+        let (mass, tait, p_min) = (&self.parts.mass, self.setup.tait, self.setup.p_min);
+        self.work.resize(n, [0.0; 3]);
         let reflections: u64 = self.parts.x[..n]
             .par_iter_mut()
             .zip(self.parts.v[..n].par_iter_mut())
             .zip(self.parts.rho[..n].par_iter_mut())
             .zip(self.parts.stress[..n].par_iter_mut())
+            .zip(self.work[..n].par_iter_mut())
             .enumerate()
             .with_min_len(1024)
-            .map(|(i, (((x, v), rho), st))| {
+            .map(|(i, ((((x, v), rho), st), wk))| {
+                *wk = [0.0; 3];
                 if frozen {
                     *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                     return 0;
@@ -431,7 +505,9 @@ impl Simulation {
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                         *st += dstress[i] * (0.5 * dt);
                         if let Some(sd) = solid {
+                            let before = v.length_squared();
                             sd.constrain(kind[i], *x, v, t_mid);
+                            wk[1] = 0.5 * mass[i] * (v.length_squared() - before);
                         }
                     }
                     Kind::Piston => *v = piston_v,
@@ -442,7 +518,9 @@ impl Simulation {
                 if shift_scale > 0.0 && kind[i] == Kind::Fluid {
                     let dr = shifting_displacement(shift[i].0, shift[i].1, shift_scale, cap);
                     xn += dr;
+                    let e0 = tait_specific_energy(&tait, p_min, *rho);
                     *rho += dr.dot(grad[i]);
+                    wk[2] = mass[i] * (tait_specific_energy(&tait, p_min, *rho) - e0);
                 }
                 let reflected = geom.reflect_at_axis(&mut xn, v);
                 if let Some(xp) = slip_plane {
@@ -497,6 +575,7 @@ impl Simulation {
             &self.parts.kind,
         );
         let (dstress, solid, x) = (&self.dstress, self.setup.solid.as_ref(), &self.parts.x);
+        let mass2 = &self.parts.mass;
         self.parts.v[..n]
             .par_iter_mut()
             .zip(self.parts.rho[..n].par_iter_mut())
@@ -504,20 +583,25 @@ impl Simulation {
             .zip(self.parts.eps_p[..n].par_iter_mut())
             .zip(self.parts.damage[..n].par_iter_mut())
             .zip(self.parts.failing[..n].par_iter_mut())
+            .zip(self.work[..n].par_iter_mut())
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(i, (((((v, rho), st), ep), dmg), failing))| {
+            .for_each(|(i, ((((((v, rho), st), ep), dmg), failing), wk))| {
                 if frozen {
                     *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                 } else if kind[i].is_dynamic() {
                     *v += 0.5 * dt * acc[i];
                     *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                     if let (true, Some(sd)) = (kind[i].is_solid(), solid) {
+                        let before = v.length_squared();
                         sd.constrain(kind[i], x[i], v, t1);
+                        wk[1] += 0.5 * mass2[i] * (v.length_squared() - before);
                         // Heun (trapezoid) deviatoric update, then the J2 radial return
                         let rr = sd.return_map(*st + dstress[i] * (0.5 * dt), *ep, dt);
                         *st = rr.s;
                         *ep += rr.d_eps_p;
+                        // plastic work S:d(eps^p) = sigma_eq d(eps_p) per unit volume
+                        wk[0] = -mass2[i] / *rho * st.von_mises() * rr.d_eps_p;
                         if *failing > 0 {
                             *failing = failing.saturating_add(1);
                         } else if sd.damage.model != DamageModel::None && kind[i] == Kind::Solid {
@@ -538,6 +622,8 @@ impl Simulation {
                     *rho = rho_eval[i];
                 }
             });
+        self.energy
+            .close_step(dt, &self.power[..n], &self.work[..n]);
         self.remove_released_layer();
         self.remove_failed();
         self.evolve_alpha(dt);
@@ -545,12 +631,17 @@ impl Simulation {
         self.check_finite()?;
         self.dt = self.stable_dt();
         if self.dt < self.dt_floor {
+            let i = self.dt_limiting_particle();
             return Err(SimError::DtCollapse {
                 step: self.step,
                 time: self.t,
                 dt: self.dt,
                 floor: self.dt_floor,
                 cause: self.dt_cause.to_string(),
+                id: self.parts.id[i],
+                kind: self.parts.kind[i],
+                x: self.parts.x[i].x,
+                y: self.parts.x[i].y,
             });
         }
         Ok(())
@@ -578,6 +669,10 @@ impl Simulation {
         );
         let any = !keep.iter().all(|&k| k);
         if any {
+            for i in (0..keep.len()).filter(|&i| !keep[i]) {
+                let e = self.particle_energy(i).total();
+                self.energy.remove(e);
+            }
             self.compact_owned(&keep);
         }
         self.keep = keep;
@@ -589,6 +684,7 @@ impl Simulation {
         self.rho_eval[..n].copy_from_slice(&self.parts.rho[..n]);
         self.stress_eval[..n].copy_from_slice(&self.parts.stress[..n]);
         self.evaluate();
+        self.energy.start(&self.power[..n]);
     }
 
     /// Removes failed solid particles whose stress ramp is complete (issue 4): their mass,
@@ -611,6 +707,8 @@ impl Simulation {
         keep.clear();
         keep.extend(self.parts.failing[..n].iter().map(|&f| f <= ramp));
         for i in (0..n).filter(|&i| !keep[i]) {
+            let e = self.particle_energy(i).total();
+            self.energy.remove(e);
             self.removed.push(RemovedParticle {
                 id: self.parts.id[i],
                 x: self.parts.x[i],
@@ -626,6 +724,9 @@ impl Simulation {
     /// Drops the owned particles with keep[i] = false from the particles and from every
     /// per-particle buffer, keeping the order of the rest.
     fn compact_owned(&mut self, keep: &[bool]) {
+        self.grid_current = false;
+        compact(&mut self.power, keep);
+        compact(&mut self.work, keep);
         compact(&mut self.acc, keep);
         compact(&mut self.drho, keep);
         compact(&mut self.xsph_dv, keep);
@@ -765,6 +866,24 @@ impl Simulation {
         if let Some(i) = first(&|i| !(p.rho[i].is_finite() && p.rho[i] > 0.0)) {
             return Err(self.diverged(i, "density", p.rho[i]));
         }
+        let rho_ref = |i: usize| match (p.kind[i].is_solid(), self.setup.solid.as_ref()) {
+            (true, Some(sd)) => sd.material.density,
+            _ => self.setup.tait.rho0,
+        };
+        let band = self.setup.density_band;
+        if let Some(i) = first(&|i| {
+            let ratio = p.rho[i] / rho_ref(i);
+            p.kind[i].is_dynamic() && !(band.0..=band.1).contains(&ratio)
+        }) {
+            return Err(self.diverged(
+                i,
+                &format!(
+                    "density ratio rho/rho0 outside the sane band [{}, {}] (run.density_band)",
+                    band.0, band.1
+                ),
+                p.rho[i] / rho_ref(i),
+            ));
+        }
         if let Some(i) = first(&|i| !(self.acc[i].is_finite() && self.drho[i].is_finite())) {
             return Err(self.diverged(i, "acceleration", self.acc[i].length()));
         }
@@ -786,7 +905,66 @@ impl Simulation {
                 (x - x.clamp(lo, hi)).length(),
             ));
         }
-        Ok(())
+        self.check_penetration()
+    }
+
+    /// Stops the run when a liquid particle has entered the solid: closer than
+    /// `PENETRATION_DISTANCE_DX` dx to a solid particle (uses the grid of the last
+    /// evaluation, whose positions are the current ones).
+    fn check_penetration(&self) -> Result<(), SimError> {
+        if self.setup.solid.is_none() || !self.grid_current {
+            return Ok(());
+        }
+        let (p, grid) = (&self.parts, &self.grid);
+        let d2 = (PENETRATION_DISTANCE_DX * self.setup.dx).powi(2);
+        let closest = |i: usize| {
+            let mut best = (f64::INFINITY, usize::MAX);
+            grid.for_each_candidate(p.x[i], |b| {
+                if b < p.len() && p.kind[b].is_solid() {
+                    let r2 = (p.x[i] - p.x[b]).length_squared();
+                    if r2 < best.0 {
+                        best = (r2, b);
+                    }
+                }
+            });
+            best
+        };
+        let n = p.n_owned;
+        let found = (0..n)
+            .into_par_iter()
+            .with_min_len(1024)
+            .find_first(|&i| p.kind[i] == Kind::Fluid && closest(i).0 < d2);
+        match found {
+            Some(i) => {
+                let (r2, b) = closest(i);
+                Err(self.diverged(
+                    i,
+                    &format!(
+                        "distance (m) to solid particle id {} (a liquid particle inside the solid)",
+                        p.id[b]
+                    ),
+                    r2.sqrt(),
+                ))
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// The particle that limits dt: the largest signal speed c + |v| (acoustic CFL) or the
+    /// largest acceleration (force criterion), whichever `dt_cause` names.
+    fn dt_limiting_particle(&self) -> usize {
+        let force = self.dt_cause == restart::DT_FORCE;
+        let score = |i: usize| {
+            if force {
+                self.acc[i].length()
+            } else {
+                self.c[i] + self.parts.v[i].length()
+            }
+        };
+        (0..self.parts.n_owned)
+            .filter(|&i| self.parts.kind[i].is_dynamic())
+            .max_by(|&a, &b| score(a).total_cmp(&score(b)))
+            .unwrap_or(0)
     }
 
     /// Sorts owned particles by cell and every owned-sized buffer with them.
@@ -924,6 +1102,7 @@ impl Simulation {
         self.boundary_pass();
         self.refresh_halo();
         self.force_pass();
+        self.grid_current = true;
         self.stats.force_evaluations += 1;
     }
 
@@ -1178,6 +1357,8 @@ impl Simulation {
         self.dstress.resize(n, SymTensor::default());
         self.layer_next.resize(n, DVec2::ZERO);
         self.snormal_next.resize(n, DVec2::ZERO);
+        self.power.resize(n, [0.0; 4]);
+        let mass = &self.parts.mass;
         self.acc[..n]
             .par_iter_mut()
             .zip(self.drho[..n].par_iter_mut())
@@ -1187,12 +1368,20 @@ impl Simulation {
             .zip(self.dstress[..n].par_iter_mut())
             .zip(self.layer_next[..n].par_iter_mut())
             .zip(self.snormal_next[..n].par_iter_mut())
+            .zip(self.power[..n].par_iter_mut())
             .enumerate()
             .with_min_len(256)
             .for_each(
-                |(a, (((((((acc_a, drho_a), xsph_a), next_a), divv_a), ds_a), layer_a), nrm_a))| {
+                |(
+                    a,
+                    (
+                        (((((((acc_a, drho_a), xsph_a), next_a), divv_a), ds_a), layer_a), nrm_a),
+                        pow_a,
+                    ),
+                )| {
                     if let (true, Some(sp)) = (kind[a].is_solid(), solid_pairs.as_ref()) {
                         let out = sp.rates(a);
+                        *pow_a = out.power.map(|w| w * mass[a]);
                         *nrm_a = out.normal;
                         *layer_a = out.layer_acc;
                         *acc_a = out.acc;
@@ -1208,6 +1397,7 @@ impl Simulation {
                         *drho_a = 0.0;
                         *xsph_a = DVec2::ZERO;
                         *divv_a = 0.0;
+                        *pow_a = [0.0; 4];
                         return;
                     }
                     let alpha_a = alpha[a];
@@ -1216,6 +1406,9 @@ impl Simulation {
                     let inv_ra_abs = 1.0 / xa.x.abs();
                     let inv_wa = 1.0 / geom.radius_weight(xa);
                     let mut force = DVec2::ZERO; // sum_b V_b (coefficient) grad W
+                                                 // the parts of `force` from viscosity and from boundary particles (energy)
+                    let mut f_visc = DVec2::ZERO;
+                    let mut f_ext = DVec2::ZERO;
                     let mut div = 0.0;
                     let mut diff = 0.0;
                     let mut smooth = DVec2::ZERO;
@@ -1261,9 +1454,15 @@ impl Simulation {
                             } else {
                                 1.0
                             };
-                            force += sym_apply(la, gw) * (vb * pa)
+                            let df = sym_apply(la, gw) * (vb * pa)
                                 + sym_apply(lmat[b], gw) * (vb * pb * wb)
                                 + gw * (vb * q);
+                            force += df;
+                            if kind[b].is_boundary() {
+                                f_ext += df;
+                            } else {
+                                f_visc += gw * (vb * q);
+                            }
                         } else {
                             let coef = if !symmetric {
                                 difference_pressure_coefficient(pa, pb)
@@ -1283,6 +1482,11 @@ impl Simulation {
                                 coef
                             };
                             force += gw * (vb * (coef + q));
+                            if kind[b].is_boundary() {
+                                f_ext += gw * (vb * (coef + q));
+                            } else {
+                                f_visc += gw * (vb * q);
+                            }
                             if solid_b && coupling == Coupling::NoSlip {
                                 // full solid stress: replace -p_b by sigma_b (shear too)
                                 force -= (stress_dot(&sigma[b], gw) + gw * pb) * vb;
@@ -1332,6 +1536,15 @@ impl Simulation {
                     let div3 = -(div - geom.hoop_divergence(xa, va, r_floor));
                     *divv_a = div3;
                     *drho_a = -ra * div3 + diff_coef * diff_on * diff;
+                    // powers (W) of viscosity, of the boundary particles and gravity, and of
+                    // the density diffusion (on the Tait internal energy m p/rho^2 drho)
+                    let ma = mass[a];
+                    *pow_a = [
+                        -ma / ra * va.dot(f_visc),
+                        ma * va.dot(g - f_ext / ra),
+                        ma * pa / (ra * ra) * diff_coef * diff_on * diff,
+                        0.0,
+                    ];
                     let l = renormalisation_matrix(m);
                     *next_a = (l, sym_apply(l, gr), gc, smallest_eigenvalue(m));
                 },

@@ -128,6 +128,8 @@ impl Simulation {
         put_slice(&self.dstress[..n], b);
         put_slice(&self.snormal[..n], b);
         put_slice(&self.layer_acc[..n], b);
+        self.energy.last.put(b);
+        self.energy.work.to_vec().put(b);
     }
 
     /// Replaces this simulation's dynamic state by one written by `encode_state` for the
@@ -189,6 +191,12 @@ impl Simulation {
         buffer!(dstress);
         buffer!(snormal);
         buffer!(layer_acc);
+        self.energy.last = d.get()?;
+        let work: Vec<crate::simulation::KahanSum> = d.get()?;
+        self.energy.work = work
+            .try_into()
+            .map_err(|_| "energy ledger: wrong number of terms".to_string())?;
+        self.grid_current = false;
         // per-evaluation outputs sized for the owned particles (rebuilt by the next step)
         self.area.resize(n, 0.0);
         self.sigma.resize(n, Default::default());
@@ -200,6 +208,8 @@ impl Simulation {
         self.bnd.resize(n, Default::default());
         self.snormal_next.resize(n, Default::default());
         self.layer_next.resize(n, Default::default());
+        self.power.resize(n, [0.0; 4]);
+        self.work.resize(n, [0.0; 3]);
         Ok(())
     }
 }

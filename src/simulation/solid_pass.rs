@@ -29,6 +29,9 @@ pub(super) struct SolidRates {
     pub(super) layer_acc: DVec2,
     /// -sum_b V_b grad W over the solid neighbours (outward surface direction).
     pub(super) normal: DVec2,
+    /// Specific powers (W/kg) of the viscosity and damping, of external tractions, (no
+    /// density diffusion) and of the artificial stress, for the energy budget.
+    pub(super) power: [f64; 4],
 }
 
 /// Read-only view of the evaluation fields that the solid pair sums need.
@@ -75,6 +78,8 @@ impl SolidPairs<'_> {
         let n_pow = self.num.artificial_stress_power;
         let with_as = self.num.artificial_stress > 0.0;
         let mut force = DVec2::ZERO;
+        let mut f_visc = DVec2::ZERO;
+        let mut f_as = DVec2::ZERO;
         let mut layer_force = DVec2::ZERO;
         let mut color = DVec2::ZERO;
         let mut l = [[0.0; 2]; 2];
@@ -105,6 +110,7 @@ impl SolidPairs<'_> {
                     self.num.beta,
                 );
                 force -= gw * ((interface_coefficient(pa + pb) + q) * vb);
+                f_visc -= gw * (q * vb);
                 if self.num.coupling == Coupling::NoSlip {
                     force += (stress_dot(&sa, gw) + gw * pa) * vb;
                 }
@@ -120,8 +126,10 @@ impl SolidPairs<'_> {
             let vab = va - self.v[b];
             let mut st = sa + self.sigma[b];
             if with_as {
-                st +=
+                let ast =
                     (ra_st + self.astress[b]) * artificial_stress_weight(wk, self.inv_w_dx, n_pow);
+                st += ast;
+                f_as += stress_dot(&ast, gw) * vb;
             }
             let near_axis = self.axisymmetric && xa.x.abs().min(self.x[b].x.abs()) < self.axis_band;
             let (alpha, beta) = if near_axis {
@@ -140,6 +148,7 @@ impl SolidPairs<'_> {
             );
             let df = (stress_dot(&st, gw) - gw * q) * vb;
             force += df;
+            f_visc -= gw * (q * vb);
             if kb == Kind::Indenter && !own_layer {
                 layer_force += df;
             }
@@ -155,9 +164,17 @@ impl SolidPairs<'_> {
                 .geom
                 .hoop_stress_acceleration(xa, &sa, ra, self.r_floor)
             - va * self.damping;
+        let mut p_ext = 0.0;
         if let (Some((factor, frozen)), false) = (self.release, own_layer) {
             acc += frozen[a] * factor;
+            p_ext = va.dot(frozen[a] * factor);
         }
+        let power = [
+            va.dot(f_visc) / ra - self.damping * va.length_squared(),
+            p_ext,
+            0.0,
+            va.dot(f_as) / ra,
+        ];
         let grad = VelocityGradient {
             l,
             d_tt: self.geom.hoop_strain_rate(xa, va, self.r_floor),
@@ -180,6 +197,7 @@ impl SolidPairs<'_> {
             lambda: smallest_eigenvalue(m),
             layer_acc: layer_force / ra,
             normal: color * self.h,
+            power,
         }
     }
 }

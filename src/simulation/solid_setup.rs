@@ -134,6 +134,16 @@ impl KahanSum {
     }
 }
 
+impl crate::output::bytes::Persist for KahanSum {
+    fn put(&self, b: &mut Vec<u8>) {
+        (self.sum, self.c).put(b);
+    }
+    fn get(d: &mut crate::output::bytes::Dec) -> Result<Self, String> {
+        let (sum, c) = d.get()?;
+        Ok(KahanSum { sum, c })
+    }
+}
+
 /// The solid of a case: its material, numerics and prescribed-motion layers.
 #[derive(Clone, Debug)]
 pub struct SolidSetup {

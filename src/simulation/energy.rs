@@ -1,0 +1,164 @@
+//! The energy budget (issue 7): the state energies of the liquid and solid particles and the
+//! ledger of every work and dissipation term the integrator applies, so that
+//!
+//!   kinetic + internal - (sum of the ledger) = the initial energy
+//!
+//! holds up to the discretisation error, which `energy.csv` reports as `error`.
+//!
+//! Ledger terms, each the energy given to the particles' kinetic + internal energy (J; per
+//! metre of depth in the planar geometry, per full ring in the axisymmetric one):
+//! - `viscous`: artificial viscosity and solid damping (<= 0, dissipated);
+//! - `external`: forces of wall, piston and wavemaker particles on the liquid, gravity, and
+//!   the indenter layer's frozen traction during its release;
+//! - `diffusion`: the density-diffusion term's change of the Tait internal energy;
+//! - `artificial_stress`: the Gray–Monaghan–Swift pair forces;
+//! - `plastic`: minus the plastic work S : d eps^p (dissipated);
+//! - `constraint`: kinetic energy changed by the prescribed velocities of roller and
+//!   indenter layers;
+//! - `shifting`: Tait internal energy changed by the particle-shifting density correction;
+//! - `removed`: minus the energy of particles removed by damage or with the released layer.
+//!
+//! Power terms (the first four) are computed in the one pair loop at every evaluation and
+//! integrated with the trapezoid rule over each step, like the KDK kicks; the others are
+//! exact per-step increments. Sums run over particles in memory order, sequentially, so the
+//! budget is bitwise independent of the thread count.
+
+use super::{KahanSum, Simulation};
+use crate::particles::Kind;
+use crate::physics::energy::{
+    deviatoric_energy_density, solid_volumetric_energy, tait_specific_energy,
+};
+
+/// Names of the ledger terms, in order.
+pub const LEDGER_TERMS: [&str; 8] = [
+    "viscous",
+    "external",
+    "diffusion",
+    "artificial_stress",
+    "plastic",
+    "constraint",
+    "shifting",
+    "removed",
+];
+
+/// Integrated work and dissipation.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EnergyLedger {
+    /// Power sums of the last evaluation: viscous, external, diffusion, artificial stress, W.
+    pub(super) last: [f64; 4],
+    /// The terms of `LEDGER_TERMS`, J.
+    pub(super) work: [KahanSum; 8],
+}
+
+impl EnergyLedger {
+    /// Starts from the powers of the first evaluation.
+    pub(super) fn start(&mut self, power: &[[f64; 4]]) {
+        self.last = sum_powers(power);
+    }
+
+    /// Adds one step: trapezoid rule on the powers (those of the step's evaluation and of the
+    /// previous one), plus the per-particle increments `work` (plastic, constraint, shifting).
+    pub(super) fn close_step(&mut self, dt: f64, power: &[[f64; 4]], work: &[[f64; 3]]) {
+        let now = sum_powers(power);
+        for k in 0..4 {
+            self.work[k].add(0.5 * dt * (self.last[k] + now[k]));
+        }
+        self.last = now;
+        for w in work {
+            self.work[4].add(w[0]);
+            self.work[5].add(w[1]);
+            self.work[6].add(w[2]);
+        }
+    }
+
+    /// Energy leaving with removed particles, J.
+    pub(super) fn remove(&mut self, energy: f64) {
+        self.work[7].add(-energy);
+    }
+
+    /// The ledger terms, J.
+    pub fn terms(&self) -> [f64; 8] {
+        self.work.map(|k| k.value())
+    }
+}
+
+fn sum_powers(power: &[[f64; 4]]) -> [f64; 4] {
+    let mut s = [KahanSum::default(); 4];
+    for p in power {
+        for k in 0..4 {
+            s[k].add(p[k]);
+        }
+    }
+    s.map(|k| k.value())
+}
+
+/// The state energies of the liquid and solid particles, J.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StateEnergy {
+    /// sum m |v|^2 / 2 over liquid and solid particles (constrained layers included).
+    pub kinetic: f64,
+    /// sum m e_Tait(rho) over the liquid.
+    pub tait: f64,
+    /// sum m e_vol(rho) over the solid.
+    pub solid_volumetric: f64,
+    /// sum (m/rho) S:S/(4G) over the solid.
+    pub solid_deviatoric: f64,
+}
+
+impl StateEnergy {
+    /// Kinetic plus internal, J.
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.tait + self.solid_volumetric + self.solid_deviatoric
+    }
+}
+
+impl Simulation {
+    /// Kinetic, Tait, solid volumetric and deviatoric elastic energy of particle i, J (zero
+    /// for boundary particles, which are outside the budget).
+    pub fn particle_energy(&self, i: usize) -> StateEnergy {
+        let p = &self.parts;
+        let (m, rho) = (p.mass[i], p.rho[i]);
+        let kind = p.kind[i];
+        let kinetic = 0.5 * m * p.v[i].length_squared();
+        match (kind, self.setup.solid.as_ref()) {
+            (Kind::Fluid, _) => StateEnergy {
+                kinetic,
+                tait: m * tait_specific_energy(&self.setup.tait, self.setup.p_min, rho),
+                ..Default::default()
+            },
+            (k, Some(sd)) if k.is_solid() => StateEnergy {
+                kinetic,
+                solid_volumetric: m * solid_volumetric_energy(&sd.material, rho),
+                solid_deviatoric: m / rho
+                    * deviatoric_energy_density(&p.stress[i], sd.material.shear_modulus()),
+                ..Default::default()
+            },
+            _ => StateEnergy::default(),
+        }
+    }
+
+    /// The state energies summed over the owned particles (memory order), J.
+    pub fn state_energy(&self) -> StateEnergy {
+        let mut s = [KahanSum::default(); 4];
+        for i in 0..self.parts.n_owned {
+            let e = self.particle_energy(i);
+            for (k, v) in
+                s.iter_mut()
+                    .zip([e.kinetic, e.tait, e.solid_volumetric, e.solid_deviatoric])
+            {
+                k.add(v);
+            }
+        }
+        StateEnergy {
+            kinetic: s[0].value(),
+            tait: s[1].value(),
+            solid_volumetric: s[2].value(),
+            solid_deviatoric: s[3].value(),
+        }
+    }
+
+    /// The energy ledger.
+    pub fn energy_ledger(&self) -> &EnergyLedger {
+        &self.energy
+    }
+}
