@@ -60,8 +60,8 @@ impl EnergyLedger {
     /// previous one), plus the per-particle increments `work` (plastic, constraint, shifting).
     pub(super) fn close_step(&mut self, dt: f64, power: &[[f64; 4]], work: &[[f64; 3]]) {
         let now = sum_powers(power);
-        for k in 0..4 {
-            self.work[k].add(0.5 * dt * (self.last[k] + now[k]));
+        for ((w, last), now) in self.work.iter_mut().zip(self.last).zip(now) {
+            w.add(0.5 * dt * (last + now));
         }
         self.last = now;
         for w in work {
@@ -85,8 +85,8 @@ impl EnergyLedger {
 fn sum_powers(power: &[[f64; 4]]) -> [f64; 4] {
     let mut s = [KahanSum::default(); 4];
     for p in power {
-        for k in 0..4 {
-            s[k].add(p[k]);
+        for (k, v) in s.iter_mut().zip(p) {
+            k.add(*v);
         }
     }
     s.map(|k| k.value())

@@ -1409,6 +1409,7 @@ impl Simulation {
                                                  // the parts of `force` from viscosity and from boundary particles (energy)
                     let mut f_visc = DVec2::ZERO;
                     let mut f_ext = DVec2::ZERO;
+                    let mut div_ext = 0.0;
                     let mut div = 0.0;
                     let mut diff = 0.0;
                     let mut smooth = DVec2::ZERO;
@@ -1493,11 +1494,15 @@ impl Simulation {
                             }
                         }
                         // continuity
-                        div += velocity_divergence_pair(
+                        let dv = velocity_divergence_pair(
                             vb,
                             vab,
                             if corr_div { sym_apply(la, gw) } else { gw },
                         );
+                        div += dv;
+                        if kind[b].is_boundary() {
+                            div_ext += dv;
+                        }
                         // renormalisation data for the next evaluation
                         let fv = f * vb;
                         m[0] -= fv * xab.x * xab.x;
@@ -1536,12 +1541,13 @@ impl Simulation {
                     let div3 = -(div - geom.hoop_divergence(xa, va, r_floor));
                     *divv_a = div3;
                     *drho_a = -ra * div3 + diff_coef * diff_on * diff;
-                    // powers (W) of viscosity, of the boundary particles and gravity, and of
-                    // the density diffusion (on the Tait internal energy m p/rho^2 drho)
+                    // powers (W) of viscosity; of the boundary particles (their pair forces
+                    // on v_a and their share of the continuity equation on the internal
+                    // energy m p/rho^2 drho) and gravity; of the density diffusion
                     let ma = mass[a];
                     *pow_a = [
                         -ma / ra * va.dot(f_visc),
-                        ma * va.dot(g - f_ext / ra),
+                        ma * (va.dot(g - f_ext / ra) + pa / ra * div_ext),
                         ma * pa / (ra * ra) * diff_coef * diff_on * diff,
                         0.0,
                     ];

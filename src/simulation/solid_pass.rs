@@ -152,7 +152,12 @@ impl SolidPairs<'_> {
             if kb == Kind::Indenter && !own_layer {
                 layer_force += df;
             }
-            velocity_gradient_pair(&mut l, vb, vab, sym_apply(la, gw));
+            let gl = if self.num.renormalised_gradient {
+                sym_apply(la, gw)
+            } else {
+                gw
+            };
+            velocity_gradient_pair(&mut l, vb, vab, gl);
             color -= gw * vb;
             let fv = f * vb;
             m[0] -= fv * xab.x * xab.x;

@@ -42,6 +42,11 @@ pub struct SolidNumerics {
     pub axis_band: f64,
     /// Liquid-solid pair law (default `normal`).
     pub coupling: Coupling,
+    /// Velocity gradient with the renormalisation matrix L (Randles & Libersky 1996;
+    /// default true: first-order consistent at free surfaces, which the indentation needs).
+    /// false: the plain gradient, the exact adjoint of the symmetric stress divergence, so
+    /// that the scheme conserves energy (issue 7's budget closes to 1e-4; see tests/energy.rs).
+    pub renormalised_gradient: bool,
 }
 
 /// How a liquid-solid pair couples (case key `solid.numerics.coupling`).
@@ -70,6 +75,7 @@ impl Default for SolidNumerics {
             axis_beta: 1.0,
             axis_band: 6.0,
             coupling: Coupling::Normal,
+            renormalised_gradient: true,
         }
     }
 }
