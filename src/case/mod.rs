@@ -107,6 +107,9 @@ pub struct SolidSpec {
     /// Damage criterion and removal.
     #[serde(default)]
     pub damage: DamageSpec,
+    /// Absorbing (Lysmer–Kuhlemeyer dashpot) faces.
+    #[serde(default)]
+    pub absorbing: Option<crate::simulation::Absorbing>,
 }
 
 fn default_true() -> bool {
@@ -665,6 +668,17 @@ impl Case {
             nonneg("solid.numerics.axis_alpha", sn.axis_alpha)?;
             nonneg("solid.numerics.axis_beta", sn.axis_beta)?;
             nonneg("solid.numerics.axis_band", sn.axis_band)?;
+            if let Some(ab) = &sd.absorbing {
+                for (key, v) in [
+                    ("solid.absorbing.bottom", ab.bottom),
+                    ("solid.absorbing.outer", ab.outer),
+                    ("solid.absorbing.pressure", Some(ab.pressure)),
+                ] {
+                    if let Some(v) = v.filter(|v| !v.is_finite()) {
+                        return Err(invalid(key, v, "must be finite"));
+                    }
+                }
+            }
             if !(1..=8).contains(&sn.artificial_stress_power) {
                 return Err(invalid(
                     "solid.numerics.artificial_stress_power",
@@ -843,6 +857,7 @@ impl Case {
                 numerics: sd.numerics,
                 indenter: self.indenter,
                 damage: sd.damage,
+                absorbing: sd.absorbing,
             }),
             None => None,
         };

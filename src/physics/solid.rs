@@ -97,6 +97,39 @@ pub fn normal_approach(v_ab: DVec2, normal: DVec2, x_ab: DVec2) -> f64 {
     }
 }
 
+/// Acceleration of a solid particle near an absorbing face of outward normal n from the
+/// Lysmer–Kuhlemeyer traction t = -p_ref n - Z_L (v.n) n - Z_S (v - (v.n) n) (Z = rho0 c,
+/// simulation::Absorbing), distributed over the particles of the surface zone with the weight
+/// w = max(g . n, 0), g = -sum_b V_b grad_a W_ab over the solid neighbours (the gradient of
+/// the kernel-smoothed indicator; CSF-style distribution of a surface force, Brackbill, Kothe
+/// & Zemach 1992, J. Comput. Phys. 100):
+///
+///   a = 2 w t / rho_a.
+///
+/// Why the factor 2: across the particle rows of a flat surface the smoothed indicator falls
+/// from 1 to 1/2, so sum_a V_a w_a = 1/2 per unit area and the zone receives t per unit area.
+/// The same weight makes the static part exact: the symmetric stress sum of a uniform stress
+/// sigma gives each surface particle -2 sigma . g / rho, which 2 w (sigma . n)/rho cancels
+/// when sigma = -p_ref I (a prestressed block stays at rest to round-off).
+#[inline]
+pub fn dashpot_acceleration(
+    g: DVec2,
+    n: DVec2,
+    v: DVec2,
+    p_ref: f64,
+    z_l: f64,
+    z_s: f64,
+    rho_a: f64,
+) -> DVec2 {
+    let w = g.dot(n).max(0.0);
+    if w == 0.0 {
+        return DVec2::ZERO;
+    }
+    let vn = v.dot(n);
+    let t = -n * p_ref - n * (z_l * vn) - (v - n * vn) * z_s;
+    t * (2.0 * w / rho_a)
+}
+
 /// Smallest |h sum_b V_b grad W| taken as a surface normal (0.5 at a flat surface, 0 in the
 /// bulk up to round-off).
 pub const NORMAL_THRESHOLD: f64 = 0.05;

@@ -18,7 +18,9 @@ mod solid_pass;
 mod solid_setup;
 
 use solid_pass::SolidPairs;
-pub use solid_setup::{Coupling, DamageSpec, KahanSum, RemovedParticle, SolidNumerics, SolidSetup};
+pub use solid_setup::{
+    Absorbing, Coupling, DamageSpec, KahanSum, RemovedParticle, SolidNumerics, SolidSetup,
+};
 
 use crate::boundary::indenter::IndentPhase;
 use crate::boundary::piston::Piston;
@@ -1173,6 +1175,10 @@ impl Simulation {
             damping: sd.indenter.map_or(0.0, |l| l.damping_at(self.t)),
             axisymmetric: geom.is_axisymmetric(),
             axis_band: sd.numerics.axis_band * h,
+            absorbing: sd.absorbing,
+            rho0: sd.material.density,
+            c_s: sd.material.shear_speed(),
+            support: s2.sqrt(),
         });
         self.dstress.resize(n, SymTensor::default());
         self.layer_next.resize(n, DVec2::ZERO);

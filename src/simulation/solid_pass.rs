@@ -11,8 +11,8 @@ use crate::neighbours::CellGrid;
 use crate::particles::Kind;
 use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
 use crate::physics::solid::{
-    artificial_stress_weight, coupling_pressure, interface_coefficient, normal_approach,
-    stress_dot, velocity_gradient_pair,
+    artificial_stress_weight, coupling_pressure, dashpot_acceleration, interface_coefficient,
+    normal_approach, stress_dot, velocity_gradient_pair,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -63,6 +63,11 @@ pub(super) struct SolidPairs<'a> {
     pub(super) axisymmetric: bool,
     /// Pairs with a member closer to the axis than this use the axis viscosity, m.
     pub(super) axis_band: f64,
+    /// Absorbing faces, the material density and shear-wave speed and the kernel support.
+    pub(super) absorbing: Option<super::Absorbing>,
+    pub(super) rho0: f64,
+    pub(super) c_s: f64,
+    pub(super) support: f64,
 }
 
 impl SolidPairs<'_> {
@@ -155,6 +160,19 @@ impl SolidPairs<'_> {
                 .geom
                 .hoop_stress_acceleration(xa, &sa, ra, self.r_floor)
             - va * self.damping;
+        if let Some(ab) = self.absorbing.as_ref() {
+            for n in ab.faces_near(xa, self.support).into_iter().flatten() {
+                acc += dashpot_acceleration(
+                    color,
+                    n,
+                    va,
+                    ab.pressure,
+                    self.rho0 * self.c_l,
+                    self.rho0 * self.c_s,
+                    ra,
+                );
+            }
+        }
         if let (Some((factor, frozen)), false) = (self.release, own_layer) {
             acc += frozen[a] * factor;
         }

@@ -94,6 +94,47 @@ impl Default for DamageSpec {
     }
 }
 
+/// Absorbing faces of the solid (case table `[solid.absorbing]`): a Lysmer–Kuhlemeyer
+/// viscous boundary (Lysmer & Kuhlemeyer 1969, J. Eng. Mech. Div. ASCE 95(EM4), 859-877),
+/// the traction of an elastic half-space beyond the face for waves leaving it at normal
+/// incidence:
+///
+///   t = sigma_ref . n - rho0 c_L (v . n) n - rho0 c_S (v - (v . n) n),
+///
+/// plus the far-field stress sigma_ref = -p_ref I the exterior holds (so a prestressed block
+/// stays at rest). Exact for a plane longitudinal or shear wave at normal incidence, of any
+/// shape including a step (a graded damping layer would stop the steady motion behind a
+/// sustained load and reflect it). How it enters the SPH sums: see
+/// `physics::solid::dashpot_acceleration`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Absorbing {
+    /// z of an absorbing bottom face (outward normal -z), m.
+    #[serde(default)]
+    pub bottom: Option<f64>,
+    /// r (or x) of an absorbing outer face (outward normal +r), m.
+    #[serde(default)]
+    pub outer: Option<f64>,
+    /// Far-field pressure p_ref held by the exterior, Pa (default 0; sigma_ref = -p_ref I).
+    #[serde(default)]
+    pub pressure: f64,
+}
+
+impl Absorbing {
+    /// Outward normals of the absorbing faces within `reach` of x (at most two: a corner).
+    #[inline]
+    pub fn faces_near(&self, x: DVec2, reach: f64) -> [Option<DVec2>; 2] {
+        [
+            self.bottom
+                .filter(|&zb| x.y - zb < reach)
+                .map(|_| DVec2::new(0.0, -1.0)),
+            self.outer
+                .filter(|&rb| rb - x.x < reach)
+                .map(|_| DVec2::new(1.0, 0.0)),
+        ]
+    }
+}
+
 /// A solid particle removed by damage.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RemovedParticle {
@@ -145,6 +186,8 @@ pub struct SolidSetup {
     pub indenter: Option<Indenter>,
     /// Damage and removal.
     pub damage: DamageSpec,
+    /// Absorbing (dashpot) faces, if any.
+    pub absorbing: Option<Absorbing>,
 }
 
 impl SolidSetup {
@@ -155,6 +198,7 @@ impl SolidSetup {
             numerics: SolidNumerics::default(),
             indenter: None,
             damage: DamageSpec::default(),
+            absorbing: None,
         }
     }
 
