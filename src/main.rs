@@ -136,6 +136,25 @@ enum Validation {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+    /// Bubble collapse near an A-2205 wall (issue 6): the seed's shock case or the rayleigh
+    /// variant (liquid at rest at 50 MPa, with and without the wall: wall_time_ratio).
+    BubbleNearWall {
+        /// coarse, medium or fine (or a comma-separated list: a resolution study).
+        #[arg(long, default_value = "coarse")]
+        resolution: String,
+        /// rigid, elastic or elastoplastic.
+        #[arg(long, default_value = "elastoplastic")]
+        wall: String,
+        /// shock or rayleigh.
+        #[arg(long, default_value = "shock")]
+        variant: String,
+        /// Output directory.
+        #[arg(long, default_value = "out/validate-bubble-near-wall")]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Cyclic indentation with damage (seed Fig. 5-6): mass loss for a = 0.1 ... 0.4 mm.
     MassLoss {
         /// coarse or medium.
@@ -297,6 +316,38 @@ fn dispatch(cli: Cli) -> Result<u8> {
                 };
                 let r = cavisph::validate::wave_transmission::run(&opts)?;
                 Ok(if r.passed { 0 } else { 1 })
+            }
+            Validation::BubbleNearWall {
+                resolution,
+                wall,
+                variant,
+                out,
+                threads,
+            } => {
+                use cavisph::validate::bubble_near_wall as bnw;
+                let opts = bnw::WallOptions {
+                    resolution,
+                    wall: choice(
+                        "--wall",
+                        &wall,
+                        &[
+                            ("rigid", bnw::WallKind::Rigid),
+                            ("elastic", bnw::WallKind::Elastic),
+                            ("elastoplastic", bnw::WallKind::Elastoplastic),
+                        ],
+                    )?,
+                    variant: choice(
+                        "--variant",
+                        &variant,
+                        &[
+                            ("shock", bnw::Variant::Shock),
+                            ("rayleigh", bnw::Variant::Rayleigh),
+                        ],
+                    )?,
+                    out,
+                    threads,
+                };
+                Ok(if bnw::run(&opts)? { 0 } else { 1 })
             }
             Validation::MassLoss {
                 resolution,

@@ -143,6 +143,7 @@ pub fn run_case_observed(
     if let Some(w) = wall.as_mut() {
         w.sample(&sim);
     }
+    let mut collapse = crate::observe::collapse::CollapseObserver::new(&case, &sim);
     let mut pvd = out.as_ref().map(|d| PvdSeries::new(d, "particles"));
     if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
         write_snapshot(&sim, dir, pvd)?;
@@ -163,6 +164,9 @@ pub fn run_case_observed(
         probes.sample(&sim);
         if let Some(w) = wall.as_mut() {
             w.sample(&sim);
+        }
+        if let Some(c) = collapse.as_mut() {
+            c.sample(&sim);
         }
         let stop = observer(&sim);
         if case.output.snapshot_every > 0.0 && sim.t >= next_snapshot {
@@ -209,6 +213,9 @@ pub fn run_case_observed(
         summary.set("max_wall_pressure", w.peak.0);
         summary.set("t_max_wall_pressure", w.peak.1);
         summary.set("r_max_wall_pressure", w.peak.2);
+    }
+    if let Some(c) = collapse {
+        c.finish(&sim, &mut summary, out.as_deref());
     }
     if sim.setup.solid.is_some() {
         summary.set("removed_particles", sim.removed.len() as f64);

@@ -301,6 +301,10 @@ pub struct ObserveSpec {
     /// a wavemaker shell or of a circular wall) and compare t(0.2 R0) (default false).
     #[serde(default)]
     pub reference_1d: bool,
+    /// Measure the collapse of the first bubble near a wall (observe::collapse: arrival,
+    /// jet, void volume, local pressure, surface plastic strain; default false).
+    #[serde(default)]
+    pub collapse: bool,
 }
 
 /// Output control.
@@ -915,7 +919,13 @@ impl Case {
             let v0 = DVec2::from(set.velocity);
             let added = match &solid {
                 Some(sd) if set.kind.is_solid() => {
-                    let rho0 = sd.material.density;
+                    let rho0 = prestressed_density(&sd.material, &set.pressure).map_err(|r| {
+                        invalid(
+                            format!("particles[{i}].pressure"),
+                            format!("{:?}", set.pressure),
+                            r,
+                        )
+                    })?;
                     sb.fill_with_density(&shape, set.kind, v0, |_| rho0)
                 }
                 _ => sb.fill(&shape, set.kind, v0, &set.pressure),
@@ -956,6 +966,34 @@ impl Case {
             resolution: res_name,
         })
     }
+}
+
+/// Density of a solid set under a uniform initial `pressure` (a hydrostatic prestress
+/// sigma = -p I, deviator 0): the root of the material's equation of state p(rho) = p, by
+/// bisection on [rho0/2, 2 rho0] (rho0 itself at p = 0).
+fn prestressed_density(
+    m: &crate::material::SolidMaterial,
+    pressure: &InitialPressure,
+) -> Result<f64, String> {
+    let InitialPressure::Uniform { pressure: p } = *pressure else {
+        return Err("a solid set takes a uniform pressure only".into());
+    };
+    if p == 0.0 {
+        return Ok(m.density);
+    }
+    let (mut lo, mut hi) = (0.5 * m.density, 2.0 * m.density);
+    if !p.is_finite() || m.pressure(lo) > p || m.pressure(hi) < p {
+        return Err("is outside the range of the material's equation of state".into());
+    }
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if m.pressure(mid) < p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(0.5 * (lo + hi))
 }
 
 /// Most lattice points a case may ask the builder to visit at any of its resolutions

@@ -1,5 +1,6 @@
 //! Built-in validations: each builds a case, runs it, computes a reference and writes a report.
 
+pub mod bubble_near_wall;
 pub mod indentation;
 pub mod mass_loss;
 pub mod rayleigh_plesset;

@@ -1,0 +1,340 @@
+//! `cavisph validate bubble-near-wall` (issue 6): a vacuum bubble R0 = 0.15 mm, its centre
+//! d = 0.2 mm above a wall (A-2205 block with absorbing bottom and outer faces, or a rigid
+//! wall of fixed Adami particles), axisymmetric.
+//!
+//! - `--variant shock`: the seed's case (cases/bubble_near_wall.toml: a 50 MPa plane wave
+//!   from a piston); at each resolution of `--resolution` (a comma list makes a resolution
+//!   study) the run's collapse metrics (observe::collapse) and the relative change of
+//!   max_jet_velocity and max_wall_pressure between successive resolutions. Passes when
+//!   every run ends and its jet points at the wall (the upper axis surface of the void
+//!   travels more than 3 times as far as the lower one).
+//! - `--variant rayleigh`: the liquid starts at rest at a uniform 50 MPa, the solid
+//!   prestressed consistently (hydrostatic sigma = -50 MPa I, which matches the liquid's
+//!   traction on the interface, with the same far-field stress on its absorbing faces), in a
+//!   closed box: top wall 1.2 mm above the surface, lateral wall at r = 1 mm; the rarefaction
+//!   the collapse sends out returns from the nearest box wall (0.85 mm from the bubble) only
+//!   after 2 x 0.85 mm / c0 = 1.1 us, after the collapse (Rayleigh time 0.61 us). The free
+//!   run replaces the solid by liquid down to z = -1 mm (a wall there), same box otherwise,
+//!   same resolution. T is `t_minvol` (observe::collapse: the first time the void volume
+//!   falls to 1 % of V0) in both runs; `wall_time_ratio` = T_wall / T_free must lie in
+//!   [1.08, 1.30] (Rattray 1951: 1 + 0.205 R0/d = 1.154 for a rigid wall).
+
+use crate::case::{Case, CaseError};
+use crate::output::Summary;
+use crate::particles::Kind;
+use crate::run::{run_case, RunError, RunOptions};
+use crate::scene::Shape;
+use std::path::{Path, PathBuf};
+
+/// What the wall is made of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WallKind {
+    /// Fixed wall particles (Adami et al. 2012 boundary).
+    Rigid,
+    /// A-2205, elastic only.
+    Elastic,
+    /// A-2205 with its Johnson-Cook strength.
+    Elastoplastic,
+}
+
+/// Which problem.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variant {
+    /// The seed's shock-driven collapse.
+    Shock,
+    /// Liquid at rest at a uniform 50 MPa, with and without the wall.
+    Rayleigh,
+}
+
+/// Options of the validation.
+#[derive(Clone, Debug)]
+pub struct WallOptions {
+    /// Resolution names (comma list).
+    pub resolution: String,
+    /// Wall kind.
+    pub wall: WallKind,
+    /// Variant.
+    pub variant: Variant,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+}
+
+/// Bounds of wall_time_ratio (issue 6).
+pub const RATIO_BOUNDS: (f64, f64) = (1.08, 1.30);
+/// Bubble radius R0 and stand-off d, m.
+pub const R0: f64 = 0.15e-3;
+/// Stand-off of the bubble centre above the wall, m.
+pub const STANDOFF: f64 = 0.2e-3;
+/// Uniform driving pressure of the rayleigh variant, Pa.
+pub const P_RAYLEIGH: f64 = 50e6;
+
+const SEED_CASE: &str = include_str!("../../cases/bubble_near_wall.toml");
+
+/// Rattray's (1951) first-order collapse-time ratio near a rigid wall, 1 + 0.205 R0/d.
+pub fn rattray_ratio(r0: f64, d: f64) -> f64 {
+    1.0 + 0.205 * r0 / d
+}
+
+/// Replaces the solid block of `case` by `wall` (rigid: 5 layers of fixed wall particles,
+/// more than one kernel support, at the resolution's dx; elastic: plasticity off).
+fn apply_wall(case: &mut Case, wall: WallKind, dx: f64) {
+    match wall {
+        WallKind::Elastoplastic => {}
+        WallKind::Elastic => {
+            if let Some(sd) = case.solid.as_mut() {
+                sd.plasticity = false;
+            }
+        }
+        WallKind::Rigid => {
+            case.solid = None;
+            for set in case.particles.iter_mut().filter(|s| s.kind == Kind::Solid) {
+                set.kind = Kind::Wall;
+                set.pressure = crate::scene::InitialPressure::Uniform { pressure: 0.0 };
+                if let Some(Shape::Rectangle { min, .. }) = set.shape.as_mut() {
+                    min[1] = -5.0 * dx;
+                }
+            }
+        }
+    }
+}
+
+/// The seed's case with the chosen wall.
+pub fn shock_case(wall: WallKind, resolution: &str) -> Result<Case, CaseError> {
+    let mut case = Case::from_toml(SEED_CASE, "cases/bubble_near_wall.toml")?;
+    let dx = case.dx(Some(resolution))?.1;
+    apply_wall(&mut case, wall, dx);
+    case.name = format!("bubble_near_wall_shock_{wall:?}").to_lowercase();
+    case.validate()?;
+    Ok(case)
+}
+
+/// The rayleigh variant: `wall` None is the free bubble.
+pub fn rayleigh_case(wall: Option<WallKind>, resolution: &str) -> Result<Case, CaseError> {
+    let (top, r_wall, t_r) = (1.2e-3, 1.0e-3, 0.914681 * R0 * (1000.0 / P_RAYLEIGH).sqrt());
+    let z_low = if wall.is_some() { 0.0 } else { -1.0e-3 };
+    let solid = if wall.is_some() {
+        format!(
+            r#"
+[solid]
+material = "a2205"
+absorbing = {{ bottom = -1.0e-3, outer = 1.04e-3, pressure = {P_RAYLEIGH:e} }}
+
+[[particles]]
+name = "specimen"
+kind = "solid"
+shape = {{ type = "rectangle", min = [0.0, -1.0e-3], max = [1.04e-3, 0.0] }}
+pressure = {{ type = "uniform", pressure = {P_RAYLEIGH:e} }}
+"#
+        )
+    } else {
+        r#"
+[[particles]]
+name = "bottom wall"
+kind = "wall"
+shape = { type = "rectangle", min = [0.0, -1.04e-3], max = [1.04e-3, -1.0e-3] }
+"#
+        .to_string()
+    };
+    let text = format!(
+        r#"
+name = "bubble_near_wall_rayleigh_{name}"
+description = "vacuum bubble R0 = 0.15 mm at 4/3 R0 from a wall, liquid at rest at 50 MPa"
+geometry = "axisymmetric"
+
+[resolution]
+default = "coarse"
+dx = {{ coarse = 10e-6, medium = 5e-6, fine = 2.5e-6 }}
+
+[run]
+end_time = {end:e}
+
+[[bubble]]
+center = [0.0, {STANDOFF:e}]
+radius = {R0:e}
+
+[[particles]]
+name = "liquid"
+kind = "fluid"
+shape = {{ type = "rectangle", min = [0.0, {z_low:e}], max = [{r_wall:e}, {top:e}] }}
+pressure = {{ type = "uniform", pressure = {P_RAYLEIGH:e} }}
+
+[[particles]]
+name = "top wall"
+kind = "wall"
+shape = {{ type = "rectangle", min = [0.0, {top:e}], max = [{r_wall:e}, {top_w:e}] }}
+
+[[particles]]
+name = "lateral wall"
+kind = "wall"
+shape = {{ type = "rectangle", min = [{r_wall:e}, {z_low:e}], max = [{r_out:e}, {top_w:e}] }}
+{solid}
+[observe]
+collapse = true
+
+[output]
+snapshot_every = {snap:e}
+"#,
+        name = wall.map_or("free".to_string(), |w| format!("{w:?}").to_lowercase()),
+        end = 1.45 * t_r,
+        top_w = top + 0.04e-3,
+        r_out = r_wall + 0.04e-3,
+        snap = 0.1 * t_r,
+    );
+    let mut case = Case::from_toml(&text, "validate bubble-near-wall --variant rayleigh")?;
+    if let Some(w) = wall {
+        let dx = case.dx(Some(resolution))?.1;
+        apply_wall(&mut case, w, dx);
+    }
+    case.validate()?;
+    Ok(case)
+}
+
+fn run_one(case: &Case, res: &str, dir: &Path, threads: usize) -> Result<Summary, RunError> {
+    let opts = RunOptions {
+        out: Some(dir.to_path_buf()),
+        threads,
+        resolution: Some(res.to_string()),
+        end_time: None,
+        progress: true,
+    };
+    let r = run_case(case, &opts)?;
+    let p = dir.join("summary.json");
+    r.summary.write(&p).map_err(|source| RunError::Io {
+        path: p.display().to_string(),
+        source,
+    })?;
+    Ok(r.summary)
+}
+
+fn metric(s: &Summary, key: &str) -> f64 {
+    s.metrics
+        .get(key)
+        .and_then(|v| v.as_f64())
+        .unwrap_or(f64::NAN)
+}
+
+/// Runs the validation; writes `summary.json` in `opts.out`; returns whether it passed.
+pub fn run(opts: &WallOptions) -> Result<bool, RunError> {
+    let names: Vec<&str> = opts.resolution.split(',').map(str::trim).collect();
+    // check every input before anything is written
+    for res in &names {
+        match opts.variant {
+            Variant::Shock => shock_case(opts.wall, res).map(|_| ())?,
+            Variant::Rayleigh => {
+                rayleigh_case(Some(opts.wall), res)?;
+                rayleigh_case(None, res).map(|_| ())?
+            }
+        }
+    }
+    let mut report = Summary::new(format!(
+        "validate bubble-near-wall --variant {} --wall {}",
+        format!("{:?}", opts.variant).to_lowercase(),
+        format!("{:?}", opts.wall).to_lowercase()
+    ));
+    let mut passed = true;
+    let mut prev: Option<(f64, f64)> = None;
+    for res in &names {
+        match opts.variant {
+            Variant::Shock => {
+                let case = shock_case(opts.wall, res)?;
+                let s = run_one(&case, res, &opts.out.join(res), opts.threads)?;
+                let (vj, pw) = (
+                    metric(&s, "max_jet_velocity"),
+                    metric(&s, "max_wall_pressure"),
+                );
+                let (dt, db) = (
+                    metric(&s, "axis_top_travel"),
+                    metric(&s, "axis_bottom_travel"),
+                );
+                let jet_ok = dt > 3.0 * db.max(case.dx(Some(res))?.1);
+                passed &= jet_ok;
+                for key in [
+                    "particles",
+                    "wall_seconds",
+                    "t_arrival",
+                    "t_jet",
+                    "t_minvol",
+                    "p_local",
+                    "collapse_time",
+                    "collapse_time_rp_local",
+                    "max_jet_velocity",
+                    "max_wall_pressure",
+                    "max_eps_p",
+                    "pitted_radius",
+                    "mass_loss",
+                    "axis_top_travel",
+                    "axis_bottom_travel",
+                ] {
+                    report.set(format!("{res}.{key}"), metric(&s, key));
+                }
+                report.set_value(format!("{res}.jet_points_at_wall"), jet_ok);
+                if let Some((v0, p0)) = prev {
+                    report.set(format!("{res}.jet_velocity_change"), vj / v0 - 1.0);
+                    report.set(format!("{res}.wall_pressure_change"), pw / p0 - 1.0);
+                }
+                prev = Some((vj, pw));
+            }
+            Variant::Rayleigh => {
+                let dir = opts.out.join(res);
+                let sw = run_one(
+                    &rayleigh_case(Some(opts.wall), res)?,
+                    res,
+                    &dir.join("wall"),
+                    opts.threads,
+                )?;
+                let sf = run_one(
+                    &rayleigh_case(None, res)?,
+                    res,
+                    &dir.join("free"),
+                    opts.threads,
+                )?;
+                let (tw, tf) = (metric(&sw, "t_minvol"), metric(&sf, "t_minvol"));
+                let ratio = tw / tf;
+                let ok = ratio >= RATIO_BOUNDS.0 && ratio <= RATIO_BOUNDS.1;
+                passed &= ok;
+                report.set(format!("{res}.t_wall"), tw);
+                report.set(format!("{res}.t_free"), tf);
+                report.set(format!("{res}.wall_time_ratio"), ratio);
+                report.set(
+                    format!("{res}.t02_ratio"),
+                    metric(&sw, "t_02_void") / metric(&sf, "t_02_void"),
+                );
+                for (tag, s) in [("wall", &sw), ("free", &sf)] {
+                    for key in ["particles", "wall_seconds", "max_jet_velocity", "t_jet"] {
+                        report.set(format!("{res}.{tag}.{key}"), metric(s, key));
+                    }
+                }
+                report.set(
+                    format!("{res}.rayleigh_time"),
+                    0.914681 * R0 * (1000.0 / P_RAYLEIGH).sqrt(),
+                );
+                report.set_value(format!("{res}.ratio_within_bounds"), ok);
+                eprintln!(
+                    "{res}: T_wall {tw:.4e} s, T_free {tf:.4e} s, wall_time_ratio {ratio:.4} (bounds {:?}, Rattray {:.3})",
+                    RATIO_BOUNDS,
+                    rattray_ratio(R0, STANDOFF)
+                );
+            }
+        }
+    }
+    if opts.variant == Variant::Rayleigh {
+        report.set("ratio_lower_bound", RATIO_BOUNDS.0);
+        report.set("ratio_upper_bound", RATIO_BOUNDS.1);
+        report.set("rattray_ratio", rattray_ratio(R0, STANDOFF));
+        report.note("T = t_minvol: first time the void volume falls to 1 % of V0 (observe::collapse), the same definition with and without the wall");
+    }
+    report.passed = Some(passed);
+    std::fs::create_dir_all(&opts.out).map_err(|source| RunError::Io {
+        path: opts.out.display().to_string(),
+        source,
+    })?;
+    let p = opts.out.join("summary.json");
+    report.write(&p).map_err(|source| RunError::Io {
+        path: p.display().to_string(),
+        source,
+    })?;
+    println!("{}", report.to_json());
+    Ok(passed)
+}
