@@ -79,3 +79,31 @@ fn jet_points_at_the_wall_and_no_liquid_enters_the_solid() {
         closest / dx
     );
 }
+
+/// Issue 6 (rayleigh variant, coarse): a vacuum bubble collapsing from rest in liquid at a
+/// uniform 50 MPa takes longer next to the prestressed A-2205 block than in free liquid at
+/// the same resolution: wall_time_ratio = T_wall / T_free in [1.08, 1.30] (the issue's
+/// bounds around Rattray's 1 + 0.205 R0/d = 1.154), T = t_minvol of observe::collapse.
+#[test]
+fn rayleigh_collapse_is_slower_next_to_the_wall() {
+    use cavisph::validate::bubble_near_wall::{rayleigh_case, WallKind, RATIO_BOUNDS};
+    let t_min = |wall: Option<WallKind>| {
+        let case = rayleigh_case(wall, "coarse").unwrap();
+        let opts = RunOptions {
+            out: None,
+            threads: 0,
+            resolution: Some("coarse".into()),
+            end_time: None,
+            progress: false,
+        };
+        let r = run_case_observed(&case, &opts, &mut |_| false).expect("runs");
+        r.summary.metrics["t_minvol"].as_f64().expect("t_minvol")
+    };
+    let (tw, tf) = (t_min(Some(WallKind::Elastoplastic)), t_min(None));
+    let ratio = tw / tf;
+    println!("T_wall {tw:.4e} s, T_free {tf:.4e} s, wall_time_ratio {ratio:.4}");
+    assert!(
+        (RATIO_BOUNDS.0..=RATIO_BOUNDS.1).contains(&ratio),
+        "wall_time_ratio {ratio}"
+    );
+}
