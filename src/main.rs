@@ -240,6 +240,12 @@ fn dispatch(cli: Cli) -> Result<u8> {
                 end_time,
                 progress: true,
             };
+            if case.repeat.is_some() {
+                let summary = cavisph::validate::bubble_near_wall::run_repeated(&case, &opts)?;
+                eprintln!("results in {}", out.display());
+                println!("{}", summary.to_json());
+                return Ok(0);
+            }
             let res = cavisph::validate::run_with_reference(&case, &opts)?;
             eprintln!("results in {}", out.display());
             println!("{}", res.summary.to_json());

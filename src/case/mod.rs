@@ -290,6 +290,14 @@ pub struct PeriodicSpec {
     pub y: Option<[f64; 2]>,
 }
 
+/// Repeated runs over the same solid (case table `[repeat]`, issue 6).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RepeatSpec {
+    /// Number of runs (collapses), >= 1.
+    pub count: u32,
+}
+
 /// Observers.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -374,6 +382,10 @@ pub struct Case {
     /// their mirror images (v_x, sigma_xy odd), a frictionless wall without corners.
     #[serde(default)]
     pub slip_plane_x: Option<f64>,
+    /// Repeated collapses (`cavisph run` runs the case `repeat.count` times, each time over
+    /// the solid as the previous run left it).
+    #[serde(default)]
+    pub repeat: Option<RepeatSpec>,
     /// Observers.
     #[serde(default)]
     pub observe: ObserveSpec,
@@ -648,6 +660,18 @@ impl Case {
         }
         if let Some(p) = &self.piston {
             nonneg("piston.t_ramp", p.t_ramp)?;
+        }
+        if let Some(r) = &self.repeat {
+            if !(1..=1000).contains(&r.count) {
+                return Err(invalid("repeat.count", r.count, "must lie in 1..=1000"));
+            }
+            if !self.particles.iter().any(|s| s.kind == Kind::Solid) {
+                return Err(invalid(
+                    "repeat.count",
+                    r.count,
+                    "needs solid particles to carry from one run to the next",
+                ));
+            }
         }
         if let Some(sd) = &self.solid {
             let m = sd.resolve_material()?;

@@ -19,7 +19,7 @@
 //!   falls to 1 % of V0) in both runs; `wall_time_ratio` = T_wall / T_free must lie in
 //!   [1.08, 1.30] (Rattray 1951: 1 + 0.205 R0/d = 1.154 for a rigid wall).
 
-use crate::case::{Case, CaseError};
+use crate::case::{Case, CaseError, FromState};
 use crate::output::Summary;
 use crate::particles::Kind;
 use crate::run::{run_case, RunError, RunOptions};
@@ -337,4 +337,96 @@ pub fn run(opts: &WallOptions) -> Result<bool, RunError> {
     })?;
     println!("{}", report.to_json());
     Ok(passed)
+}
+
+/// Repeated collapses at one spot (`[repeat] count = N`, cases/repeated_collapses.toml):
+/// runs the case N times; from the second run on, every `solid` particle set is replaced by
+/// the solid of the previous run's `checkpoint.bin` (scene composition: positions, density,
+/// residual stress, plastic strain and damage carried over, velocities zero), under fresh
+/// quiescent liquid and a fresh bubble. Each run writes into `DIR/collapse_K`; `DIR` gets
+/// `collapses.csv` (collapse, delta_max_eps_p, max_eps_p, mass_loss: cumulative removed
+/// mass) and `collapses.png`, and `summary.json` the per-collapse numbers.
+pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError> {
+    let n = case.repeat.map_or(1, |r| r.count);
+    let dir = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&case.name));
+    let mut summary = Summary::new(case.name.clone());
+    let (mut rows, mut prev_max, mut lost) = (Vec::new(), 0.0, 0.0);
+    for k in 1..=n {
+        let mut c = case.clone();
+        c.repeat = None;
+        if k > 1 {
+            let file = dir
+                .join(format!("collapse_{}", k - 1))
+                .join("checkpoint.bin");
+            for set in c.particles.iter_mut().filter(|s| s.kind == Kind::Solid) {
+                set.shape = None;
+                set.from = Some(FromState {
+                    file: file.display().to_string(),
+                    keep_velocity: false,
+                });
+            }
+        }
+        let o = RunOptions {
+            out: Some(dir.join(format!("collapse_{k}"))),
+            ..opts.clone()
+        };
+        let r = run_case(&c, &o)?;
+        let p = dir.join(format!("collapse_{k}")).join("summary.json");
+        r.summary.write(&p).map_err(|source| RunError::Io {
+            path: p.display().to_string(),
+            source,
+        })?;
+        let max_eps = metric(&r.summary, "max_eps_p");
+        lost += metric(&r.summary, "mass_loss");
+        eprintln!(
+            "collapse {k}/{n}: max eps_p {max_eps:.4e} (+{:.4e}), mass loss {lost:.4e} kg",
+            max_eps - prev_max
+        );
+        summary.set(format!("collapse_{k}.max_eps_p"), max_eps);
+        summary.set(format!("collapse_{k}.delta_max_eps_p"), max_eps - prev_max);
+        summary.set(format!("collapse_{k}.mass_loss"), lost);
+        for key in [
+            "max_wall_pressure",
+            "pitted_radius",
+            "t_minvol",
+            "wall_seconds",
+        ] {
+            summary.set(format!("collapse_{k}.{key}"), metric(&r.summary, key));
+        }
+        rows.push(vec![k as f64, max_eps - prev_max, max_eps, lost]);
+        prev_max = max_eps;
+    }
+    let p = dir.join("collapses.csv");
+    crate::output::write_csv(
+        &p,
+        &["collapse", "delta_max_eps_p", "max_eps_p", "mass_loss"],
+        &["repeated collapses at one spot: increment and value of the largest plastic strain in the solid after each collapse, cumulative mass removed by damage (kg)"],
+        &rows,
+    )
+    .map_err(|source| RunError::Io {
+        path: p.display().to_string(),
+        source,
+    })?;
+    let pts = |j: usize| rows.iter().map(|r| (r[0], r[j])).collect::<Vec<_>>();
+    if let Err(e) = crate::output::line_plot(
+        &dir.join("collapses.png"),
+        "Plastic strain against the number of collapses",
+        "collapse",
+        "eps_p",
+        &[
+            crate::output::Series::new("max eps_p", pts(2), crate::output::Style::Line),
+            crate::output::Series::new("increment", pts(1), crate::output::Style::Dashed),
+        ],
+    ) {
+        eprintln!("warning: could not draw collapses.png: {e}");
+    }
+    let p = dir.join("summary.json");
+    summary.write(&p).map_err(|source| RunError::Io {
+        path: p.display().to_string(),
+        source,
+    })?;
+    Ok(summary)
 }
