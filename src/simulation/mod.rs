@@ -622,6 +622,13 @@ impl Simulation {
         }
         self.compact_owned(&keep);
         self.keep = keep;
+        // the neighbour grid and the halo still index the particles as they were before the
+        // compaction: rebuild them (positions are those of the last evaluation) so that the
+        // observers sampling between steps (probes, wall sensor) see consistent indices; the
+        // next evaluation rebuilds them anyway, so the results do not change
+        self.build_halo();
+        self.grid.build(&self.parts.x);
+        self.refresh_halo();
     }
 
     /// Drops the owned particles with keep[i] = false from the particles and from every

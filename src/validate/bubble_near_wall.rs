@@ -191,6 +191,10 @@ snapshot_every = {snap:e}
     Ok(case)
 }
 
+/// Runs one case into `dir` and returns its summary. A run that diverges AFTER its void
+/// has reached the minimum volume (t_minvol < the time of failure) still measured T: its
+/// summary (written by the run, with the collapse metrics up to the failure and the error)
+/// is returned with a note; any other failure is an error.
 fn run_one(case: &Case, res: &str, dir: &Path, threads: usize) -> Result<Summary, RunError> {
     let opts = RunOptions {
         out: Some(dir.to_path_buf()),
@@ -199,7 +203,30 @@ fn run_one(case: &Case, res: &str, dir: &Path, threads: usize) -> Result<Summary
         end_time: None,
         progress: true,
     };
-    let r = run_case(case, &opts)?;
+    let r = match run_case(case, &opts) {
+        Ok(r) => r,
+        Err(RunError::Diverged(e)) => {
+            let t_fail = match &e {
+                crate::simulation::SimError::Diverged { time, .. }
+                | crate::simulation::SimError::DtCollapse { time, .. } => *time,
+            };
+            let text = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
+            let mut s = match serde_json::from_str::<Summary>(&text) {
+                Ok(s) if metric(&s, "t_minvol") < t_fail => s,
+                _ => return Err(RunError::Diverged(e)),
+            };
+            s.note(format!(
+                "diverged at t = {t_fail:.4e} s, after the minimum volume (t_minvol = {:.4e} s): {e}",
+                metric(&s, "t_minvol")
+            ));
+            eprintln!(
+                "warning: {} diverged after its collapse; T is taken from the run up to then",
+                case.name
+            );
+            return Ok(s);
+        }
+        Err(e) => return Err(e),
+    };
     let p = dir.join("summary.json");
     r.summary.write(&p).map_err(|source| RunError::Io {
         path: p.display().to_string(),
@@ -302,6 +329,9 @@ pub fn run(opts: &WallOptions) -> Result<bool, RunError> {
                     metric(&sw, "t_02_void") / metric(&sf, "t_02_void"),
                 );
                 for (tag, s) in [("wall", &sw), ("free", &sf)] {
+                    for n in &s.notes {
+                        report.note(format!("{res} {tag}: {n}"));
+                    }
                     for key in ["particles", "wall_seconds", "max_jet_velocity", "t_jet"] {
                         report.set(format!("{res}.{tag}.{key}"), metric(s, key));
                     }
