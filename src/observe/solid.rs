@@ -171,6 +171,9 @@ pub fn solid_energy(sim: &Simulation) -> SolidEnergy {
 /// p_wall = -sigma_zz Shepard-interpolated at `n` radii along the top row of the solid (the
 /// highest solid row at t = 0, within the radial extent of the liquid), sampled every
 /// `every` seconds; `peak` keeps the largest value seen at any time and radius.
+/// Without solid particles (a rigid wall of fixed `wall` particles under the liquid) it reads
+/// the pressure of the top row of those wall particles (the Adami et al. 2012 wall pressure,
+/// extrapolated from the liquid), linearly interpolated along r.
 #[derive(Clone, Debug)]
 pub struct WallSensor {
     /// Radii (or x) of the sensor points, m.
@@ -183,6 +186,8 @@ pub struct WallSensor {
     pub peak: (f64, f64, f64),
     every: f64,
     next: f64,
+    /// Reads the top row of rigid wall particles instead of a solid.
+    rigid: bool,
 }
 
 impl WallSensor {
@@ -199,6 +204,20 @@ impl WallSensor {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
                 (a.min(x), b.max(x))
             });
+        // without a solid: the highest row of wall particles below the liquid
+        let liquid_bottom = (0..p.n_owned)
+            .filter(|&i| p.kind[i] == Kind::Fluid)
+            .map(|i| p.x[i].y)
+            .fold(f64::INFINITY, f64::min);
+        let rigid = !solid_top.is_finite();
+        let solid_top = if rigid {
+            (0..p.n_owned)
+                .filter(|&i| p.kind[i] == Kind::Wall && p.x[i].y < liquid_bottom)
+                .map(|i| p.x[i].y)
+                .fold(f64::NEG_INFINITY, f64::max)
+        } else {
+            solid_top
+        };
         if !solid_top.is_finite() || !lo.is_finite() {
             return None;
         }
@@ -217,6 +236,7 @@ impl WallSensor {
             peak: (f64::NEG_INFINITY, 0.0, 0.0),
             every,
             next: 0.0,
+            rigid,
         })
     }
 
@@ -226,19 +246,49 @@ impl WallSensor {
             return;
         }
         self.next = sim.t + self.every;
-        let row: Vec<f64> = self
-            .r
-            .iter()
-            .map(|&r| {
-                sim.sample_solid_stress(DVec2::new(r, self.z))
-                    .map_or(f64::NAN, |s| -s.zz)
-            })
-            .collect();
+        let row = if self.rigid {
+            self.rigid_row(sim)
+        } else {
+            self.solid_row(sim)
+        };
         for (k, &p) in row.iter().enumerate() {
             if p > self.peak.0 {
                 self.peak = (p, sim.t, self.r[k]);
             }
         }
         self.history.push((sim.t, row));
+    }
+
+    /// Pressure of the top row of wall particles at the sensor radii (linear in r).
+    fn rigid_row(&self, sim: &Simulation) -> Vec<f64> {
+        let p = &sim.parts;
+        let dx = sim.setup.dx;
+        let mut row: Vec<(f64, f64)> = (0..p.n_owned)
+            .filter(|&i| p.kind[i] == Kind::Wall && (p.x[i].y - self.z).abs() < 0.25 * dx)
+            .map(|i| (p.x[i].x, sim.p[i]))
+            .collect();
+        row.sort_by(|a, b| a.0.total_cmp(&b.0));
+        self.r
+            .iter()
+            .map(|&r| match row.iter().position(|q| q.0 >= r) {
+                Some(0) => row[0].1,
+                Some(k) => {
+                    let (a, b) = (row[k - 1], row[k]);
+                    a.1 + (b.1 - a.1) * (r - a.0) / (b.0 - a.0)
+                }
+                None => row.last().map_or(f64::NAN, |q| q.1),
+            })
+            .collect()
+    }
+
+    /// -sigma_zz of the solid at the sensor points.
+    fn solid_row(&self, sim: &Simulation) -> Vec<f64> {
+        self.r
+            .iter()
+            .map(|&r| {
+                sim.sample_solid_stress(DVec2::new(r, self.z))
+                    .map_or(f64::NAN, |s| -s.zz)
+            })
+            .collect()
     }
 }
