@@ -7,6 +7,7 @@
 //! written under a temporary name and renamed when complete.
 
 use crate::case::{Case, CaseError, StopRule};
+use crate::observe::collapse::CollapseObserver;
 use crate::observe::solid::WallSensor;
 use crate::observe::{BubbleObserver, EnergyLog, Probes};
 use crate::output::bytes::{Dec, Persist};
@@ -225,6 +226,7 @@ struct Observers {
     bubble: Option<BubbleObserver>,
     probes: Probes,
     wall: Option<WallSensor>,
+    collapse: Option<CollapseObserver>,
     energy: EnergyLog,
     snapshots: Vec<(f64, String)>,
     next_snapshot: f64,
@@ -237,6 +239,7 @@ impl Observers {
         self.bubble.put(&mut b);
         self.probes.put(&mut b);
         self.wall.put(&mut b);
+        self.collapse.put(&mut b);
         self.energy.put(&mut b);
         pvd.map(|p| p.entries().to_vec())
             .unwrap_or_default()
@@ -251,6 +254,7 @@ impl Observers {
             bubble: d.get()?,
             probes: d.get()?,
             wall: d.get()?,
+            collapse: d.get()?,
             energy: d.get()?,
             snapshots: d.get()?,
             next_snapshot: d.get()?,
@@ -364,6 +368,7 @@ fn run_inner(
                     .map(|b| BubbleObserver::new(&sim, b.radius, DVec2::from(b.center))),
                 probes,
                 wall,
+                collapse: CollapseObserver::new(&case, &sim),
                 energy: EnergyLog::new(&sim, end / 200.0),
                 snapshots: Vec::new(),
                 next_snapshot: case.output.snapshot_every,
@@ -395,6 +400,9 @@ fn run_inner(
             w.sample(&sim);
         }
         obs.energy.sample(&sim);
+        if let Some(c) = obs.collapse.as_mut() {
+            c.sample(&sim);
+        }
         let stop = observer(&sim);
         if case.output.snapshot_every > 0.0 && sim.t >= obs.next_snapshot {
             if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
@@ -452,6 +460,7 @@ fn run_inner(
         bubble,
         probes,
         wall,
+        collapse,
         mut energy,
         ..
     } = obs;
@@ -490,6 +499,9 @@ fn run_inner(
         summary.set("max_wall_pressure", w.peak.0);
         summary.set("t_max_wall_pressure", w.peak.1);
         summary.set("r_max_wall_pressure", w.peak.2);
+    }
+    if let Some(c) = collapse {
+        c.finish(&sim, &mut summary, out.as_deref());
     }
     if sim.setup.solid.is_some() {
         summary.set("removed_particles", sim.removed.len() as f64);

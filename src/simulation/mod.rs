@@ -21,7 +21,9 @@ mod solid_setup;
 
 pub use energy::{EnergyLedger, StateEnergy, LEDGER_TERMS};
 use solid_pass::SolidPairs;
-pub use solid_setup::{Coupling, DamageSpec, KahanSum, RemovedParticle, SolidNumerics, SolidSetup};
+pub use solid_setup::{
+    Absorbing, Coupling, DamageSpec, KahanSum, RemovedParticle, SolidNumerics, SolidSetup,
+};
 
 use crate::boundary::indenter::IndentPhase;
 use crate::boundary::piston::Piston;
@@ -719,6 +721,14 @@ impl Simulation {
         }
         self.compact_owned(&keep);
         self.keep = keep;
+        // the neighbour grid and the halo still index the particles as they were before the
+        // compaction: rebuild them (positions are those of the last evaluation) so that the
+        // observers sampling between steps (probes, wall sensor) see consistent indices; the
+        // next evaluation rebuilds them anyway, so the results do not change
+        self.build_halo();
+        self.grid.build(&self.parts.x);
+        self.grid_current = true;
+        self.refresh_halo();
     }
 
     /// Drops the owned particles with keep[i] = false from the particles and from every
@@ -1353,6 +1363,10 @@ impl Simulation {
             damping: sd.indenter.map_or(0.0, |l| l.damping_at(self.t)),
             axisymmetric: geom.is_axisymmetric(),
             axis_band: sd.numerics.axis_band * h,
+            absorbing: sd.absorbing,
+            rho0: sd.material.density,
+            c_s: sd.material.shear_speed(),
+            support: s2.sqrt(),
         });
         self.dstress.resize(n, SymTensor::default());
         self.layer_next.resize(n, DVec2::ZERO);
