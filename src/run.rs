@@ -90,6 +90,10 @@ pub fn thread_count(requested: usize) -> usize {
 
 /// Runs a case to its end and writes the results.
 pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
+    if case.pulses.is_some() {
+        // repeated impacts: per-impact records, impacts.csv and its plot
+        return crate::observe::impacts::run_impacts(case, opts);
+    }
     run_case_observed(case, opts, &mut |_| false)
 }
 
@@ -123,6 +127,7 @@ pub fn run_case_observed(
     }
     let resolution = built.resolution.clone();
     let mut sim = Simulation::new(built.setup, built.particles)?;
+    sim.pulses = built.pulses;
     let particles = sim.parts.n_owned;
     let mut bubble = case
         .bubble

@@ -360,6 +360,9 @@ pub struct Case {
     /// Motion of the `indenter` layer (needed by `indenter` particles).
     #[serde(default)]
     pub indenter: Option<Indenter>,
+    /// Repeated surface pressure pulses on the solid (boundary::pulses).
+    #[serde(default)]
+    pub pulses: Option<crate::boundary::pulses::PulseSpec>,
     /// Periodic directions.
     #[serde(default)]
     pub periodic: PeriodicSpec,
@@ -383,6 +386,8 @@ pub struct Built {
     pub particles: Particles,
     /// Resolution name.
     pub resolution: String,
+    /// The surface pressure pulses, if the case has `[pulses]`.
+    pub pulses: Option<crate::boundary::pulses::PulseTrain>,
 }
 
 impl Case {
@@ -696,6 +701,7 @@ impl Case {
                 ));
             }
         }
+        self.validate_pulses()?;
         for (i, bub) in self.bubble.iter().enumerate() {
             positive(&format!("bubble[{i}].radius"), bub.radius)?;
             if axi && bub.center[0] != 0.0 {
@@ -771,6 +777,32 @@ impl Case {
         nonneg("output.snapshot_every", self.output.snapshot_every)?;
         positive("output.status_every", self.output.status_every)?;
         Ok(())
+    }
+
+    /// `[pulses]`: values in range, a solid to load, and every pulse on the solid's top
+    /// surface (its lateral extent: the x (or r) range of the `solid` sets).
+    fn validate_pulses(&self) -> Result<(), CaseError> {
+        let Some(p) = &self.pulses else {
+            return Ok(());
+        };
+        let (lo, hi) = self
+            .particles
+            .iter()
+            .filter(|s| s.kind == Kind::Solid)
+            .filter_map(|s| s.shape.map(|sh| sh.bounds()))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (l, h)| {
+                (a.min(l.x), b.max(h.x))
+            });
+        if !(lo <= hi) {
+            return Err(invalid(
+                "pulses",
+                "[pulses]",
+                "needs a generated `solid` particle set to load",
+            ));
+        }
+        let axi = self.geometry.is_axisymmetric();
+        p.check(axi, if axi { lo.max(0.0) } else { lo }, hi)
+            .map_err(|(k, v, why)| invalid(format!("pulses.{k}"), v, why))
     }
 
     /// Upper estimate of the work of `build` at spacing dx: the number of lattice points the
@@ -935,10 +967,14 @@ impl Case {
             domain: (lo - margin, hi + margin),
             threads,
         };
+        let pulses = self
+            .pulses
+            .map(|p| crate::boundary::pulses::PulseTrain::new(p, self.numerics.kernel, h, dx));
         Ok(Built {
             setup,
             particles: parts,
             resolution: res_name,
+            pulses,
         })
     }
 }

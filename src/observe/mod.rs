@@ -1,5 +1,6 @@
 //! Observers: quantities measured from the particle state during a run.
 
+pub mod impacts;
 pub mod solid;
 
 use crate::particles::Kind;

@@ -14,6 +14,7 @@
 //! Every gather loop sums each particle's neighbours in a fixed order, so results are bitwise
 //! independent of the number of threads.
 
+mod pulse_pass;
 mod solid_pass;
 mod solid_setup;
 
@@ -292,6 +293,8 @@ pub struct Simulation {
     /// Test hook: when true, positions and velocities are frozen and only densities evolve
     /// (used to test the density diffusion on a fixed field). Never set by a case.
     pub frozen: bool,
+    /// Repeated surface pressure pulses on the solid (`[pulses]`, boundary::pulses), if any.
+    pub pulses: Option<crate::boundary::pulses::PulseTrain>,
 }
 
 impl Simulation {
@@ -344,6 +347,7 @@ impl Simulation {
             dt_floor: 0.0,
             dt_cause: "acoustic CFL",
             frozen: false,
+            pulses: None,
         };
         // boundary particles start with the pressure of their initial density
         for i in 0..n {
@@ -539,6 +543,7 @@ impl Simulation {
             });
         self.remove_released_layer();
         self.remove_failed();
+        self.advance_pulses();
         self.evolve_alpha(dt);
         self.step += 1;
         self.check_finite()?;
@@ -1170,7 +1175,9 @@ impl Simulation {
                 IndentPhase::Releasing(f) => Some((f, &self.layer_acc[..])),
                 IndentPhase::Released => Some((0.0, &self.layer_acc[..])),
             },
-            damping: sd.indenter.map_or(0.0, |l| l.damping_at(self.t)),
+            damping: sd.indenter.map_or(0.0, |l| l.damping_at(self.t))
+                + self.pulses.as_ref().map_or(0.0, |p| p.damping()),
+            pulse: self.pulses.as_ref().and_then(|p| p.load_at(self.t)),
             axisymmetric: geom.is_axisymmetric(),
             axis_band: sd.numerics.axis_band * h,
         });

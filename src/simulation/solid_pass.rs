@@ -60,6 +60,8 @@ pub(super) struct SolidPairs<'a> {
     pub(super) release: Option<(f64, &'a [DVec2])>,
     /// Mass-proportional damping rate, 1/s.
     pub(super) damping: f64,
+    /// The active surface pressure pulse, if any (boundary::pulses).
+    pub(super) pulse: Option<crate::boundary::pulses::PulseLoad>,
     pub(super) axisymmetric: bool,
     /// Pairs with a member closer to the axis than this use the axis viscosity, m.
     pub(super) axis_band: f64,
@@ -157,6 +159,11 @@ impl SolidPairs<'_> {
             - va * self.damping;
         if let (Some((factor, frozen)), false) = (self.release, own_layer) {
             acc += frozen[a] * factor;
+        }
+        // surface pressure pulse: traction -p n on the top surface, with this evaluation's
+        // surface normal (boundary::pulses)
+        if let (Some(pl), Kind::Solid) = (self.pulse.as_ref(), self.kind[a]) {
+            acc += pl.acceleration(xa, color * self.h, ra);
         }
         let grad = VelocityGradient {
             l,

@@ -1,0 +1,224 @@
+//! Repeated impact loads (issue 4): one record per impact (pulse + relaxation) of a case with
+//! `[pulses]` (boundary::pulses), written as `impacts.csv`
+//! (`impact,x,p_max,delta_max_eps_p,mass_loss`), `relaxation.csv` (when each impact started
+//! and ended, the energy ratio reached, whether the bar was met), and the plots
+//! `impacts_mass_loss.png` (cumulative mass loss against impacts) and `impacts_eps_p.png`
+//! (max eps_p against impacts).
+//!
+//! max eps_p is the largest equivalent plastic strain of the specimen (`solid` particles),
+//! counting the particles already removed by damage (eps_p only grows, so it is the running
+//! maximum); delta_max_eps_p of impact k is its increase over impact k. Decaying increments
+//! at one spot mean shakedown (isotropic hardening makes the repeated load elastic).
+
+use crate::case::Case;
+use crate::output::{line_plot, write_csv, Series, Style};
+use crate::particles::Kind;
+use crate::run::{run_case_observed, RunError, RunOptions, RunResult};
+use crate::simulation::Simulation;
+use std::path::Path;
+
+/// One completed impact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImpactRecord {
+    /// 1-based impact number.
+    pub impact: usize,
+    /// Pulse position x (or r), m.
+    pub x: f64,
+    /// Pulse peak pressure, Pa.
+    pub p_max: f64,
+    /// Max eps_p of the specimen after this impact.
+    pub max_eps_p: f64,
+    /// Its increase over this impact.
+    pub delta_max_eps_p: f64,
+    /// Cumulative removed mass after this impact, kg.
+    pub mass_loss: f64,
+    /// Start of the pulse, s.
+    pub t_start: f64,
+    /// End of the relaxation, s.
+    pub t_end: f64,
+    /// Kinetic / elastic energy at the end of the relaxation.
+    pub energy_ratio: f64,
+    /// Elastic strain energy at the end of the relaxation, J.
+    pub elastic: f64,
+    /// The relaxation met the energy bar.
+    pub relaxed: bool,
+}
+
+/// Largest eps_p of the specimen, the removed particles included.
+pub fn max_plastic_strain(sim: &Simulation) -> f64 {
+    let p = &sim.parts;
+    let live = (0..p.n_owned)
+        .filter(|&i| p.kind[i] == Kind::Solid)
+        .map(|i| p.eps_p[i])
+        .fold(0.0, f64::max);
+    sim.removed.iter().map(|r| r.eps_p).fold(live, f64::max)
+}
+
+/// Collects one record per completed impact from the simulation's pulse train.
+#[derive(Clone, Debug, Default)]
+pub struct ImpactRecorder {
+    /// The completed impacts.
+    pub records: Vec<ImpactRecord>,
+}
+
+impl ImpactRecorder {
+    /// Call after every step; returns true when the train has finished.
+    pub fn observe(&mut self, sim: &Simulation) -> bool {
+        let Some(train) = sim.pulses.as_ref() else {
+            return true;
+        };
+        while self.records.len() < train.log.len() {
+            let k = self.records.len();
+            let (log, imp) = (train.log[k], train.impacts[k]);
+            let max = max_plastic_strain(sim);
+            let prev = self.records.last().map_or(0.0, |r| r.max_eps_p);
+            self.records.push(ImpactRecord {
+                impact: k + 1,
+                x: imp.x,
+                p_max: imp.p_max,
+                max_eps_p: max,
+                delta_max_eps_p: max - prev,
+                mass_loss: sim.removed_mass(),
+                t_start: log.t_start,
+                t_end: log.t_end,
+                energy_ratio: log.energy_ratio,
+                elastic: log.elastic,
+                relaxed: log.relaxed,
+            });
+        }
+        train.finished()
+    }
+}
+
+/// Runs a case with `[pulses]` until every pulse has been applied and relaxed (or
+/// `run.end_time`, a cap), and writes the per-impact files and summary metrics.
+pub fn run_impacts(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
+    let mut rec = ImpactRecorder::default();
+    let mut res = run_case_observed(case, opts, &mut |sim| rec.observe(sim))?;
+    let axi = case.geometry.is_axisymmetric();
+    let requested = case.pulses.map_or(0, |p| p.count as usize);
+    let s = &mut res.summary;
+    s.set("impacts_requested", requested as f64);
+    s.set("impacts_completed", rec.records.len() as f64);
+    s.set_value("impacts_all_relaxed", rec.records.iter().all(|r| r.relaxed));
+    s.set(
+        "max_eps_p_all",
+        rec.records.last().map_or(0.0, |r| r.max_eps_p),
+    );
+    let first_loss = rec.records.iter().find(|r| r.mass_loss > 0.0);
+    s.set(
+        "first_removal_impact",
+        first_loss.map_or(f64::NAN, |r| r.impact as f64),
+    );
+    s.set_value(
+        "delta_max_eps_p",
+        rec.records
+            .iter()
+            .map(|r| r.delta_max_eps_p)
+            .collect::<Vec<f64>>(),
+    );
+    if rec.records.len() < requested {
+        s.note(format!(
+            "only {} of {} impacts completed before run.end_time",
+            rec.records.len(),
+            requested
+        ));
+    }
+    if let Some(dir) = &opts.out {
+        write_impacts(dir, &rec.records, axi)?;
+    }
+    Ok(res)
+}
+
+fn io_err(path: &Path, source: std::io::Error) -> RunError {
+    RunError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// impacts.csv, relaxation.csv and the two plots.
+fn write_impacts(dir: &Path, recs: &[ImpactRecord], axi: bool) -> Result<(), RunError> {
+    let mass_unit = if axi {
+        "kg (axisymmetric: whole rings)"
+    } else {
+        "kg per m of depth (planar)"
+    };
+    let p = dir.join("impacts.csv");
+    let rows: Vec<Vec<f64>> = recs
+        .iter()
+        .map(|r| {
+            vec![
+                r.impact as f64,
+                r.x,
+                r.p_max,
+                r.delta_max_eps_p,
+                r.mass_loss,
+            ]
+        })
+        .collect();
+    let comment = format!(
+        "one row per impact (pulse + relaxation): pulse position x (or r) m, peak pressure Pa, increase of the specimen's max equivalent plastic strain over the impact (removed particles included), cumulative removed mass {mass_unit}"
+    );
+    write_csv(
+        &p,
+        &["impact", "x", "p_max", "delta_max_eps_p", "mass_loss"],
+        &[comment.as_str()],
+        &rows,
+    )
+    .map_err(|e| io_err(&p, e))?;
+    let p = dir.join("relaxation.csv");
+    let rows: Vec<Vec<f64>> = recs
+        .iter()
+        .map(|r| {
+            vec![
+                r.impact as f64,
+                r.t_start,
+                r.t_end,
+                r.energy_ratio,
+                r.elastic,
+                r.relaxed as u8 as f64,
+                r.max_eps_p,
+            ]
+        })
+        .collect();
+    write_csv(
+        &p,
+        &["impact", "t_start", "t_end", "energy_ratio", "elastic_energy", "relaxed", "max_eps_p"],
+        &["impact start and end of its relaxation (s), kinetic / elastic strain energy of the solid at the end, the elastic strain energy at the end (J; axisymmetric: whole body, planar: per m of depth), relaxed = 1 when the energy bar was met (0: ended by relax_max), max eps_p after the impact"],
+        &rows,
+    )
+    .map_err(|e| io_err(&p, e))?;
+    let (scale, unit) = if axi {
+        (1e9, "mass loss (ug)")
+    } else {
+        (1e6, "mass loss (mg per m of depth)")
+    };
+    let loss: Vec<(f64, f64)> = std::iter::once((0.0, 0.0))
+        .chain(recs.iter().map(|r| (r.impact as f64, r.mass_loss * scale)))
+        .collect();
+    let png = dir.join("impacts_mass_loss.png");
+    if let Err(e) = line_plot(
+        &png,
+        "Cumulative mass loss against impacts",
+        "impacts",
+        unit,
+        &[Series::new("SPH", loss, Style::Line)],
+    ) {
+        eprintln!("warning: could not draw {}: {e}", png.display());
+    }
+    let eps: Vec<(f64, f64)> = std::iter::once((0.0, 0.0))
+        .chain(recs.iter().map(|r| (r.impact as f64, r.max_eps_p)))
+        .collect();
+    let png = dir.join("impacts_eps_p.png");
+    if let Err(e) = line_plot(
+        &png,
+        "Max equivalent plastic strain against impacts",
+        "impacts",
+        "max eps_p",
+        &[Series::new("SPH", eps, Style::Line)],
+    ) {
+        eprintln!("warning: could not draw {}: {e}", png.display());
+    }
+    Ok(())
+}
