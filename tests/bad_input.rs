@@ -263,3 +263,55 @@ fn checksum_of_runs_with_one_and_two_threads_agree() {
     assert_eq!(c.status.code(), Some(2));
     assert_eq!(String::from_utf8_lossy(&c.stderr).lines().count(), 1);
 }
+
+const IMPACTS: &str = include_str!("../cases/repeated_impacts.toml");
+const IMPACTS_RANDOM: &str = include_str!("../cases/repeated_impacts_random.toml");
+
+#[test]
+fn bad_pulses_are_rejected() {
+    // a pulse outside the surface (the block spans r in [0, 0.3 mm]; the slab x in +-0.3 mm)
+    let t = IMPACTS_RANDOM.replace("center = 0.0", "center = 0.5e-3");
+    assert_rejected(
+        "pulse-center-outside",
+        &t,
+        &["pulses.center", "0.0005", "outside"],
+    );
+    let t = IMPACTS_RANDOM.replace("radius = 0.1e-3", "radius = 0.35e-3");
+    assert_rejected(
+        "pulse-segment-outside",
+        &t,
+        &["pulses.radius", "0.00035", "outside"],
+    );
+    let t = IMPACTS_RANDOM.replace(
+        "placement = \"random\"",
+        "placement = \"spot\"\nx = -0.4e-3",
+    );
+    assert_rejected(
+        "pulse-spot-outside",
+        &t,
+        &["pulses.x", "-0.0004", "outside"],
+    );
+    // off the axis an axisymmetric pulse is a ring; random placement needs planar geometry
+    let t = IMPACTS.replace("x = 0.0", "x = 0.1e-3");
+    assert_rejected("pulse-ring", &t, &["pulses.x", "0.0001", "ring"]);
+    let t = IMPACTS.replace(
+        "placement = \"spot\"",
+        "placement = \"random\"\nradius = 1e-4",
+    );
+    assert_rejected(
+        "pulse-random-axi",
+        &t,
+        &["pulses.placement", "random", "planar"],
+    );
+    // values out of range
+    for (key, from, to, shown) in [
+        ("pulses.s", "s = 25e-6", "s = -25e-6", "-0.000025"),
+        ("pulses.tau", "tau = 50e-9", "tau = -50e-9", "-0.00000005"),
+        ("pulses.p_max", "p_max = 2e9", "p_max = -2e9", "-2000000000"),
+        ("pulses.count", "count = 20", "count = 0", "0"),
+    ] {
+        let t = IMPACTS.replace(from, to);
+        assert_ne!(t, IMPACTS, "{from}");
+        assert_rejected(key, &t, &[key, shown]);
+    }
+}
