@@ -16,7 +16,8 @@ fn sim_of(text: &str) -> (Case, Simulation) {
     (case, sim)
 }
 
-/// A free planar A-2205 block (no support, no gravity, x in +-0.15 mm, z in [-0.1 mm, 0],
+/// Momentum error and lateral momentum (over the impulse) of a free A-2205 block (no support,
+/// no gravity; planar x in +-0.15 mm or axisymmetric r <= 0.15 mm, z in [-0.1 mm, 0],
 /// dx = 5 um) under one 2 GPa pulse (s = 25 um, tau = 50 ns) on its top. The internal forces
 /// of the symmetric SPH form conserve momentum exactly in planar geometry, so the block's
 /// momentum after the pulse is the impulse of the applied traction, which must equal
@@ -27,28 +28,29 @@ fn sim_of(text: &str) -> (Case, Simulation) {
 /// the change of the particle areas and surface normals under the load, of the order of the
 /// volumetric strain p_max/K = 2 GPa / 155 GPa = 1.3 % at the peak of the pulse and only over
 /// the top rows, and the time quadrature of the sin^2 pulse (~140 steps, O(dt^2)).
-#[test]
-fn one_pulse_transfers_the_impulse_of_its_traction() {
-    let text = r#"
+fn pulse_momentum(geometry: &str, r_min: f64) -> (f64, f64) {
+    let text = format!(
+        r#"
 name = "impulse"
-geometry = "planar"
+geometry = "{geometry}"
 [resolution]
 default = "coarse"
-dx = { coarse = 5e-6 }
+dx = {{ coarse = 5e-6 }}
 [run]
 end_time = 1e-6
 [solid]
 material = "a2205"
-numerics = { artificial_stress = 0.0 }
+numerics = {{ artificial_stress = 0.0 }}
 [pulses]
 count = 1
 damping = 0.0
 [[particles]]
 kind = "solid"
-shape = { type = "rectangle", min = [-0.15e-3, -0.1e-3], max = [0.15e-3, 0.0] }
-"#;
+shape = {{ type = "rectangle", min = [{r_min}, -0.1e-3], max = [0.15e-3, 0.0] }}
+"#
+    );
     let start = Instant::now();
-    let (case, mut sim) = sim_of(text);
+    let (case, mut sim) = sim_of(&text);
     let spec = case.pulses.unwrap();
     while matches!(
         sim.pulses.as_ref().unwrap().phase,
@@ -62,15 +64,31 @@ shape = { type = "rectangle", min = [-0.15e-3, -0.1e-3], max = [0.15e-3, 0.0] }
         px += p.mass[i] * p.v[i].x;
         py += p.mass[i] * p.v[i].y;
     }
-    let impulse = spec.impulse(spec.p_max, false);
+    let impulse = spec.impulse(spec.p_max, geometry == "axisymmetric");
     let err = (-py / impulse - 1.0).abs();
     println!(
-        "momentum {py:.6e} N s/m, impulse {impulse:.6e}, relative error {err:.3e}, lateral {px:.2e}, {} steps, {:.1} s",
+        "{geometry}: momentum {py:.6e} N s, impulse {impulse:.6e}, relative error {err:.3e}, lateral {px:.2e}, {} steps, {:.1} s",
         sim.step,
         start.elapsed().as_secs_f64()
     );
-    assert!(err < 5e-3, "momentum {py} vs impulse {impulse}: {err}");
-    assert!(px.abs() < 1e-9 * impulse, "lateral momentum {px}");
+    (err, px / impulse)
+}
+
+#[test]
+fn one_pulse_transfers_the_impulse_of_its_traction() {
+    let (err, lateral) = pulse_momentum("planar", -0.15e-3);
+    assert!(err < 5e-3, "planar: {err}");
+    assert!(lateral.abs() < 1e-9, "lateral momentum / impulse {lateral}");
+}
+
+/// The same on the axis of an axisymmetric block (r <= 0.15 mm): here the traction's
+/// normalisation also meets the near-axis particle areas, and the area-weighted RZ pair terms
+/// do not conserve the z-momentum sum m v exactly (they are weighted by r_a, not (r_a + r_b)/2),
+/// so this bounds both; the same 0.5 % bar.
+#[test]
+fn one_pulse_on_the_axis_transfers_its_impulse() {
+    let (err, _) = pulse_momentum("axisymmetric", 0.0);
+    assert!(err < 5e-3, "axisymmetric: {err}");
 }
 
 /// Two 2 GPa pulses on the axis of an A-2205 block (r, depth 0.2 mm, dx = 6.25 um, roller
