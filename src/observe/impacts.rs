@@ -8,7 +8,13 @@
 //! max eps_p is the largest equivalent plastic strain of the specimen (`solid` particles),
 //! counting the particles already removed by damage (eps_p only grows, so it is the running
 //! maximum); delta_max_eps_p of impact k is its increase over impact k. Decaying increments
-//! at one spot mean shakedown (isotropic hardening makes the repeated load elastic).
+//! at one spot mean shakedown (isotropic hardening makes the repeated load elastic). Once
+//! particles fail (removed at eps_p ~ eps_f) the running maximum stops growing and the
+//! increments read 0; relaxation.csv also gives the maximum over the remaining particles.
+//!
+//! The pulse acts on the current surface: after a pit has opened its bottom and walls carry
+//! the pressure of the later pulses (along their normals), the assumption that each impact
+//! loads the eroded surface with the same Gaussian footprint in x.
 
 use crate::case::Case;
 use crate::output::{line_plot, write_csv, Series, Style};
@@ -26,8 +32,10 @@ pub struct ImpactRecord {
     pub x: f64,
     /// Pulse peak pressure, Pa.
     pub p_max: f64,
-    /// Max eps_p of the specimen after this impact.
+    /// Max eps_p of the specimen after this impact, removed particles included.
     pub max_eps_p: f64,
+    /// Max eps_p of the particles still in the specimen after this impact.
+    pub max_eps_p_remaining: f64,
     /// Its increase over this impact.
     pub delta_max_eps_p: f64,
     /// Cumulative removed mass after this impact, kg.
@@ -44,13 +52,18 @@ pub struct ImpactRecord {
     pub relaxed: bool,
 }
 
-/// Largest eps_p of the specimen, the removed particles included.
-pub fn max_plastic_strain(sim: &Simulation) -> f64 {
+/// Largest eps_p of the particles still in the specimen.
+pub fn max_plastic_strain_remaining(sim: &Simulation) -> f64 {
     let p = &sim.parts;
-    let live = (0..p.n_owned)
+    (0..p.n_owned)
         .filter(|&i| p.kind[i] == Kind::Solid)
         .map(|i| p.eps_p[i])
-        .fold(0.0, f64::max);
+        .fold(0.0, f64::max)
+}
+
+/// Largest eps_p of the specimen, the removed particles included.
+pub fn max_plastic_strain(sim: &Simulation) -> f64 {
+    let live = max_plastic_strain_remaining(sim);
     sim.removed.iter().map(|r| r.eps_p).fold(live, f64::max)
 }
 
@@ -77,6 +90,7 @@ impl ImpactRecorder {
                 x: imp.x,
                 p_max: imp.p_max,
                 max_eps_p: max,
+                max_eps_p_remaining: max_plastic_strain_remaining(sim),
                 delta_max_eps_p: max - prev,
                 mass_loss: sim.removed_mass(),
                 t_start: log.t_start,
@@ -179,13 +193,14 @@ fn write_impacts(dir: &Path, recs: &[ImpactRecord], axi: bool) -> Result<(), Run
                 r.elastic,
                 r.relaxed as u8 as f64,
                 r.max_eps_p,
+                r.max_eps_p_remaining,
             ]
         })
         .collect();
     write_csv(
         &p,
-        &["impact", "t_start", "t_end", "energy_ratio", "elastic_energy", "relaxed", "max_eps_p"],
-        &["impact start and end of its relaxation (s), kinetic / elastic strain energy of the solid at the end, the elastic strain energy at the end (J; axisymmetric: whole body, planar: per m of depth), relaxed = 1 when the energy bar was met (0: ended by relax_max), max eps_p after the impact"],
+        &["impact", "t_start", "t_end", "energy_ratio", "elastic_energy", "relaxed", "max_eps_p", "max_eps_p_remaining"],
+        &["impact start and end of its relaxation (s), kinetic / elastic strain energy of the solid at the end, the elastic strain energy at the end (J; axisymmetric: whole body, planar: per m of depth), relaxed = 1 when the energy bar was met (0: ended by relax_max), max eps_p after the impact (removed particles included) and of the particles still in the specimen"],
         &rows,
     )
     .map_err(|e| io_err(&p, e))?;
