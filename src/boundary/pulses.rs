@@ -92,7 +92,14 @@ pub struct PulseSpec {
     /// Random: amplitudes are truncated at amplitude_cap p_max.
     #[serde(default = "default_cap")]
     pub amplitude_cap: f64,
-    /// Mass-proportional damping rate of the relaxation phases, 1/s.
+    /// Mass-proportional damping rate of the relaxation phases, 1/s. Default 5e7: it
+    /// overdamps the lowest modes of the sub-millimetre blocks of the impact cases (damping
+    /// ratio zeta/(2 omega) >= 1 for omega <= 2.5e7 rad/s; a 0.3 mm A-2205 block's lowest
+    /// modes are near pi c_T / (2 H) = 1.6e7 rad/s) and leaves the higher ones to the
+    /// artificial viscosity. Measured (cases/repeated_impacts.toml, dx = 6.25 um): the bar is
+    /// first met about 0.3 us after the pulse with 5e7 and 0.5 us with 2e7. An elastic
+    /// specimen has no residual stress, E_el -> 0 with KE, and its relaxations end at
+    /// `relax_max` (flagged).
     #[serde(default = "default_damping")]
     pub damping: f64,
     /// Relaxed when kinetic / elastic strain energy of the solid is at most this.
