@@ -7,7 +7,10 @@
 //! written under a temporary name and renamed when complete.
 
 use crate::case::{Case, CaseError, StopRule};
-use crate::observe::{BubbleObserver, Probes};
+use crate::observe::solid::WallSensor;
+use crate::observe::{BubbleObserver, EnergyLog, Probes};
+use crate::output::bytes::{Dec, Persist};
+use crate::output::restart::{self, Restart, RestartHeader};
 use crate::output::{
     line_plot, write_atomic, write_csv, write_vtu, Field, FieldData, PvdSeries, Series, Style,
     Summary,
@@ -16,6 +19,8 @@ use crate::simulation::{SimError, Simulation};
 use glam::DVec2;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
 /// Command-line overrides and run control.
@@ -42,6 +47,23 @@ pub enum RunError {
     /// The run diverged (exit code 3); a diagnosis snapshot was written if there is a run dir.
     #[error(transparent)]
     Diverged(#[from] SimError),
+    /// No usable checkpoint to resume from (exit code 2).
+    #[error("cannot resume: {0}")]
+    Resume(String),
+    /// SIGINT or SIGTERM: a final checkpoint was written (exit code 128 + signal).
+    #[error("{}", interrupted_message(*signal, *step, *time, checkpoint.as_deref(), dir.as_deref()))]
+    Interrupted {
+        /// The signal.
+        signal: i32,
+        /// Last step taken.
+        step: u64,
+        /// Its time, s.
+        time: f64,
+        /// The checkpoint written, if the run has a directory.
+        checkpoint: Option<String>,
+        /// The run directory.
+        dir: Option<String>,
+    },
     /// Writing results failed (exit code 4).
     #[error("cannot write {path}: {source}")]
     Io {
@@ -50,6 +72,27 @@ pub enum RunError {
         /// Cause.
         source: std::io::Error,
     },
+}
+
+fn interrupted_message(
+    signal: i32,
+    step: u64,
+    time: f64,
+    checkpoint: Option<&str>,
+    dir: Option<&str>,
+) -> String {
+    let name = match signal {
+        2 => "SIGINT",
+        15 => "SIGTERM",
+        _ => "a signal",
+    };
+    match (checkpoint, dir) {
+        (Some(c), Some(d)) => format!(
+            "stopped by {name} after step {step} (t = {time:.6e} s); checkpoint {c} written; \
+             continue with: cavisph run --resume {d}"
+        ),
+        _ => format!("stopped by {name} after step {step} (t = {time:.6e} s); no run directory, nothing saved"),
+    }
 }
 
 /// What a finished run measured.
@@ -104,6 +147,158 @@ pub fn run_case_observed(
     opts: &RunOptions,
     observer: &mut dyn FnMut(&Simulation) -> bool,
 ) -> Result<RunResult, RunError> {
+    run_inner(case, opts, observer, None)
+}
+
+/// Continues the run in `dir` from its newest intact checkpoint (`cavisph run --resume DIR`):
+/// the case, resolution and state come from the checkpoint; `opts.threads` may differ (the
+/// results do not depend on it); a checkpoint written by another build is used with a warning.
+pub fn resume_case(dir: &Path, opts: &RunOptions) -> Result<(Case, RunResult), RunError> {
+    let (restart, warnings) = restart::newest_valid(dir).map_err(RunError::Resume)?;
+    for w in warnings {
+        eprintln!("{w}");
+    }
+    let h = &restart.header;
+    let case = Case::from_toml(&h.case_toml, &restart.path.display().to_string())?;
+    if h.build != restart::build_hash() {
+        eprintln!(
+            "warning: {} was written by a different build of cavisph (build hash {:016x}, this \
+             one {:016x}); the continuation may differ from an uninterrupted run",
+            restart.path.display(),
+            h.build,
+            restart::build_hash()
+        );
+    }
+    let threads = if opts.threads > 0 {
+        opts.threads
+    } else {
+        h.threads
+    };
+    if threads != h.threads {
+        eprintln!(
+            "warning: resuming with {threads} threads, the run was started with {} (results \
+             are independent of the thread count by design)",
+            h.threads
+        );
+    }
+    eprintln!(
+        "resuming {} from step {} (t = {:.6e} s): {}",
+        case.name,
+        h.step,
+        h.time,
+        restart.path.display()
+    );
+    let o = RunOptions {
+        out: Some(dir.to_path_buf()),
+        threads,
+        resolution: Some(h.resolution.clone()),
+        end_time: None,
+        progress: opts.progress,
+    };
+    let mut res = run_inner(&case, &o, &mut |_| false, Some(restart))?;
+    if case.pulses.is_some() {
+        crate::observe::impacts::finish_impacts(&case, &o, &mut res)?;
+    }
+    Ok((case, res))
+}
+
+/// Signal number of a pending SIGINT/SIGTERM (0: none), set by `install_signal_handlers`.
+static INTERRUPT: OnceLock<Arc<AtomicUsize>> = OnceLock::new();
+
+/// Makes SIGINT and SIGTERM stop `cavisph run` after the current step with a final
+/// checkpoint (a second signal exits at once). Call once, from the binary.
+pub fn install_signal_handlers() -> std::io::Result<()> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let which = INTERRUPT.get_or_init(|| Arc::new(AtomicUsize::new(0)));
+    let seen = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, seen.clone())?;
+        signal_hook::flag::register(sig, seen.clone())?;
+        signal_hook::flag::register_usize(sig, which.clone(), sig as usize)?;
+    }
+    Ok(())
+}
+
+fn pending_signal() -> Option<i32> {
+    INTERRUPT
+        .get()
+        .map(|a| a.load(Ordering::Relaxed))
+        .filter(|&s| s != 0)
+        .map(|s| s as i32)
+}
+
+/// What the run loop observes, saved in every restart checkpoint.
+struct Observers {
+    bubble: Option<BubbleObserver>,
+    probes: Probes,
+    wall: Option<WallSensor>,
+    energy: EnergyLog,
+    snapshots: Vec<(f64, String)>,
+    next_snapshot: f64,
+    next_checkpoint: f64,
+}
+
+impl Observers {
+    fn encode(&self, pvd: Option<&PvdSeries>) -> Vec<u8> {
+        let mut b = Vec::new();
+        self.bubble.put(&mut b);
+        self.probes.put(&mut b);
+        self.wall.put(&mut b);
+        self.energy.put(&mut b);
+        pvd.map(|p| p.entries().to_vec())
+            .unwrap_or_default()
+            .put(&mut b);
+        (self.next_snapshot, self.next_checkpoint).put(&mut b);
+        b
+    }
+
+    fn decode(bytes: &[u8]) -> Result<Self, String> {
+        let mut d = Dec::new(bytes);
+        let o = Observers {
+            bubble: d.get()?,
+            probes: d.get()?,
+            wall: d.get()?,
+            energy: d.get()?,
+            snapshots: d.get()?,
+            next_snapshot: d.get()?,
+            next_checkpoint: d.get()?,
+        };
+        if !d.is_done() {
+            return Err("observer state: trailing bytes".into());
+        }
+        Ok(o)
+    }
+}
+
+/// Writes a restart checkpoint of the current state into `dir/checkpoints`.
+fn write_checkpoint(
+    dir: &Path,
+    sim: &Simulation,
+    header: &RestartHeader,
+    obs: &Observers,
+    pvd: Option<&PvdSeries>,
+    keep: usize,
+) -> Result<PathBuf, RunError> {
+    let mut state = Vec::new();
+    sim.encode_state(&mut state);
+    let header = RestartHeader {
+        time: sim.t,
+        step: sim.step,
+        ..header.clone()
+    };
+    let cdir = restart::checkpoint_dir(dir);
+    restart::write_restart(dir, &header, &state, &obs.encode(pvd), keep).map_err(|e| RunError::Io {
+        path: cdir.display().to_string(),
+        source: e,
+    })
+}
+
+fn run_inner(
+    case: &Case,
+    opts: &RunOptions,
+    observer: &mut dyn FnMut(&Simulation) -> bool,
+    resumed: Option<Restart>,
+) -> Result<RunResult, RunError> {
     let mut case = case.clone();
     if let Some(t) = opts.end_time {
         if !(t > 0.0 && t.is_finite()) {
@@ -118,69 +313,138 @@ pub fn run_case_observed(
     }
     let threads = thread_count(opts.threads);
     let built = case.build(opts.resolution.as_deref(), threads)?;
+    let case_toml = case.resolved_toml();
     // everything that can be checked is checked: now the run directory may be created
     let out = opts.out.clone();
-    if let Some(dir) = &out {
+    if let (Some(dir), None) = (&out, &resumed) {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let p = dir.join("case.resolved.toml");
-        write_atomic(&p, case.resolved_toml().as_bytes()).map_err(io_err(&p))?;
+        write_atomic(&p, case_toml.as_bytes()).map_err(io_err(&p))?;
     }
     let resolution = built.resolution.clone();
-    let mut sim = Simulation::new(built.setup, built.particles)?;
-    sim.pulses = built.pulses;
-    let particles = sim.parts.n_owned;
-    let mut bubble = case
-        .bubble
-        .first()
-        .map(|b| BubbleObserver::new(&sim, b.radius, DVec2::from(b.center)));
-    let mut probes = Probes {
-        points: case
-            .observe
-            .probes
-            .iter()
-            .map(|&p| DVec2::from(p))
-            .collect(),
-        history: Vec::new(),
+    let header = RestartHeader {
+        build: restart::build_hash(),
+        threads,
+        case_hash: crate::output::checkpoint::fnv1a(case_toml.as_bytes()),
+        resolution: resolution.clone(),
+        case_toml,
+        time: 0.0,
+        step: 0,
     };
-    probes.sample(&sim);
-    // a virtual pressure sensor on a wetted solid surface: 101 points, 200 samples per run
-    let mut wall = crate::observe::solid::WallSensor::new(&sim, 101, case.run.end_time / 200.0);
-    if let Some(w) = wall.as_mut() {
-        w.sample(&sim);
-    }
-    let mut pvd = out.as_ref().map(|d| PvdSeries::new(d, "particles"));
-    if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
+    let mut sim = Simulation::new_unchecked(built.setup, built.particles);
+    sim.pulses = built.pulses;
+    let end = case.run.end_time;
+    let checkpoint_every = if case.output.checkpoint_every > 0.0 {
+        case.output.checkpoint_every
+    } else {
+        end / 10.0
+    };
+    let (mut obs, mut pvd, resumed_from) = match &resumed {
+        Some(r) => {
+            let bad = |e: String| RunError::Resume(format!("{}: {e}", r.path.display()));
+            sim.restore_state(&mut Dec::new(&r.state)).map_err(bad)?;
+            let obs = Observers::decode(&r.observers).map_err(bad)?;
+            let pvd = out
+                .as_ref()
+                .map(|d| PvdSeries::resume(d, "particles", obs.snapshots.clone()));
+            (obs, pvd, Some(r.header.step))
+        }
+        None => {
+            let mut probes = Probes {
+                points: case
+                    .observe
+                    .probes
+                    .iter()
+                    .map(|&p| DVec2::from(p))
+                    .collect(),
+                history: Vec::new(),
+            };
+            probes.sample(&sim);
+            // a virtual pressure sensor on a wetted solid surface: 101 points, 200 samples
+            let mut wall = WallSensor::new(&sim, 101, end / 200.0);
+            if let Some(w) = wall.as_mut() {
+                w.sample(&sim);
+            }
+            let obs = Observers {
+                bubble: case
+                    .bubble
+                    .first()
+                    .map(|b| BubbleObserver::new(&sim, b.radius, DVec2::from(b.center))),
+                probes,
+                wall,
+                energy: EnergyLog::new(&sim, end / 200.0),
+                snapshots: Vec::new(),
+                next_snapshot: case.output.snapshot_every,
+                next_checkpoint: checkpoint_every,
+            };
+            let pvd = out.as_ref().map(|d| PvdSeries::new(d, "particles"));
+            (obs, pvd, None)
+        }
+    };
+    let mut failure = sim.check_state().err();
+    if let (Some(dir), Some(pvd), None, None) = (&out, pvd.as_mut(), &resumed, &failure) {
         write_snapshot(&sim, dir, pvd)?;
     }
-    let mut next_snapshot = case.output.snapshot_every;
-    let end = case.run.end_time;
+    let particles = sim.parts.n_owned;
+    let keep = case.output.checkpoint_keep as usize;
     let mut progress = Progress::new(opts.progress, end, case.output.status_every);
     let start = Instant::now();
-    let mut failure = None;
-    while sim.t < end && sim.step < case.run.max_steps {
+    let mut last_checkpoint = Instant::now();
+    while failure.is_none() && sim.t < end && sim.step < case.run.max_steps {
         if let Err(e) = sim.step() {
             failure = Some(e);
             break;
         }
-        if let Some(b) = bubble.as_mut() {
+        if let Some(b) = obs.bubble.as_mut() {
             b.sample(&sim);
         }
-        probes.sample(&sim);
-        if let Some(w) = wall.as_mut() {
+        obs.probes.sample(&sim);
+        if let Some(w) = obs.wall.as_mut() {
             w.sample(&sim);
         }
+        obs.energy.sample(&sim);
         let stop = observer(&sim);
-        if case.output.snapshot_every > 0.0 && sim.t >= next_snapshot {
+        if case.output.snapshot_every > 0.0 && sim.t >= obs.next_snapshot {
             if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
                 write_snapshot(&sim, dir, pvd)?;
             }
-            next_snapshot += case.output.snapshot_every;
+            obs.next_snapshot += case.output.snapshot_every;
         }
-        progress.update(&sim, bubble.as_ref());
-        if stop {
+        progress.update(&sim, obs.bubble.as_ref());
+        let signal = pending_signal();
+        let due = sim.t >= obs.next_checkpoint;
+        while obs.next_checkpoint <= sim.t {
+            obs.next_checkpoint += checkpoint_every;
+        }
+        let wall_due = case.output.checkpoint_wall > 0.0
+            && last_checkpoint.elapsed().as_secs_f64() >= case.output.checkpoint_wall;
+        let mut written = None;
+        if let (Some(dir), true) = (&out, due || wall_due || signal.is_some()) {
+            written = Some(write_checkpoint(
+                dir,
+                &sim,
+                &header,
+                &obs,
+                pvd.as_ref(),
+                keep,
+            )?);
+            last_checkpoint = Instant::now();
+        }
+        if let Some(signal) = signal {
+            progress.finish(&sim);
+            return Err(RunError::Interrupted {
+                signal,
+                step: sim.step,
+                time: sim.t,
+                checkpoint: written.map(|p| p.display().to_string()),
+                dir: out.as_ref().map(|d| d.display().to_string()),
+            });
+        }
+        if stop || sim.pulses.as_ref().is_some_and(|p| p.finished()) {
             break;
         }
-        if case.run.stop == StopRule::FirstRebound && bubble.as_ref().is_some_and(|b| b.rebounded())
+        if case.run.stop == StopRule::FirstRebound
+            && obs.bubble.as_ref().is_some_and(|b| b.rebounded())
         {
             break;
         }
@@ -189,6 +453,24 @@ pub fn run_case_observed(
     progress.finish(&sim);
     let mut summary = Summary::new(case.name.clone());
     fill_run_metrics(&mut summary, &sim, particles, wall_seconds, &resolution);
+    if let Some(r) = resumed_from {
+        summary.set("resumed_from_step", r as f64);
+    }
+    let Observers {
+        bubble,
+        probes,
+        wall,
+        mut energy,
+        ..
+    } = obs;
+    if failure.is_none() {
+        energy.record(&sim);
+    }
+    let e0 = energy.initial_energy();
+    summary.set("energy_initial", e0);
+    summary.set("energy_error_max", energy.max_error());
+    summary.set("energy_external_work", energy.last("external"));
+    summary.set("energy_viscous_dissipation", -energy.last("viscous"));
     if let Some(b) = &bubble {
         summary.set("r0", b.r0);
         summary.set("r_min", b.r_min.0);
@@ -201,10 +483,12 @@ pub fn run_case_observed(
         summary.set(format!("probe{k}_peak_pressure"), probes.peak(k));
     }
     if let Some(dir) = &out {
-        if let (Some(pvd), true) = (pvd.as_mut(), case.output.snapshot_every >= 0.0) {
+        // a diverged state goes to diagnosis.vtu only, never into the series
+        if let (Some(pvd), true) = (pvd.as_mut(), failure.is_none()) {
             write_snapshot(&sim, dir, pvd)?;
         }
         write_series(dir, bubble.as_ref(), &probes)?;
+        write_energy(dir, &energy)?;
         write_removed(dir, &sim)?;
         if let Some(w) = &wall {
             write_wall(dir, w)?;
@@ -231,6 +515,14 @@ pub fn run_case_observed(
     }
     if let Some(e) = failure {
         summary.set_value("error", e.to_string());
+        if let Some(dir) = &out {
+            let p = write_diagnosis(&sim, dir, &e)?;
+            eprintln!(
+                "diagnosis: the particles within 10 kernel supports of the offender are in {}",
+                p.display()
+            );
+            summary.set_value("diagnosis_snapshot", p.display().to_string());
+        }
         summary.passed = Some(false);
         if let Some(dir) = &out {
             let p = dir.join("summary.json");
@@ -350,6 +642,59 @@ fn write_series(
     Ok(())
 }
 
+/// `energy.csv`: the energy budget (observe::EnergyLog, simulation::energy) and its plot.
+fn write_energy(dir: &Path, log: &EnergyLog) -> Result<(), RunError> {
+    let p = dir.join("energy.csv");
+    let mut head = vec!["t"];
+    head.extend(EnergyLog::COLUMNS);
+    let rows: Vec<Vec<f64>> = log
+        .history
+        .iter()
+        .map(|(t, r)| std::iter::once(*t).chain(r.iter().copied()).collect())
+        .collect();
+    write_csv(
+        &p,
+        &head,
+        &[
+            "energy budget, J (planar: per metre of depth; axisymmetric: per full ring)",
+            "state: kinetic, tait_internal (int p/rho^2 drho), solid_volumetric, solid_deviatoric (S:S/4G)",
+            "ledger (energy given to the particles): viscous (AV and damping, <= 0), external (walls, piston, wavemaker, gravity, released layer), diffusion (density diffusion), artificial_stress, plastic (-plastic work), constraint (prescribed layer velocities), shifting, removed (-energy of removed particles)",
+            "balance = state - sum(ledger); error = balance - balance(t = 0)",
+        ],
+        &rows,
+    )
+    .map_err(io_err(&p))?;
+    let pick = |k: usize| -> Vec<(f64, f64)> {
+        log.history.iter().map(|(t, r)| (t * 1e9, r[k])).collect()
+    };
+    let series = vec![
+        Series::new("kinetic", pick(0), Style::Line),
+        Series::new(
+            "internal",
+            log.history
+                .iter()
+                .map(|(t, r)| (t * 1e9, r[1] + r[2] + r[3]))
+                .collect(),
+            Style::Line,
+        ),
+        Series::new("external work", pick(5), Style::Line),
+        Series::new(
+            "dissipated",
+            log.history
+                .iter()
+                .map(|(t, r)| (t * 1e9, -(r[4] + r[8])))
+                .collect(),
+            Style::Line,
+        ),
+        Series::new("error", pick(13), Style::Line),
+    ];
+    let png = dir.join("energy.png");
+    if let Err(e) = line_plot(&png, "Energy budget", "t (ns)", "E (J)", &series) {
+        eprintln!("warning: could not draw {}: {e}", png.display());
+    }
+    Ok(())
+}
+
 /// `wall.csv` (`t,r,p_wall`): the normal stress on the wetted solid surface, and its map
 /// p(r, t) as a PNG (one curve per 20th sample).
 fn write_wall(dir: &Path, w: &crate::observe::solid::WallSensor) -> Result<(), RunError> {
@@ -418,55 +763,70 @@ fn write_removed(dir: &Path, sim: &Simulation) -> Result<(), RunError> {
     .map_err(io_err(&p))
 }
 
-/// Writes one VTU snapshot (position, velocity, density, pressure, kind, id) and updates the
-/// .pvd series.
+/// Writes one VTU snapshot (position, velocity, density, pressure, kind, id; solids also
+/// stress, von Mises, plastic strain, damage) and updates the .pvd series.
 pub fn write_snapshot(sim: &Simulation, dir: &Path, pvd: &mut PvdSeries) -> Result<(), RunError> {
-    let n = sim.parts.n_owned;
-    let pts: Vec<[f64; 2]> = sim.parts.x[..n].iter().map(|x| x.to_array()).collect();
-    let vel: Vec<[f64; 2]> = sim.parts.v[..n].iter().map(|v| v.to_array()).collect();
-    let kind: Vec<i32> = sim.parts.kind[..n].iter().map(|k| k.code()).collect();
-    let id: Vec<u64> = sim.parts.id[..n].iter().map(|&i| i as u64).collect();
     let name = pvd.file_name(pvd.len());
     let path = dir.join(&name);
+    let all: Vec<usize> = (0..sim.parts.n_owned).collect();
+    write_particles_vtu(sim, &path, &all)?;
+    pvd.add(sim.t, &name).map_err(io_err(&pvd.path()))?;
+    Ok(())
+}
+
+/// A diverged run's evidence: `diagnosis.vtu` with the owned particles within 10 kernel
+/// supports of the offending particle, in the state the run stopped in.
+fn write_diagnosis(sim: &Simulation, dir: &Path, e: &SimError) -> Result<PathBuf, RunError> {
+    let (c, r) = (e.location(), 10.0 * sim.support());
+    let near: Vec<usize> = (0..sim.parts.n_owned)
+        .filter(|&i| {
+            let d = sim.parts.x[i] - c;
+            // a NaN position is the offender itself: keep it
+            !(d.length() > r)
+        })
+        .collect();
+    let path = dir.join("diagnosis.vtu");
+    write_particles_vtu(sim, &path, &near)?;
+    Ok(path)
+}
+
+/// Writes the particles `idx` (owned indices) to one VTU file.
+fn write_particles_vtu(sim: &Simulation, path: &Path, idx: &[usize]) -> Result<(), RunError> {
+    let p = &sim.parts;
+    let pts: Vec<[f64; 2]> = idx.iter().map(|&i| p.x[i].to_array()).collect();
+    let vel: Vec<[f64; 2]> = idx.iter().map(|&i| p.v[i].to_array()).collect();
+    let rho: Vec<f64> = idx.iter().map(|&i| p.rho[i]).collect();
+    let pres: Vec<f64> = idx.iter().map(|&i| sim.p[i]).collect();
+    let kind: Vec<i32> = idx.iter().map(|&i| p.kind[i].code()).collect();
+    let id: Vec<u64> = idx.iter().map(|&i| p.id[i] as u64).collect();
     let mut fields = vec![
         Field::new("velocity", FieldData::Vector2(&vel)),
-        Field::new("density", FieldData::Scalar(&sim.parts.rho[..n])),
-        Field::new("pressure", FieldData::Scalar(&sim.p[..n])),
+        Field::new("density", FieldData::Scalar(&rho)),
+        Field::new("pressure", FieldData::Scalar(&pres)),
         Field::new("kind", FieldData::Int32(&kind)),
         Field::new("id", FieldData::UInt64(&id)),
     ];
     // solid: total stress (rr, zz, rz, tt as a 3x3 tensor), von Mises, plastic strain
-    let solid = sim.parts.kind[..n].iter().any(|k| k.is_solid());
-    let (stress, vm): (Vec<[f64; 4]>, Vec<f64>) = if solid {
-        (0..n)
-            .map(|i| {
-                let s = sim.parts.stress[i] + crate::material::SymTensor::isotropic(-sim.p[i]);
-                let s = if sim.parts.kind[i].is_solid() {
-                    s
-                } else {
-                    crate::material::SymTensor::default()
-                };
-                ([s.rr, s.zz, s.rz, s.tt], sim.parts.stress[i].von_mises())
-            })
-            .unzip()
-    } else {
-        (Vec::new(), Vec::new())
-    };
+    let solid = p.kind[..p.n_owned].iter().any(|k| k.is_solid());
+    let (mut stress, mut vm, mut eps, mut dmg) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     if solid {
+        for &i in idx {
+            let s = if p.kind[i].is_solid() {
+                p.stress[i] + crate::material::SymTensor::isotropic(-sim.p[i])
+            } else {
+                crate::material::SymTensor::default()
+            };
+            stress.push([s.rr, s.zz, s.rz, s.tt]);
+            vm.push(p.stress[i].von_mises());
+            eps.push(p.eps_p[i]);
+            dmg.push(p.damage[i]);
+        }
         fields.push(Field::new("stress", FieldData::Tensor4(&stress)));
         fields.push(Field::new("von_mises", FieldData::Scalar(&vm)));
-        fields.push(Field::new(
-            "eps_p",
-            FieldData::Scalar(&sim.parts.eps_p[..n]),
-        ));
-        fields.push(Field::new(
-            "damage",
-            FieldData::Scalar(&sim.parts.damage[..n]),
-        ));
+        fields.push(Field::new("eps_p", FieldData::Scalar(&eps)));
+        fields.push(Field::new("damage", FieldData::Scalar(&dmg)));
     }
-    write_vtu(&path, &pts, &fields).map_err(io_err(&path))?;
-    pvd.add(sim.t, &name).map_err(io_err(&pvd.path()))?;
-    Ok(())
+    write_vtu(path, &pts, &fields).map_err(io_err(path))
 }
 
 /// Progress on stderr: an indicatif bar on a terminal, plain status lines otherwise.

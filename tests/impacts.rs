@@ -3,7 +3,7 @@
 
 use cavisph::boundary::pulses::PulsePhase;
 use cavisph::case::Case;
-use cavisph::observe::impacts::ImpactRecorder;
+use cavisph::observe::impacts::impact_records;
 use cavisph::particles::Kind;
 use cavisph::simulation::Simulation;
 use std::time::Instant;
@@ -121,14 +121,11 @@ shape = { type = "rectangle", min = [0.0, -0.22e-3], max = [0.2e-3, -0.2e-3] }
 "#;
     let start = Instant::now();
     let (case, mut sim) = sim_of(text);
-    let mut rec = ImpactRecorder::default();
-    while sim.t < case.run.end_time {
+    while sim.t < case.run.end_time && !sim.pulses.as_ref().unwrap().finished() {
         sim.step().unwrap();
-        if rec.observe(&sim) {
-            break;
-        }
     }
-    for r in &rec.records {
+    let records = impact_records(&sim);
+    for r in &records {
         println!(
             "impact {}: delta max eps_p {:.5}, max eps_p {:.5}, relaxed at {:.3} us, KE/E_el {:.2e}",
             r.impact,
@@ -139,9 +136,9 @@ shape = { type = "rectangle", min = [0.0, -0.22e-3], max = [0.2e-3, -0.2e-3] }
         );
     }
     println!("{} steps, {:.1} s", sim.step, start.elapsed().as_secs_f64());
-    assert_eq!(rec.records.len(), 2, "both impacts completed");
+    assert_eq!(records.len(), 2, "both impacts completed");
     let bar = case.pulses.unwrap().energy_ratio;
-    for r in &rec.records {
+    for r in &records {
         assert!(r.relaxed && r.energy_ratio <= bar, "{r:?}");
     }
     // the solid is at rest to the bar when the next pulse starts
@@ -151,10 +148,7 @@ shape = { type = "rectangle", min = [0.0, -0.22e-3], max = [0.2e-3, -0.2e-3] }
         .sum();
     let el = cavisph::observe::solid::solid_energy(&sim).elastic;
     assert!(ke <= bar * el, "KE {ke} vs E_el {el}");
-    let (d1, d2) = (
-        rec.records[0].delta_max_eps_p,
-        rec.records[1].delta_max_eps_p,
-    );
+    let (d1, d2) = (records[0].delta_max_eps_p, records[1].delta_max_eps_p);
     assert!(d1 > 1e-3, "the first 2 GPa pulse yields A-2205: {d1}");
     assert!(d2 < d1, "increments: {d1} then {d2}");
 }

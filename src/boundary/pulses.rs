@@ -44,6 +44,7 @@
 //! met the bar after `relax_max` ends anyway and is flagged (`relaxed = false`).
 
 use crate::kernel::{Kernel, KernelEval};
+use crate::output::bytes::{Dec, Persist};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -384,6 +385,13 @@ pub struct ImpactLog {
     pub energy_ratio: f64,
     /// Elastic strain energy of the solid at the end of the relaxation, J.
     pub elastic: f64,
+    /// Max eps_p of the specimen at the end, removed particles included (set by the
+    /// simulation when the impact completes).
+    pub max_eps_p: f64,
+    /// Max eps_p of the particles still in the specimen at the end.
+    pub max_eps_p_remaining: f64,
+    /// Cumulative removed mass at the end, kg.
+    pub mass_loss: f64,
     /// The energy bar was met (false: ended by `relax_max`).
     pub relaxed: bool,
 }
@@ -447,8 +455,14 @@ impl PulseTrain {
     }
 
     /// Advances the state machine at the end of a step at time t, with the solid's kinetic
-    /// and elastic strain energies.
-    pub fn advance(&mut self, t: f64, kinetic: f64, elastic: f64) {
+    /// and elastic strain energies; true when an impact (pulse + relaxation) completed.
+    pub fn advance(&mut self, t: f64, kinetic: f64, elastic: f64) -> bool {
+        let done = self.log.len();
+        self.step_phase(t, kinetic, elastic);
+        self.log.len() > done
+    }
+
+    fn step_phase(&mut self, t: f64, kinetic: f64, elastic: f64) {
         match self.phase {
             PulsePhase::Loading { t0 } => {
                 if t - t0 >= self.spec.tau {
@@ -474,6 +488,9 @@ impl PulseTrain {
                         t_end: t,
                         energy_ratio: ratio,
                         elastic,
+                        max_eps_p: 0.0,
+                        max_eps_p_remaining: 0.0,
+                        mass_loss: 0.0,
                         relaxed,
                     });
                     self.index += 1;
@@ -488,6 +505,61 @@ impl PulseTrain {
             }
             PulsePhase::Finished => {}
         }
+    }
+}
+
+impl Persist for ImpactLog {
+    fn put(&self, b: &mut Vec<u8>) {
+        (self.t_start, self.t_end, self.energy_ratio).put(b);
+        (self.elastic, self.max_eps_p, self.max_eps_p_remaining).put(b);
+        (self.mass_loss, self.relaxed).put(b);
+    }
+    fn get(d: &mut Dec) -> Result<Self, String> {
+        let (t_start, t_end, energy_ratio) = d.get()?;
+        let (elastic, max_eps_p, max_eps_p_remaining) = d.get()?;
+        let (mass_loss, relaxed) = d.get()?;
+        Ok(ImpactLog {
+            t_start,
+            t_end,
+            energy_ratio,
+            elastic,
+            max_eps_p,
+            max_eps_p_remaining,
+            mass_loss,
+            relaxed,
+        })
+    }
+}
+
+impl PulseTrain {
+    /// Appends the dynamic state (current pulse, phase, completed impacts) for a restart
+    /// checkpoint; the pulses themselves are drawn again from the case.
+    pub fn put_state(&self, b: &mut Vec<u8>) {
+        self.index.put(b);
+        let (tag, t0, below) = match self.phase {
+            PulsePhase::Loading { t0 } => (0u32, t0, None),
+            PulsePhase::Relaxing { t0, below } => (1, t0, below),
+            PulsePhase::Finished => (2, 0.0, None),
+        };
+        (tag, t0, below).put(b);
+        self.log.put(b);
+    }
+
+    /// Reads the state written by `put_state`.
+    pub fn get_state(&mut self, d: &mut Dec) -> Result<(), String> {
+        self.index = d.get()?;
+        let (tag, t0, below): (u32, f64, Option<f64>) = d.get()?;
+        self.phase = match tag {
+            0 => PulsePhase::Loading { t0 },
+            1 => PulsePhase::Relaxing { t0, below },
+            2 => PulsePhase::Finished,
+            _ => return Err(format!("pulse train: unknown phase {tag}")),
+        };
+        self.log = d.get()?;
+        if self.index > self.impacts.len() || self.log.len() != self.index {
+            return Err("pulse train: state does not match the case's pulses".into());
+        }
+        Ok(())
     }
 }
 

@@ -177,6 +177,15 @@ pub struct RunSpec {
     /// Hard cap on steps (default 10 000 000).
     #[serde(default = "default_max_steps")]
     pub max_steps: u64,
+    /// Sane band of rho / rho0 for liquid and solid particles; a run outside it stops with
+    /// a diagnosis (default [0.2, 2], see simulation::DEFAULT_DENSITY_BAND).
+    #[serde(default = "default_density_band")]
+    pub density_band: [f64; 2],
+}
+
+fn default_density_band() -> [f64; 2] {
+    let (lo, hi) = crate::simulation::DEFAULT_DENSITY_BAND;
+    [lo, hi]
 }
 
 fn default_max_steps() -> u64 {
@@ -308,6 +317,12 @@ pub struct OutputSpec {
     pub snapshot_every: f64,
     /// Wall-clock seconds between plain status lines when stderr is not a terminal.
     pub status_every: f64,
+    /// Simulated time between restart checkpoints, s (0: every tenth of run.end_time).
+    pub checkpoint_every: f64,
+    /// Also a checkpoint after this many wall-clock seconds since the last one (0: off).
+    pub checkpoint_wall: f64,
+    /// Number of newest checkpoints kept (>= 2, so a corrupt newest one has a fallback).
+    pub checkpoint_keep: u32,
 }
 
 impl Default for OutputSpec {
@@ -315,6 +330,9 @@ impl Default for OutputSpec {
         OutputSpec {
             snapshot_every: 0.0,
             status_every: 10.0,
+            checkpoint_every: 0.0,
+            checkpoint_wall: 0.0,
+            checkpoint_keep: 3,
         }
     }
 }
@@ -776,6 +794,23 @@ impl Case {
         }
         nonneg("output.snapshot_every", self.output.snapshot_every)?;
         positive("output.status_every", self.output.status_every)?;
+        nonneg("output.checkpoint_every", self.output.checkpoint_every)?;
+        let [lo, hi] = self.run.density_band;
+        if !(lo > 0.0 && lo < 1.0 && hi > 1.0 && hi.is_finite()) {
+            return Err(CaseError::Invalid {
+                key: "run.density_band".into(),
+                value: format!("[{lo}, {hi}]"),
+                reason: "must be [lo, hi] with 0 < lo < 1 < hi < inf".into(),
+            });
+        }
+        nonneg("output.checkpoint_wall", self.output.checkpoint_wall)?;
+        if self.output.checkpoint_keep < 2 {
+            return Err(CaseError::Invalid {
+                key: "output.checkpoint_keep".into(),
+                value: self.output.checkpoint_keep.to_string(),
+                reason: "must be at least 2 (a corrupt newest checkpoint needs a fallback)".into(),
+            });
+        }
         Ok(())
     }
 
@@ -966,6 +1001,7 @@ impl Case {
             slip_plane_x: self.slip_plane_x,
             domain: (lo - margin, hi + margin),
             threads,
+            density_band: (self.run.density_band[0], self.run.density_band[1]),
         };
         let pulses = self
             .pulses

@@ -67,81 +67,81 @@ pub fn max_plastic_strain(sim: &Simulation) -> f64 {
     sim.removed.iter().map(|r| r.eps_p).fold(live, f64::max)
 }
 
-/// Collects one record per completed impact from the simulation's pulse train.
-#[derive(Clone, Debug, Default)]
-pub struct ImpactRecorder {
-    /// The completed impacts.
-    pub records: Vec<ImpactRecord>,
-}
-
-impl ImpactRecorder {
-    /// Call after every step; returns true when the train has finished.
-    pub fn observe(&mut self, sim: &Simulation) -> bool {
-        let Some(train) = sim.pulses.as_ref() else {
-            return true;
-        };
-        while self.records.len() < train.log.len() {
-            let k = self.records.len();
-            let (log, imp) = (train.log[k], train.impacts[k]);
-            let max = max_plastic_strain(sim);
-            let prev = self.records.last().map_or(0.0, |r| r.max_eps_p);
-            self.records.push(ImpactRecord {
+/// The records of the completed impacts of a simulation's pulse train (empty without one);
+/// delta_max_eps_p from consecutive maxima.
+pub fn impact_records(sim: &Simulation) -> Vec<ImpactRecord> {
+    let Some(train) = sim.pulses.as_ref() else {
+        return Vec::new();
+    };
+    let mut prev = 0.0;
+    train
+        .log
+        .iter()
+        .zip(&train.impacts)
+        .enumerate()
+        .map(|(k, (log, imp))| {
+            let r = ImpactRecord {
                 impact: k + 1,
                 x: imp.x,
                 p_max: imp.p_max,
-                max_eps_p: max,
-                max_eps_p_remaining: max_plastic_strain_remaining(sim),
-                delta_max_eps_p: max - prev,
-                mass_loss: sim.removed_mass(),
+                max_eps_p: log.max_eps_p,
+                max_eps_p_remaining: log.max_eps_p_remaining,
+                delta_max_eps_p: log.max_eps_p - prev,
+                mass_loss: log.mass_loss,
                 t_start: log.t_start,
                 t_end: log.t_end,
                 energy_ratio: log.energy_ratio,
                 elastic: log.elastic,
                 relaxed: log.relaxed,
-            });
-        }
-        train.finished()
-    }
+            };
+            prev = log.max_eps_p;
+            r
+        })
+        .collect()
 }
 
-/// Runs a case with `[pulses]` until every pulse has been applied and relaxed (or
-/// `run.end_time`, a cap), and writes the per-impact files and summary metrics.
+/// Runs a case with `[pulses]` until every pulse has been applied and relaxed (the run loop
+/// stops there; `run.end_time` is a cap), and writes the per-impact files and metrics.
 pub fn run_impacts(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
-    let mut rec = ImpactRecorder::default();
-    let mut res = run_case_observed(case, opts, &mut |sim| rec.observe(sim))?;
+    let mut res = run_case_observed(case, opts, &mut |_| false)?;
+    finish_impacts(case, opts, &mut res)?;
+    Ok(res)
+}
+
+/// Summary metrics and files (impacts.csv, relaxation.csv, plots) of a finished impacts run
+/// (also after `--resume`: the record is part of the simulation state).
+pub fn finish_impacts(case: &Case, opts: &RunOptions, res: &mut RunResult) -> Result<(), RunError> {
+    let records = impact_records(&res.sim);
     let axi = case.geometry.is_axisymmetric();
     let requested = case.pulses.map_or(0, |p| p.count as usize);
     let s = &mut res.summary;
     s.set("impacts_requested", requested as f64);
-    s.set("impacts_completed", rec.records.len() as f64);
-    s.set_value("impacts_all_relaxed", rec.records.iter().all(|r| r.relaxed));
-    s.set(
-        "max_eps_p_all",
-        rec.records.last().map_or(0.0, |r| r.max_eps_p),
-    );
-    let first_loss = rec.records.iter().find(|r| r.mass_loss > 0.0);
+    s.set("impacts_completed", records.len() as f64);
+    s.set_value("impacts_all_relaxed", records.iter().all(|r| r.relaxed));
+    s.set("max_eps_p_all", records.last().map_or(0.0, |r| r.max_eps_p));
+    let first_loss = records.iter().find(|r| r.mass_loss > 0.0);
     s.set(
         "first_removal_impact",
         first_loss.map_or(f64::NAN, |r| r.impact as f64),
     );
     s.set_value(
         "delta_max_eps_p",
-        rec.records
+        records
             .iter()
             .map(|r| r.delta_max_eps_p)
             .collect::<Vec<f64>>(),
     );
-    if rec.records.len() < requested {
+    if records.len() < requested {
         s.note(format!(
             "only {} of {} impacts completed before run.end_time",
-            rec.records.len(),
+            records.len(),
             requested
         ));
     }
     if let Some(dir) = &opts.out {
-        write_impacts(dir, &rec.records, axi)?;
+        write_impacts(dir, &records, axi)?;
     }
-    Ok(res)
+    Ok(())
 }
 
 fn io_err(path: &Path, source: std::io::Error) -> RunError {
