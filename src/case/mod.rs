@@ -107,6 +107,9 @@ pub struct SolidSpec {
     /// Damage criterion and removal.
     #[serde(default)]
     pub damage: DamageSpec,
+    /// Absorbing (Lysmer–Kuhlemeyer dashpot) faces.
+    #[serde(default)]
+    pub absorbing: Option<crate::simulation::Absorbing>,
 }
 
 fn default_true() -> bool {
@@ -296,6 +299,14 @@ pub struct PeriodicSpec {
     pub y: Option<[f64; 2]>,
 }
 
+/// Repeated runs over the same solid (case table `[repeat]`, issue 6).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RepeatSpec {
+    /// Number of runs (collapses), >= 1.
+    pub count: u32,
+}
+
 /// Observers.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -307,6 +318,10 @@ pub struct ObserveSpec {
     /// a wavemaker shell or of a circular wall) and compare t(0.2 R0) (default false).
     #[serde(default)]
     pub reference_1d: bool,
+    /// Measure the collapse of the first bubble near a wall (observe::collapse: arrival,
+    /// jet, void volume, local pressure, surface plastic strain; default false).
+    #[serde(default)]
+    pub collapse: bool,
 }
 
 /// Output control.
@@ -388,6 +403,10 @@ pub struct Case {
     /// their mirror images (v_x, sigma_xy odd), a frictionless wall without corners.
     #[serde(default)]
     pub slip_plane_x: Option<f64>,
+    /// Repeated collapses (`cavisph run` runs the case `repeat.count` times, each time over
+    /// the solid as the previous run left it).
+    #[serde(default)]
+    pub repeat: Option<RepeatSpec>,
     /// Observers.
     #[serde(default)]
     pub observe: ObserveSpec,
@@ -665,6 +684,18 @@ impl Case {
         if let Some(p) = &self.piston {
             nonneg("piston.t_ramp", p.t_ramp)?;
         }
+        if let Some(r) = &self.repeat {
+            if !(1..=1000).contains(&r.count) {
+                return Err(invalid("repeat.count", r.count, "must lie in 1..=1000"));
+            }
+            if !self.particles.iter().any(|s| s.kind == Kind::Solid) {
+                return Err(invalid(
+                    "repeat.count",
+                    r.count,
+                    "needs solid particles to carry from one run to the next",
+                ));
+            }
+        }
         if let Some(sd) = &self.solid {
             let m = sd.resolve_material()?;
             sd.damage.model.check(&m).map_err(|e| {
@@ -688,6 +719,17 @@ impl Case {
             nonneg("solid.numerics.axis_alpha", sn.axis_alpha)?;
             nonneg("solid.numerics.axis_beta", sn.axis_beta)?;
             nonneg("solid.numerics.axis_band", sn.axis_band)?;
+            if let Some(ab) = &sd.absorbing {
+                for (key, v) in [
+                    ("solid.absorbing.bottom", ab.bottom),
+                    ("solid.absorbing.outer", ab.outer),
+                    ("solid.absorbing.pressure", Some(ab.pressure)),
+                ] {
+                    if let Some(v) = v.filter(|v| !v.is_finite()) {
+                        return Err(invalid(key, v, "must be finite"));
+                    }
+                }
+            }
             if !(1..=8).contains(&sn.artificial_stress_power) {
                 return Err(invalid(
                     "solid.numerics.artificial_stress_power",
@@ -910,6 +952,7 @@ impl Case {
                 numerics: sd.numerics,
                 indenter: self.indenter,
                 damage: sd.damage,
+                absorbing: sd.absorbing,
             }),
             None => None,
         };
@@ -967,7 +1010,13 @@ impl Case {
             let v0 = DVec2::from(set.velocity);
             let added = match &solid {
                 Some(sd) if set.kind.is_solid() => {
-                    let rho0 = sd.material.density;
+                    let rho0 = prestressed_density(&sd.material, &set.pressure).map_err(|r| {
+                        invalid(
+                            format!("particles[{i}].pressure"),
+                            format!("{:?}", set.pressure),
+                            r,
+                        )
+                    })?;
                     sb.fill_with_density(&shape, set.kind, v0, |_| rho0)
                 }
                 _ => sb.fill(&shape, set.kind, v0, &set.pressure),
@@ -1013,6 +1062,34 @@ impl Case {
             pulses,
         })
     }
+}
+
+/// Density of a solid set under a uniform initial `pressure` (a hydrostatic prestress
+/// sigma = -p I, deviator 0): the root of the material's equation of state p(rho) = p, by
+/// bisection on [rho0/2, 2 rho0] (rho0 itself at p = 0).
+fn prestressed_density(
+    m: &crate::material::SolidMaterial,
+    pressure: &InitialPressure,
+) -> Result<f64, String> {
+    let InitialPressure::Uniform { pressure: p } = *pressure else {
+        return Err("a solid set takes a uniform pressure only".into());
+    };
+    if p == 0.0 {
+        return Ok(m.density);
+    }
+    let (mut lo, mut hi) = (0.5 * m.density, 2.0 * m.density);
+    if !p.is_finite() || m.pressure(lo) > p || m.pressure(hi) < p {
+        return Err("is outside the range of the material's equation of state".into());
+    }
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if m.pressure(mid) < p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(0.5 * (lo + hi))
 }
 
 /// Most lattice points a case may ask the builder to visit at any of its resolutions
