@@ -317,3 +317,55 @@ fn corrupt_newest_checkpoints_are_detected_and_the_previous_one_used() {
     assert!(err.contains("none of the 3 checkpoints is intact"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Two pulses on the axis of a small A-2205 block (boundary::pulses): the pulse train's phase
+/// and per-impact record are part of the checkpoint, so a run killed during the second
+/// relaxation resumes to the uninterrupted final state and the same impacts.csv.
+const IMPACTS: &str = r#"
+name = "resume_impacts"
+geometry = "axisymmetric"
+[resolution]
+default = "coarse"
+dx = { coarse = 6.25e-6 }
+[run]
+end_time = 20e-6
+[solid]
+material = "a2205"
+numerics = { artificial_stress = 0.0 }
+damage = { model = "fracture_strain" }
+[pulses]
+count = 2
+[[particles]]
+kind = "solid"
+shape = { type = "rectangle", min = [0.0, -0.2e-3], max = [0.2e-3, 0.0] }
+[[particles]]
+kind = "roller"
+shape = { type = "rectangle", min = [0.0, -0.22e-3], max = [0.2e-3, -0.2e-3] }
+[output]
+checkpoint_every = 0.02e-6
+"#;
+
+#[test]
+fn impacts_resume_with_their_pulse_train() {
+    let dir = scratch("impacts");
+    let case = case_file(&dir, IMPACTS);
+    let full = dir.join("full");
+    run_to_end(&case, &full, 1);
+    let reference = checksum(&full);
+    let out = dir.join("killed");
+    let mut child = start(&case, &out, 1);
+    // the first impact ends near step 750 of about 1,480 (tests/impacts.rs)
+    wait_for_step(&mut child, &out, 1000, 0);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let from = resume_and_compare(&out, 1, &reference);
+    assert!(from >= 1000, "resumed from {from}");
+    for f in ["impacts.csv", "relaxation.csv"] {
+        assert_eq!(
+            std::fs::read(full.join(f)).unwrap(),
+            std::fs::read(out.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
