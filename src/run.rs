@@ -134,6 +134,10 @@ pub fn thread_count(requested: usize) -> usize {
 
 /// Runs a case to its end and writes the results.
 pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
+    if case.pulses.is_some() {
+        // repeated impacts: per-impact records, impacts.csv and its plot
+        return crate::observe::impacts::run_impacts(case, opts);
+    }
     run_case_observed(case, opts, &mut |_| false)
 }
 
@@ -192,7 +196,10 @@ pub fn resume_case(dir: &Path, opts: &RunOptions) -> Result<(Case, RunResult), R
         end_time: None,
         progress: opts.progress,
     };
-    let res = run_inner(&case, &o, &mut |_| false, Some(restart))?;
+    let mut res = run_inner(&case, &o, &mut |_| false, Some(restart))?;
+    if case.pulses.is_some() {
+        crate::observe::impacts::finish_impacts(&case, &o, &mut res)?;
+    }
     Ok((case, res))
 }
 
@@ -329,6 +336,7 @@ fn run_inner(
         step: 0,
     };
     let mut sim = Simulation::new_unchecked(built.setup, built.particles);
+    sim.pulses = built.pulses;
     let end = case.run.end_time;
     let checkpoint_every = if case.output.checkpoint_every > 0.0 {
         case.output.checkpoint_every
@@ -440,7 +448,7 @@ fn run_inner(
                 dir: out.as_ref().map(|d| d.display().to_string()),
             });
         }
-        if stop {
+        if stop || sim.pulses.as_ref().is_some_and(|p| p.finished()) {
             break;
         }
         if case.run.stop == StopRule::FirstRebound

@@ -393,6 +393,9 @@ pub struct Case {
     /// Motion of the `indenter` layer (needed by `indenter` particles).
     #[serde(default)]
     pub indenter: Option<Indenter>,
+    /// Repeated surface pressure pulses on the solid (boundary::pulses).
+    #[serde(default)]
+    pub pulses: Option<crate::boundary::pulses::PulseSpec>,
     /// Periodic directions.
     #[serde(default)]
     pub periodic: PeriodicSpec,
@@ -420,6 +423,8 @@ pub struct Built {
     pub particles: Particles,
     /// Resolution name.
     pub resolution: String,
+    /// The surface pressure pulses, if the case has `[pulses]`.
+    pub pulses: Option<crate::boundary::pulses::PulseTrain>,
 }
 
 impl Case {
@@ -756,6 +761,7 @@ impl Case {
                 ));
             }
         }
+        self.validate_pulses()?;
         for (i, bub) in self.bubble.iter().enumerate() {
             positive(&format!("bubble[{i}].radius"), bub.radius)?;
             if axi && bub.center[0] != 0.0 {
@@ -848,6 +854,32 @@ impl Case {
             });
         }
         Ok(())
+    }
+
+    /// `[pulses]`: values in range, a solid to load, and every pulse on the solid's top
+    /// surface (its lateral extent: the x (or r) range of the `solid` sets).
+    fn validate_pulses(&self) -> Result<(), CaseError> {
+        let Some(p) = &self.pulses else {
+            return Ok(());
+        };
+        let (lo, hi) = self
+            .particles
+            .iter()
+            .filter(|s| s.kind == Kind::Solid)
+            .filter_map(|s| s.shape.map(|sh| sh.bounds()))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (l, h)| {
+                (a.min(l.x), b.max(h.x))
+            });
+        if !(lo <= hi) {
+            return Err(invalid(
+                "pulses",
+                "[pulses]",
+                "needs a generated `solid` particle set to load",
+            ));
+        }
+        let axi = self.geometry.is_axisymmetric();
+        p.check(axi, if axi { lo.max(0.0) } else { lo }, hi)
+            .map_err(|(k, v, why)| invalid(format!("pulses.{k}"), v, why))
     }
 
     /// Upper estimate of the work of `build` at spacing dx: the number of lattice points the
@@ -1020,10 +1052,14 @@ impl Case {
             threads,
             density_band: (self.run.density_band[0], self.run.density_band[1]),
         };
+        let pulses = self
+            .pulses
+            .map(|p| crate::boundary::pulses::PulseTrain::new(p, self.numerics.kernel, h, dx));
         Ok(Built {
             setup,
             particles: parts,
             resolution: res_name,
+            pulses,
         })
     }
 }

@@ -1,6 +1,7 @@
 //! Observers: quantities measured from the particle state during a run.
 
 pub mod collapse;
+pub mod impacts;
 pub mod solid;
 
 use crate::particles::Kind;

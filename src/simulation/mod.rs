@@ -15,6 +15,7 @@
 //! independent of the number of threads.
 
 mod energy;
+mod pulse_pass;
 mod restart;
 mod solid_pass;
 mod solid_setup;
@@ -346,6 +347,8 @@ pub struct Simulation {
     /// Test hook: when true, positions and velocities are frozen and only densities evolve
     /// (used to test the density diffusion on a fixed field). Never set by a case.
     pub frozen: bool,
+    /// Repeated surface pressure pulses on the solid (`[pulses]`, boundary::pulses), if any.
+    pub pulses: Option<crate::boundary::pulses::PulseTrain>,
 }
 
 impl Simulation {
@@ -416,6 +419,7 @@ impl Simulation {
             work: vec![[0.0; 3]; n],
             energy: EnergyLedger::default(),
             frozen: false,
+            pulses: None,
         };
         // boundary particles start with the pressure of their initial density
         for i in 0..n {
@@ -628,6 +632,7 @@ impl Simulation {
             .close_step(dt, &self.power[..n], &self.work[..n]);
         self.remove_released_layer();
         self.remove_failed();
+        self.advance_pulses();
         self.evolve_alpha(dt);
         self.step += 1;
         self.check_finite()?;
@@ -1360,7 +1365,9 @@ impl Simulation {
                 IndentPhase::Releasing(f) => Some((f, &self.layer_acc[..])),
                 IndentPhase::Released => Some((0.0, &self.layer_acc[..])),
             },
-            damping: sd.indenter.map_or(0.0, |l| l.damping_at(self.t)),
+            damping: sd.indenter.map_or(0.0, |l| l.damping_at(self.t))
+                + self.pulses.as_ref().map_or(0.0, |p| p.damping()),
+            pulse: self.pulses.as_ref().and_then(|p| p.load_at(self.t)),
             axisymmetric: geom.is_axisymmetric(),
             axis_band: sd.numerics.axis_band * h,
             absorbing: sd.absorbing,

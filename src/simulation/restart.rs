@@ -130,6 +130,10 @@ impl Simulation {
         put_slice(&self.layer_acc[..n], b);
         self.energy.last.put(b);
         self.energy.work.to_vec().put(b);
+        self.pulses.is_some().put(b);
+        if let Some(p) = &self.pulses {
+            p.put_state(b);
+        }
     }
 
     /// Replaces this simulation's dynamic state by one written by `encode_state` for the
@@ -196,6 +200,12 @@ impl Simulation {
         self.energy.work = work
             .try_into()
             .map_err(|_| "energy ledger: wrong number of terms".to_string())?;
+        let has_pulses: bool = d.get()?;
+        match (has_pulses, self.pulses.as_mut()) {
+            (true, Some(p)) => p.get_state(d)?,
+            (false, None) => {}
+            _ => return Err("[pulses] present in only one of case and checkpoint".into()),
+        }
         self.grid_current = false;
         // per-evaluation outputs sized for the owned particles (rebuilt by the next step)
         self.area.resize(n, 0.0);
