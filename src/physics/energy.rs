@@ -68,7 +68,8 @@ mod tests {
         let t = Tait::default();
         let p_min = -10e6;
         assert_eq!(tait_specific_energy(&t, p_min, t.rho0), 0.0);
-        for x in [0.9, 0.99, 0.9955, 1.0, 1.05, 1.3] {
+        // the kink at p = p_min lies at x_m = 0.995495: points stay 1e-4 away from it
+        for x in [0.9, 0.99, 0.9954, 0.9956, 1.0, 1.05, 1.3] {
             let rho = x * t.rho0;
             let d = 1e-5 * t.rho0;
             let de = (tait_specific_energy(&t, p_min, rho + d)
