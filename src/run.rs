@@ -291,12 +291,7 @@ fn write_checkpoint(
         ..header.clone()
     };
     let cdir = restart::checkpoint_dir(dir);
-    restart::write_restart(dir, &header, &state, &obs.encode(pvd), keep).map_err(|e| {
-        // the OS error alone ("No space left on device (os error 28)"): the path is ours
-        let source = e
-            .raw_os_error()
-            .map(std::io::Error::from_raw_os_error)
-            .unwrap_or(e);
+    restart::write_restart(dir, &header, &state, &obs.encode(pvd), keep).map_err(|source| {
         RunError::Io {
             path: format!("a checkpoint in {}", cdir.display()),
             source,

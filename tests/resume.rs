@@ -369,3 +369,48 @@ fn impacts_resume_with_their_pulse_train() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A full disk is reported as such (exit 4, "No space left on device"), the last good
+/// checkpoints stay intact, and the run resumes from them (elsewhere) to the uninterrupted
+/// final state. Needs root (it mounts a 1.5 MB tmpfs): run by hand with
+/// `cargo test --release --test resume -- --ignored`.
+#[test]
+#[ignore]
+fn full_disk_is_reported_and_the_last_checkpoint_survives() {
+    let dir = scratch("fulldisk");
+    let case = case_file(&dir, COUPLED);
+    let full = dir.join("full");
+    run_to_end(&case, &full, 2);
+    let reference = checksum(&full);
+    let mnt = dir.join("mnt");
+    std::fs::create_dir_all(&mnt).unwrap();
+    let mounted = Command::new("mount")
+        .args([
+            "-t",
+            "tmpfs",
+            "-o",
+            "size=1500k",
+            "tmpfs",
+            mnt.to_str().unwrap(),
+        ])
+        .status()
+        .unwrap();
+    assert!(mounted.success(), "mount needs root");
+    let out = mnt.join("run");
+    let o = start(&case, &out, 2).wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    let copy = dir.join("copy");
+    std::fs::create_dir_all(copy.join("checkpoints")).unwrap();
+    for e in std::fs::read_dir(out.join("checkpoints"))
+        .unwrap()
+        .flatten()
+    {
+        std::fs::copy(e.path(), copy.join("checkpoints").join(e.file_name())).unwrap();
+    }
+    let _ = Command::new("umount").arg(&mnt).status();
+    assert_eq!(o.status.code(), Some(4), "{err}");
+    assert!(err.contains("No space left on device"), "{err}");
+    assert_eq!(err.matches("No space left").count(), 1, "said once: {err}");
+    resume_and_compare(&copy, 1, &reference);
+    let _ = std::fs::remove_dir_all(&dir);
+}
