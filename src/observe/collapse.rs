@@ -32,8 +32,10 @@
 //!   (Rayleigh 1917), compared with the measured `collapse_time` = t_minvol - t_arrival.
 //! - `axis_top_travel`, `axis_bottom_travel`: how far the upper surface of the axis gap moved
 //!   down and the lower one up, from t_arrival to the last sample before t_jet.
-//! - `pitted_radius`: the largest r of the top row of the solid (reference configuration)
-//!   where the Shepard-interpolated eps_p exceeds 1e-4 (0 if nowhere).
+//! - `pitted_radius`: the radius of the zone around the axis, on the top row of the solid
+//!   (reference configuration), where the Shepard-interpolated eps_p exceeds 1e-4 without
+//!   interruption from r = 0 (0 if not on the axis); `plastic_extent`: the largest r where it
+//!   exceeds 1e-4 (rings further out count there).
 
 use crate::case::Case;
 use crate::observe::first_crossing;
@@ -327,10 +329,16 @@ impl CollapseObserver {
             profile = ls.r.iter().copied().zip(pr.eps_p.iter().copied()).collect();
             let pitted = profile
                 .iter()
+                .take_while(|(_, e)| *e > PIT_EPS_P)
+                .map(|(r, _)| *r)
+                .fold(0.0, f64::max);
+            let extent = profile
+                .iter()
                 .filter(|(_, e)| *e > PIT_EPS_P)
                 .map(|(r, _)| *r)
                 .fold(0.0, f64::max);
             summary.set("pitted_radius", pitted);
+            summary.set("plastic_extent", extent);
         }
         if let Some(dir) = dir {
             if let Err(e) = self.write(dir, &profile) {
