@@ -15,7 +15,9 @@
 //!   the initial bubble, z_c +- R0): the jet tip has crossed the lower bubble surface on the
 //!   axis (NaN if the column never closes before the end).
 //! - `max_jet_velocity`: largest downward speed -v_z of the liquid particle at the top of
-//!   the axis gap, up to t_jet.
+//!   the axis gap, from t_arrival up to the earlier of t_jet and t_minvol (after t_minvol the
+//!   void is gone and the axis gap that may remain is a needle of negligible volume whose
+//!   top moves with the collapse shock, not with a jet).
 //! - Void volume: V = V0 - [S(t) - S(0)], S = sum phi(|x - c|) m/rho over the liquid AND
 //!   solid particles (ring volumes), phi = 1 within 1.5 R0 of the centre, a cosine taper to 0
 //!   at 2 R0 (the control volume of observe::BubbleObserver, made to include the solid so
@@ -288,9 +290,10 @@ impl CollapseObserver {
         let req: Vec<(f64, f64)> = s.iter().map(|x| (x.t, self.r_eq(x.void))).collect();
         let t_02 = first_crossing(&req, 0.2 * self.r0).unwrap_or(f64::NAN);
         let t_jet = self.t_closed;
+        let t_jet_end = t_minvol.min(t_jet); // NaN-safe: min ignores a NaN operand
         let v_jet_max = s
             .iter()
-            .filter(|x| !(x.t < t_arrival) && x.v_jet.is_finite())
+            .filter(|x| !(x.t < t_arrival) && !(x.t > t_jet_end) && x.v_jet.is_finite())
             .map(|x| x.v_jet)
             .fold(0.0, f64::max);
         // travel of the two axis surfaces of the void from t_arrival to the last sample
