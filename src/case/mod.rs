@@ -181,7 +181,7 @@ pub struct RunSpec {
     #[serde(default = "default_max_steps")]
     pub max_steps: u64,
     /// Sane band of rho / rho0 for liquid and solid particles; a run outside it stops with
-    /// a diagnosis (default [0.2, 2], see simulation::DEFAULT_DENSITY_BAND).
+    /// a diagnosis (default [0.01, 2], see simulation::DEFAULT_DENSITY_BAND).
     #[serde(default = "default_density_band")]
     pub density_band: [f64; 2],
 }

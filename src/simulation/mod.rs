@@ -190,11 +190,13 @@ impl SimError {
 
 /// Default sane band of rho / rho0 (liquid: Tait rho0; solid: its reference density) outside
 /// which a run is stopped. Upper 2: Tait water at 41 GPa, far beyond any load of this code
-/// (5 GPa gives 1.49; a metal at 50 GPa about 1.2). Lower 0.2: a liquid particle flung off a
-/// free surface keeps the density it had when it lost its neighbours, which the continuity
-/// equation takes well below rho0 (0.46 within 3 steps for a particle leaving at 4 km/s) while
-/// its pressure is clipped at p_min; such spray is legitimate, so the lower bound is lax.
-pub const DEFAULT_DENSITY_BAND: (f64, f64) = (0.2, 2.0);
+/// (5 GPa gives 1.49; a metal at 50 GPa about 1.2); a blow-up passes it within a few steps.
+/// Lower 0.01: a liquid particle flung off a free surface or torn from a rebounding collapse
+/// keeps the density it had when it lost its neighbours, which the continuity equation takes
+/// far below rho0 while its pressure is clipped at p_min (0.46 within 3 steps for a particle
+/// leaving at 4 km/s; 0.198 after the coarse Rayleigh collapse next to the wall, issue 6).
+/// Such spray is legitimate, so only a density near zero is stopped (a negative one already is).
+pub const DEFAULT_DENSITY_BAND: (f64, f64) = (0.01, 2.0);
 
 /// A liquid particle closer than this fraction of dx to a solid particle has entered the
 /// solid (the interface keeps them about dx apart: closest approach 0.96 dx in the 100 m/s
@@ -525,7 +527,7 @@ impl Simulation {
                     let dr = shifting_displacement(shift[i].0, shift[i].1, shift_scale, cap);
                     xn += dr;
                     let e0 = tait_specific_energy(&tait, p_min, *rho);
-                    *rho += dr.dot(grad[i]);
+                    *rho += shift_density_correction(dr, grad[i], *rho);
                     wk[2] = mass[i] * (tait_specific_energy(&tait, p_min, *rho) - e0);
                 }
                 let reflected = geom.reflect_at_axis(&mut xn, v);
@@ -1676,6 +1678,20 @@ fn wrap_periodic(mut x: DVec2, periodic: &[Option<(f64, f64)>; 2]) -> DVec2 {
 /// surface (1 in the bulk, about 0.5 on a flat free surface; Marrone et al. 2010 use a
 /// similar threshold on the renormalisation matrix).
 pub const FREE_SURFACE_LAMBDA: f64 = 0.75;
+
+/// Largest relative density change of the shifting correction in one step (a guard).
+pub const SHIFT_DENSITY_CAP: f64 = 0.01;
+
+/// First-order Taylor correction of the density of a particle shifted by dr (Xu et al.
+/// 2009; Lind et al. 2012): drho = dr . grad(rho), limited to SHIFT_DENSITY_CAP rho. The
+/// limit guards against the renormalised gradient of a particle at the edge of a void or a
+/// splash (where it is one-sided and can be of order rho/dx): unguarded, it drove a liquid
+/// particle to negative density after the medium bubble-near-wall collapse (issue 6); in
+/// the bulk |dr . grad rho| is orders of magnitude below the limit, which never acts there.
+pub fn shift_density_correction(dr: DVec2, grad_rho: DVec2, rho: f64) -> f64 {
+    let cap = SHIFT_DENSITY_CAP * rho;
+    dr.dot(grad_rho).clamp(-cap, cap)
+}
 
 /// Shift of one particle from its concentration gradient g = sum_b [..] V_b grad W (1/m) and
 /// the smallest eigenvalue lambda of its moment matrix (1 in the bulk, about 0.5 at a free
