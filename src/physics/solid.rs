@@ -34,7 +34,7 @@ pub fn stress_dot(s: &SymTensor, g: DVec2) -> DVec2 {
 
 /// Pressure with which a solid particle of total stress sigma enters the pair term of a
 /// liquid-solid pair along x_ab (issue 5: one pair formula for all pairs):
-/// - `Normal` (default): p = -n . sigma . n, n the solid particle's outward surface normal
+/// - `Normal`: p = -n . sigma . n, n the solid particle's outward surface normal
 ///   (`normal`, -sum_b V_b grad W over its solid neighbours, normalised; the pair direction
 ///   e = x_ab/|x_ab| where that vanishes): the normal traction of the solid surface. The
 ///   pair force stays central (no shear reaches the liquid: free slip) and the liquid
@@ -46,6 +46,20 @@ pub fn stress_dot(s: &SymTensor, g: DVec2) -> DVec2 {
 ///   For sigma = -p I it is p.
 /// - `Isotropic`: p = p_s = -tr(sigma)/3 (the isotropic part only).
 /// - `NoSlip`: the pressure part as `Isotropic`; the caller adds the full stress.
+/// - `Extrapolated` (default): p = p_ext, the liquid pressure extrapolated to the solid
+///   particle as to a moving wall (Adami, Hu & Adams 2012, JCP 231, eq. 27; computed in
+///   the boundary pass, Simulation::extrapolate_solid_pressure). The force stays central
+///   (free slip) and the solid receives exactly the liquid's traction, so the normal
+///   traction is continuous through the solid's own stress balance at its surface. Why not
+///   `Normal`: on the axisymmetric medium water/steel transmission test (1 MPa) a
+///   lattice-scale mode grows in the FIRST LIQUID ROW on the solid (v_r alternating from
+///   particle to particle, r = 40-80 um, growth about 14/us; the solid moves 30-100 times
+///   less), reaching 0.6 m/s by 1.3 us and +8 % on T and R. It grows in the planar test
+///   too (about 20/us from round-off, 1e-9 m/s at 1 us, so still harmless in the window).
+///   `Isotropic` (p_s, which such a ripple does not change to first order) does not grow
+///   but balances the wrong traction (water 9 % low); with `Extrapolated` the first-row
+///   v_r decays from 4e-4 to 1e-5 m/s by 1.2 us and T is +0.2 %. The solid stress never
+///   enters a liquid pair, so a ripple of the surface stress cannot feed back into it.
 ///
 /// When the liquid pulls on the wall (negative pressure), the same formula transmits the
 /// tension down to the liquid's p_min clip: the interface does not open in this formulation.
@@ -55,8 +69,10 @@ pub fn coupling_pressure(
     sigma: &SymTensor,
     normal: DVec2,
     x_ab: DVec2,
+    p_ext: f64,
 ) -> f64 {
     match form {
+        crate::simulation::Coupling::Extrapolated => p_ext,
         crate::simulation::Coupling::Normal => {
             let e = if normal.length_squared() > NORMAL_THRESHOLD * NORMAL_THRESHOLD {
                 normal.normalize()

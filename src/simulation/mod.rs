@@ -271,6 +271,8 @@ pub struct Simulation {
     /// about 0.5 at a surface, ~0 in the bulk.
     snormal: Vec<DVec2>,
     snormal_next: Vec<DVec2>,
+    /// Liquid pressure extrapolated to each solid particle (`Coupling::Extrapolated`), Pa.
+    p_ext: Vec<f64>,
     /// Solid: deviatoric stress rate of the owned particles at the last evaluation, Pa/s.
     pub dstress: Vec<SymTensor>,
     /// The indenter layer has been removed after its release.
@@ -320,6 +322,7 @@ impl Simulation {
             astress: vec![SymTensor::default(); n],
             snormal: vec![DVec2::ZERO; n],
             snormal_next: vec![DVec2::ZERO; n],
+            p_ext: vec![0.0; n],
             dstress: vec![SymTensor::default(); n],
             layer_removed: false,
             layer_acc: vec![DVec2::ZERO; n],
@@ -876,6 +879,7 @@ impl Simulation {
             &mut self.c,
             &mut self.area,
             &mut self.alpha,
+            &mut self.p_ext,
         ] {
             buf.resize(total, 0.0);
         }
@@ -894,6 +898,7 @@ impl Simulation {
             self.c[k] = self.c[src];
             self.area[k] = self.area[src];
             self.alpha[k] = self.alpha[src];
+            self.p_ext[k] = self.p_ext[src];
             self.v_eval[k] = map.vector(self.v_eval[src]);
             self.lmat[k] = map.sym_tensor(self.lmat[src]);
             self.grad_rho[k] = map.vector(self.grad_rho[src]);
@@ -913,6 +918,7 @@ impl Simulation {
         self.rho_eval.truncate(n);
         self.p.truncate(n);
         self.alpha.truncate(n);
+        self.p_ext.truncate(n);
         self.stress_eval.truncate(n);
         self.snormal.truncate(n);
         self.sort_owned();
@@ -1082,6 +1088,7 @@ impl Simulation {
                     }
                 }
             });
+        self.extrapolate_solid_pressure();
         let p_min = self.setup.p_min;
         for a in 0..n {
             if self.parts.kind[a].is_boundary() {
@@ -1093,6 +1100,57 @@ impl Simulation {
                 self.v_eval[a] = vb;
             }
         }
+    }
+
+    /// With `Coupling::Extrapolated`: the liquid pressure at each solid particle, extrapolated
+    /// from its liquid neighbours as to a moving wall (Adami, Hu & Adams 2012, JCP 231, eq. 27),
+    /// with the particle's acceleration of the previous evaluation; 0 without liquid
+    /// neighbours (it then enters no pair).
+    fn extrapolate_solid_pressure(&mut self) {
+        let n = self.parts.n_owned;
+        self.p_ext.resize(n, 0.0);
+        let extrapolated = self
+            .setup
+            .solid
+            .as_ref()
+            .is_some_and(|sd| sd.numerics.coupling == Coupling::Extrapolated);
+        // a solid without liquid (the indentation) needs no neighbour loop here
+        if !extrapolated || !self.parts.kind[..n].contains(&Kind::Fluid) {
+            return;
+        }
+        let s2 = self.support().powi(2);
+        let ke = crate::kernel::KernelEval::new(self.setup.numerics.kernel, self.h);
+        let g = self.setup.gravity;
+        let (x, kind, rho, p, acc, grid) = (
+            &self.parts.x,
+            &self.parts.kind,
+            &self.rho_eval,
+            &self.p,
+            &self.acc,
+            &self.grid,
+        );
+        self.p_ext[..n]
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(a, pe)| {
+                if !kind[a].is_solid() {
+                    return;
+                }
+                let xa = x[a];
+                let mut sums = WallSums::default();
+                grid.for_each_candidate(xa, |b| {
+                    if kind[b] != Kind::Fluid {
+                        return;
+                    }
+                    let xab = xa - x[b];
+                    let r2 = xab.length_squared();
+                    if r2 < s2 {
+                        sums.add(p[b], rho[b], xab, ke.w_and_f(r2.sqrt()).0);
+                    }
+                });
+                *pe = sums.pressure(g - acc.get(a).copied().unwrap_or(DVec2::ZERO));
+            });
     }
 
     /// Pass 2: accelerations and density rates of the dynamic particles. The same pair loop
@@ -1137,11 +1195,12 @@ impl Simulation {
         let grid = &self.grid;
         let sigma = &self.sigma;
         let snormal = &self.snormal;
+        let p_ext = &self.p_ext;
         let coupling = self
             .setup
             .solid
             .as_ref()
-            .map_or(Coupling::Normal, |sd| sd.numerics.coupling);
+            .map_or(Coupling::Extrapolated, |sd| sd.numerics.coupling);
         let solid_pairs = self.setup.solid.as_ref().map(|sd| SolidPairs {
             x,
             v,
@@ -1153,6 +1212,7 @@ impl Simulation {
             p,
             c,
             snormal,
+            p_ext,
             stress: &self.stress_eval,
             lmat,
             grid,
@@ -1235,7 +1295,7 @@ impl Simulation {
                         // liquid-solid pair: the solid's stress enters as the pressure the
                         // pair formula needs (physics::solid::coupling_pressure)
                         let pb = if solid_b {
-                            coupling_pressure(coupling, &sigma[b], snormal[b], xab)
+                            coupling_pressure(coupling, &sigma[b], snormal[b], xab, p_ext[b])
                         } else {
                             p[b]
                         };

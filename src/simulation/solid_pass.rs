@@ -43,6 +43,8 @@ pub(super) struct SolidPairs<'a> {
     pub(super) p: &'a [f64],
     pub(super) c: &'a [f64],
     pub(super) snormal: &'a [DVec2],
+    /// Liquid pressure extrapolated to each solid particle (`Coupling::Extrapolated`), Pa.
+    pub(super) p_ext: &'a [f64],
     pub(super) stress: &'a [SymTensor],
     pub(super) lmat: &'a [[f64; 3]],
     pub(super) grid: &'a CellGrid,
@@ -93,7 +95,13 @@ impl SolidPairs<'_> {
                 let gw = xab * f;
                 let vb = self.area[b];
                 let vab = va - self.v[b];
-                let pa = coupling_pressure(self.num.coupling, &sa, self.snormal[a], xab);
+                let pa = coupling_pressure(
+                    self.num.coupling,
+                    &sa,
+                    self.snormal[a],
+                    xab,
+                    self.p_ext[a],
+                );
                 let pb = self.p[b];
                 let q = monaghan_viscous_pressure(
                     normal_approach(vab, self.snormal[a], xab),

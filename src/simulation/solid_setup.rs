@@ -40,7 +40,7 @@ pub struct SolidNumerics {
     pub axis_beta: f64,
     /// Width of the axis band in units of h (default 6).
     pub axis_band: f64,
-    /// Liquid-solid pair law (default `normal`).
+    /// Liquid-solid pair law (default `extrapolated`).
     pub coupling: Coupling,
 }
 
@@ -51,12 +51,20 @@ pub enum Coupling {
     /// The solid acts with its normal stress along the pair line, -e.sigma.e: a central
     /// force, so no shear reaches the liquid (free slip) and the normal traction is
     /// continuous (physics::solid::coupling_pressure).
-    #[default]
     Normal,
     /// The solid acts with its pressure p_s only (isotropic part of its stress).
     Isotropic,
     /// The full solid stress acts on the liquid (no slip).
     NoSlip,
+    /// The solid particle enters the liquid-solid pairs with the liquid pressure
+    /// extrapolated to it as to a moving wall (Adami, Hu & Adams 2012, JCP 231, eq. 27:
+    /// p_s = (sum_f p_f W_sf + (g - a_s) . sum_f rho_f x_sf W_sf) / sum_f W_sf, a_s the
+    /// solid particle's acceleration of the previous evaluation). A central force (free
+    /// slip), and the solid's own stress never enters a liquid pair, so a lattice-scale
+    /// ripple of the surface stress cannot feed back into the first liquid row
+    /// (physics::solid::coupling_pressure has the measurement).
+    #[default]
+    Extrapolated,
 }
 
 impl Default for SolidNumerics {
@@ -69,7 +77,7 @@ impl Default for SolidNumerics {
             axis_alpha: 1.0,
             axis_beta: 1.0,
             axis_band: 6.0,
-            coupling: Coupling::Normal,
+            coupling: Coupling::Extrapolated,
         }
     }
 }
