@@ -15,7 +15,11 @@ fn main() {
         resolution: a[2].clone(),
         out: "/tmp/axis/diag".into(),
         threads: 1,
-        geometry: if std::env::var("PLANAR").is_ok() { Geometry::Planar } else { Geometry::Axisymmetric },
+        geometry: if std::env::var("PLANAR").is_ok() {
+            Geometry::Planar
+        } else {
+            Geometry::Axisymmetric
+        },
     };
     let mut case = wave_case(&opts).unwrap();
     if a.len() > 6 {
@@ -41,16 +45,20 @@ fn main() {
         case.solid.as_mut().unwrap().numerics.coupling = cavisph::simulation::Coupling::Isotropic;
     }
     if std::env::var("EXTRAP").is_ok() {
-        case.solid.as_mut().unwrap().numerics.coupling = cavisph::simulation::Coupling::Extrapolated;
+        case.solid.as_mut().unwrap().numerics.coupling =
+            cavisph::simulation::Coupling::Extrapolated;
     }
     if std::env::var("NORMAL").is_ok() {
         case.solid.as_mut().unwrap().numerics.coupling = cavisph::simulation::Coupling::Normal;
     }
-    let every: usize = std::env::var("EVERY").ok().and_then(|s| s.parse().ok()).unwrap_or(200);
+    let every: usize = std::env::var("EVERY")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200);
     let mut step = 0usize;
     let mut obs = |sim: &cavisph::simulation::Simulation| -> bool {
         step += 1;
-        if step % every != 0 {
+        if !step.is_multiple_of(every) {
             return false;
         }
         let p = &sim.parts;
@@ -65,9 +73,17 @@ fn main() {
                 best[k] = (p.v[i].x, p.x[i]);
             }
         }
-        let xm = if std::env::var("PLANAR").is_ok() { 40e-6 } else { 0.0 };
-        let pw = sim.sample_pressure(DVec2::new(xm, 200e-6)).unwrap_or(f64::NAN);
-        let sz = sim.sample_solid_stress(DVec2::new(xm, -200e-6)).map_or(f64::NAN, |s| -s.zz);
+        let xm = if std::env::var("PLANAR").is_ok() {
+            40e-6
+        } else {
+            0.0
+        };
+        let pw = sim
+            .sample_pressure(DVec2::new(xm, 200e-6))
+            .unwrap_or(f64::NAN);
+        let sz = sim
+            .sample_solid_stress(DVec2::new(xm, -200e-6))
+            .map_or(f64::NAN, |s| -s.zz);
         println!(
             "t {:.3} us  solid vr {:+.3e} at ({:.1},{:.1}) um  fluid vr {:+.3e} at ({:.1},{:.1}) um  pw {:.4} sz {:.4}",
             sim.t * 1e6,
@@ -80,13 +96,25 @@ fn main() {
             pw * 1e-6,
             sz * 1e-6
         );
-        if std::env::var("ROWS").is_ok() && step % (4 * every) == 0 {
+        if std::env::var("ROWS").is_ok() && step.is_multiple_of(4 * every) {
             let mut rows: Vec<(f64, f64, f64, u8)> = (0..p.n_owned)
                 .filter(|&i| p.kind[i].is_dynamic() && p.x[i].y.abs() < 3.0 * sim.setup.dx)
-                .map(|i| (p.x[i].y, p.x[i].x, p.v[i].x, (p.kind[i] == Kind::Fluid) as u8))
+                .map(|i| {
+                    (
+                        p.x[i].y,
+                        p.x[i].x,
+                        p.v[i].x,
+                        (p.kind[i] == Kind::Fluid) as u8,
+                    )
+                })
                 .collect();
-            rows.sort_by(|a, b| (b.0 > 0.0).cmp(&(a.0 > 0.0)).then(a.0.abs().partial_cmp(&b.0.abs()).unwrap()));
-            let mut by_row: std::collections::BTreeMap<(u8, i64), Vec<(f64, f64)>> = Default::default();
+            rows.sort_by(|a, b| {
+                (b.0 > 0.0)
+                    .cmp(&(a.0 > 0.0))
+                    .then(a.0.abs().partial_cmp(&b.0.abs()).unwrap())
+            });
+            let mut by_row: std::collections::BTreeMap<(u8, i64), Vec<(f64, f64)>> =
+                Default::default();
             for r in rows {
                 let key = (r.3, (r.0 / sim.setup.dx).floor() as i64);
                 by_row.entry(key).or_default().push((r.1, r.2));

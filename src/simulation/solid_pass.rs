@@ -95,13 +95,8 @@ impl SolidPairs<'_> {
                 let gw = xab * f;
                 let vb = self.area[b];
                 let vab = va - self.v[b];
-                let pa = coupling_pressure(
-                    self.num.coupling,
-                    &sa,
-                    self.snormal[a],
-                    xab,
-                    self.p_ext[a],
-                );
+                let pa =
+                    coupling_pressure(self.num.coupling, &sa, self.snormal[a], xab, self.p_ext[a]);
                 let pb = self.p[b];
                 let q = monaghan_viscous_pressure(
                     normal_approach(vab, self.snormal[a], xab),
