@@ -83,6 +83,53 @@ fn flat_interface_under_uniform_pressure_stays_at_rest() {
     assert!(vmax < 0.33, "max |v| = {vmax} m/s");
 }
 
+/// The first liquid row on the solid stays quiet in the axisymmetric transmission test
+/// (issue 5): coarse water/steel at 1 MPa, the column on the axis inside the slip plane.
+/// Over 1.0-1.85 us (after the transmitted wave has passed the interface, before the piston
+/// echo) the largest |v_r| of a liquid particle within dx of the interface must stay below
+/// 1 % of the particle velocity p/Z1 of the incident wave. Measured: 1.0e-4 m/s with the
+/// default `extrapolated` coupling; with the former `normal` coupling (the solid's normal
+/// stress in the liquid pairs) a ripple alternating from particle to particle grew there to
+/// 0.04 m/s by 1.77 us (at medium it reached 0.6 m/s and failed T and R by 8 %).
+#[test]
+fn axisymmetric_first_liquid_row_stays_quiet() {
+    use cavisph::run::{run_case_observed, RunOptions};
+    use cavisph::validate::wave_transmission::wave_case;
+    let opts = WaveOptions {
+        solid: "steel".into(),
+        amplitude: 1e6,
+        resolution: "coarse".into(),
+        out: std::env::temp_dir(),
+        threads: 2,
+        geometry: Geometry::Axisymmetric,
+    };
+    let case = wave_case(&opts).expect("case");
+    let tait = Tait::default();
+    let u_p = opts.amplitude / (tait.rho0 * tait.c0);
+    let mut vr_max: f64 = 0.0;
+    let mut observer = |sim: &Simulation| -> bool {
+        if (1.0e-6..=1.85e-6).contains(&sim.t) {
+            let p = &sim.parts;
+            for i in 0..p.n_owned {
+                if p.kind[i] == Kind::Fluid && p.x[i].y < DX {
+                    vr_max = vr_max.max(p.v[i].x.abs());
+                }
+            }
+        }
+        false
+    };
+    let ro = RunOptions {
+        out: None,
+        threads: 2,
+        resolution: Some("coarse".into()),
+        end_time: Some(1.86e-6),
+        progress: false,
+    };
+    run_case_observed(&case, &ro, &mut observer).expect("run");
+    println!("first liquid row: max |v_r| = {vr_max:.3e} m/s (u_p = {u_p:.3e})");
+    assert!(vr_max < 0.01 * u_p, "max |v_r| = {vr_max} m/s");
+}
+
 /// The coarse water/steel transmission (1 MPa, planar) against the exact impedance matching:
 /// T, R within 8 % (the issue's CI bound; medium is held to 3 % by hand) and c_L within 1 %.
 #[test]
