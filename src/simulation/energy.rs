@@ -64,10 +64,16 @@ impl EnergyLedger {
             w.add(0.5 * dt * (last + now));
         }
         self.last = now;
+        // one step's increments: a plain sum (its round-off is far below the step's own
+        // integration error); the running totals are compensated
+        let mut step = [0.0; 3];
         for w in work {
-            self.work[4].add(w[0]);
-            self.work[5].add(w[1]);
-            self.work[6].add(w[2]);
+            step[0] += w[0];
+            step[1] += w[1];
+            step[2] += w[2];
+        }
+        for (k, v) in step.into_iter().enumerate() {
+            self.work[4 + k].add(v);
         }
     }
 
@@ -83,13 +89,13 @@ impl EnergyLedger {
 }
 
 fn sum_powers(power: &[[f64; 4]]) -> [f64; 4] {
-    let mut s = [KahanSum::default(); 4];
+    let mut s = [0.0; 4];
     for p in power {
         for (k, v) in s.iter_mut().zip(p) {
-            k.add(*v);
+            *k += *v;
         }
     }
-    s.map(|k| k.value())
+    s
 }
 
 /// The state energies of the liquid and solid particles, J.

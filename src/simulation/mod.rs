@@ -37,7 +37,6 @@ use crate::neighbours::CellGrid;
 use crate::particles::{compact, permute, HaloMap, Kind, Particles, PermuteScratch};
 use crate::physics::continuity::velocity_divergence_pair;
 use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_apply};
-use crate::physics::energy::tait_specific_energy;
 use crate::physics::eos::Tait;
 use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
 use crate::physics::solid::{
@@ -529,9 +528,12 @@ impl Simulation {
                 if shift_scale > 0.0 && kind[i] == Kind::Fluid {
                     let dr = shifting_displacement(shift[i].0, shift[i].1, shift_scale, cap);
                     xn += dr;
-                    let e0 = tait_specific_energy(&tait, p_min, *rho);
-                    *rho += shift_density_correction(dr, grad[i], *rho);
-                    wk[2] = mass[i] * (tait_specific_energy(&tait, p_min, *rho) - e0);
+                    let d_rho = shift_density_correction(dr, grad[i], *rho);
+                    // its internal energy m p/rho^2 d_rho at the midpoint density (second
+                    // order in d_rho <= 1 % rho, and without the powf of the exact e(rho))
+                    let mid = *rho + 0.5 * d_rho;
+                    wk[2] = mass[i] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
+                    *rho += d_rho;
                 }
                 let reflected = geom.reflect_at_axis(&mut xn, v);
                 if let Some(xp) = slip_plane {
