@@ -151,14 +151,7 @@ impl CollapseObserver {
 
     /// Control-volume weight phi(d): 1 within 1.5 R0, cosine taper to 0 at 2 R0.
     fn weight(&self, d: f64) -> f64 {
-        let (a, w) = (1.5 * self.r0, 0.5 * self.r0);
-        if d <= a {
-            1.0
-        } else if d >= a + w {
-            0.0
-        } else {
-            0.5 * (1.0 + (std::f64::consts::PI * (d - a) / w).cos())
-        }
+        super::control_weight(d, 1.5 * self.r0, 0.5 * self.r0)
     }
 
     /// S = sum phi m/rho over liquid and solid particles, m^3.

@@ -35,6 +35,19 @@ pub struct BubbleObserver {
     s0: f64,
 }
 
+/// Weight of a control sphere around a bubble: 1 within radius a, a cosine taper to 0 over
+/// the width w beyond it (smooth, so particles crossing its edge add no jumps to the sums).
+#[inline]
+pub fn control_weight(d: f64, a: f64, w: f64) -> f64 {
+    if d <= a {
+        1.0
+    } else if d >= a + w {
+        0.0
+    } else {
+        0.5 * (1.0 + (std::f64::consts::PI * (d - a) / w).cos())
+    }
+}
+
 impl BubbleObserver {
     /// Starts observing a bubble of radius r0 centred at `center`.
     pub fn new(sim: &Simulation, r0: f64, center: DVec2) -> Self {
@@ -54,14 +67,7 @@ impl BubbleObserver {
     /// Control-sphere weight phi(d).
     #[inline]
     fn weight(&self, d: f64) -> f64 {
-        let (a, w) = self.control;
-        if d <= a {
-            1.0
-        } else if d >= a + w {
-            0.0
-        } else {
-            0.5 * (1.0 + (std::f64::consts::PI * (d - a) / w).cos())
-        }
+        control_weight(d, self.control.0, self.control.1)
     }
 
     /// S = sum over liquid particles of phi m / rho, m^3.
