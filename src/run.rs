@@ -660,7 +660,7 @@ fn write_series(
 fn write_energy(dir: &Path, log: &EnergyLog) -> Result<(), RunError> {
     let p = dir.join("energy.csv");
     let mut head = vec!["t"];
-    head.extend(EnergyLog::COLUMNS);
+    head.extend(EnergyLog::columns());
     let rows: Vec<Vec<f64>> = log
         .history
         .iter()

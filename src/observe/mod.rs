@@ -196,30 +196,26 @@ impl crate::output::bytes::Persist for Probes {
 /// The energy budget over time (`energy.csv`): state energies and the ledger terms
 /// (simulation::energy), sampled every `every` of simulated time.
 pub struct EnergyLog {
-    /// Samples: time and the row of `EnergyLog::COLUMNS` after t.
+    /// Samples: time and the row of `EnergyLog::columns()` after t.
     pub history: Vec<(f64, Vec<f64>)>,
     every: f64,
     next: f64,
 }
 
 impl EnergyLog {
-    /// Columns after t.
-    pub const COLUMNS: [&'static str; 14] = [
-        "kinetic",
-        "tait_internal",
-        "solid_volumetric",
-        "solid_deviatoric",
-        "viscous",
-        "external",
-        "diffusion",
-        "artificial_stress",
-        "plastic",
-        "constraint",
-        "shifting",
-        "removed",
-        "balance",
-        "error",
-    ];
+    /// Columns after t: the state energies, the ledger terms (simulation::LEDGER_TERMS, one
+    /// list of names for both), the balance and its error.
+    pub fn columns() -> Vec<&'static str> {
+        let mut c = vec![
+            "kinetic",
+            "tait_internal",
+            "solid_volumetric",
+            "solid_deviatoric",
+        ];
+        c.extend(crate::simulation::LEDGER_TERMS);
+        c.extend(["balance", "error"]);
+        c
+    }
 
     /// A log sampling every `every` seconds, starting with the current state.
     pub fn new(sim: &Simulation, every: f64) -> Self {
@@ -272,9 +268,9 @@ impl EnergyLog {
         self.history.first().map_or(0.0, |h| h.1[..4].iter().sum())
     }
 
-    /// The last sample's value of column `name` (one of `COLUMNS`).
+    /// The last sample's value of column `name` (one of `columns()`).
     pub fn last(&self, name: &str) -> f64 {
-        let k = Self::COLUMNS
+        let k = Self::columns()
             .iter()
             .position(|&c| c == name)
             .expect("column");
