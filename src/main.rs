@@ -219,12 +219,7 @@ fn main() -> ExitCode {
     match dispatch(cli) {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
-            // a RunError's message already includes its cause (the io error of a write)
-            if e.downcast_ref::<RunError>().is_some() {
-                eprintln!("error: {e}");
-            } else {
-                eprintln!("error: {e:#}");
-            }
+            eprintln!("error: {e:#}");
             ExitCode::from(exit_code(&e))
         }
     }

@@ -66,7 +66,9 @@ pub enum RunError {
         dir: Option<String>,
     },
     /// Writing results failed (exit code 4).
-    #[error("cannot write {path}: {source}")]
+    // the io error is the source: `{:#}` (anyhow) prints it after this message, so the
+    // message does not repeat it
+    #[error("cannot write {path}")]
     Io {
         /// The file.
         path: String,
