@@ -107,3 +107,126 @@ fn rayleigh_collapse_is_slower_next_to_the_wall() {
         "wall_time_ratio {ratio}"
     );
 }
+
+/// The seed case's geometry without the bubble, shortened (liquid column 0.4 mm, block
+/// 0.3 mm deep with absorbing bottom and outer faces): a plane 50 MPa wave from the piston.
+/// `wall` is "solid" (A-2205) or "wall" (fixed wall particles, the rigid variant).
+fn plane_wave_case(wall: &str) -> Case {
+    let solid = if wall == "solid" {
+        "[solid]\nmaterial = \"a2205\"\nabsorbing = { bottom = -0.3e-3, outer = 1.04e-3 }\n"
+    } else {
+        ""
+    };
+    let bottom = if wall == "solid" { -0.3e-3 } else { -0.05e-3 };
+    let text = format!(
+        r#"
+name = "plane_wave_on_{wall}"
+geometry = "axisymmetric"
+[resolution]
+default = "coarse"
+dx = {{ coarse = 10e-6 }}
+[run]
+end_time = 0.48e-6
+{solid}
+[piston]
+velocity = [0.0, -31.97]
+t_ramp = 20e-9
+[[particles]]
+name = "liquid"
+kind = "fluid"
+shape = {{ type = "rectangle", min = [0.0, 0.0], max = [1.0e-3, 0.4e-3] }}
+[[particles]]
+name = "piston"
+kind = "piston"
+shape = {{ type = "rectangle", min = [0.0, 0.4e-3], max = [1.04e-3, 0.44e-3] }}
+[[particles]]
+name = "lateral wall"
+kind = "wall"
+shape = {{ type = "rectangle", min = [1.0e-3, 0.0], max = [1.04e-3, 0.4e-3] }}
+[[particles]]
+name = "specimen"
+kind = "{wall}"
+shape = {{ type = "rectangle", min = [0.0, {bottom:e}], max = [1.04e-3, 0.0] }}
+"#
+    );
+    Case::from_toml(&text, "plane_wave").unwrap()
+}
+
+/// Issue 6 (the wall-pressure sensor, `wall.csv`): under a plane 50 MPa wave the two sensors
+/// read the impedance-matching values. Rigid wall (Adami pressure of the top wall row): the
+/// Tait shock reflected to rest, 104.17 MPa; A-2205 (-sigma_zz of the top solid row): the
+/// exact Tait/elastic matching with Z2 = rho c_L, 100.20 MPa (`reference::impedance`).
+/// Mean of the axis sensor over 0.1 us of the plateau, from 0.1 us after the front's
+/// arrival (the coarse front rings for about 0.05 us) to before the wave reflected at the
+/// wall comes back from the piston. Tolerance 3 %: the coarse water/steel transmission
+/// coefficients of issue 5 are within 1-2 % (tests/fsi.rs); the rigid and elastic readings
+/// must also come out in the impedance order (rigid higher, by 4 % in theory).
+#[test]
+fn wall_sensors_read_impedance_matching_under_a_plane_wave() {
+    use cavisph::observe::solid::WallSensor;
+    use cavisph::reference::impedance::tait_on_elastic;
+    let plateau = |wall: &str| -> f64 {
+        let case = plane_wave_case(wall);
+        let mut sensor: Option<WallSensor> = None;
+        let mut observer = |sim: &Simulation| -> bool {
+            let s = sensor.get_or_insert_with(|| WallSensor::new(sim, 3, 2e-9).expect("sensor"));
+            s.sample(sim);
+            false
+        };
+        let opts = RunOptions {
+            out: None,
+            threads: 0,
+            resolution: None,
+            end_time: None,
+            progress: false,
+        };
+        run_case_observed(&case, &opts, &mut observer).expect("runs");
+        let s = sensor.unwrap();
+        // arrival: the axis reading first crosses 25 MPa (half the incident amplitude)
+        let t_a = s
+            .history
+            .iter()
+            .find(|(_, row)| row[0] > 25e6)
+            .map(|(t, _)| *t)
+            .expect("the front reaches the wall");
+        let window: Vec<f64> = s
+            .history
+            .iter()
+            .filter(|(t, _)| *t >= t_a + 0.1e-6 && *t < t_a + 0.2e-6)
+            .map(|(_, row)| row[0])
+            .collect();
+        let mean = window.iter().sum::<f64>() / window.len() as f64;
+        println!(
+            "{wall}: arrival {:.3} us, plateau {:.2} MPa",
+            t_a * 1e6,
+            mean / 1e6
+        );
+        mean
+    };
+    let steel_case = plane_wave_case("solid");
+    let tait = steel_case.tait();
+    let a2205 = steel_case
+        .solid
+        .as_ref()
+        .unwrap()
+        .resolve_material()
+        .unwrap();
+    let z_steel = a2205.density * a2205.longitudinal_speed();
+    let p_steel = 50e6 * tait_on_elastic(&tait, 50e6, z_steel).transmission;
+    let p_rigid = 50e6 * tait_on_elastic(&tait, 50e6, 1e30).transmission;
+    let (steel, rigid) = (plateau("solid"), plateau("wall"));
+    println!(
+        "theory: steel {:.2} MPa, rigid {:.2} MPa",
+        p_steel / 1e6,
+        p_rigid / 1e6
+    );
+    assert!(
+        (steel / p_steel - 1.0).abs() < 0.03,
+        "steel {steel:e} vs {p_steel:e}"
+    );
+    assert!(
+        (rigid / p_rigid - 1.0).abs() < 0.03,
+        "rigid {rigid:e} vs {p_rigid:e}"
+    );
+    assert!(rigid > steel, "rigid {rigid:e} not above steel {steel:e}");
+}
