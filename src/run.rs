@@ -674,7 +674,7 @@ fn write_energy(dir: &Path, log: &EnergyLog) -> Result<(), RunError> {
         &[
             "energy budget, J (planar: per metre of depth; axisymmetric: per full ring)",
             "state: kinetic, tait_internal (int p/rho^2 drho), solid_volumetric, solid_deviatoric (S:S/4G)",
-            "ledger (energy given to the particles): viscous (AV and damping, <= 0), external (walls, piston, wavemaker, gravity, released layer, surface pressure pulses), diffusion (density diffusion), artificial_stress, plastic (-plastic work), constraint (prescribed layer velocities), shifting, removed (-energy of removed particles)",
+            "ledger (energy given to the particles): viscous (AV and damping, <= 0), external (walls, piston, wavemaker, gravity, released layer, surface pressure pulses), diffusion (density diffusion), artificial_stress, plastic (-plastic work), constraint (prescribed layer velocities), shifting, removed (-energy of removed particles), damage (-stored energy released by the stress ramp of failing particles)",
             "balance = state - sum(ledger); error = balance - balance(t = 0)",
         ],
         &rows,

@@ -16,14 +16,18 @@
 //! consistency at free surfaces, needed by the indentation and the bubble), which breaks that
 //! adjointness: their residual is measured here too (about 2e-3 of the initial energy) and
 //! held below 5e-3 so that it cannot grow unnoticed.
+//!
+//! With damage, failing particles release their stored energy through the stress ramp. The
+//! `damage` ledger term books it, and the budget of a failing plastic slab closes too (last
+//! test).
 
 use cavisph::geometry::Geometry;
-use cavisph::material::{MaterialLibrary, Strength};
+use cavisph::material::{DamageModel, JohnsonCook, MaterialLibrary, Strength};
 use cavisph::observe::EnergyLog;
 use cavisph::particles::{Kind, Particles};
 use cavisph::physics::eos::Tait;
 use cavisph::scene::{InitialPressure, SceneBuilder, Shape};
-use cavisph::simulation::{Numerics, Setup, Simulation, SolidSetup};
+use cavisph::simulation::{DamageSpec, Numerics, Setup, Simulation, SolidSetup};
 use glam::DVec2;
 
 const DX: f64 = 10e-6;
@@ -42,6 +46,27 @@ fn add_pulse(parts: &mut Particles) {
 /// Runs until the pulses have run `60 dx` at `speed`; returns (max |error|, viscous
 /// dissipation), both relative to the initial energy.
 fn budget(setup: Setup, parts: Particles, speed: f64) -> (f64, f64) {
+    let b = budget_with(setup, parts, speed, 1.0);
+    (b.error, b.viscous)
+}
+
+/// What `budget_with` measures, relative to the initial energy E0.
+struct Budget {
+    /// max |error| / E0.
+    error: f64,
+    /// -viscous / E0 (dissipated).
+    viscous: f64,
+    /// -damage / E0 (released by the stress ramps of failing particles).
+    damage: f64,
+    /// Number of particles removed.
+    removed: usize,
+}
+
+/// Like `budget`, with the pulse scaled by `amplitude`.
+fn budget_with(setup: Setup, mut parts: Particles, speed: f64, amplitude: f64) -> Budget {
+    for v in &mut parts.v[..parts.n_owned] {
+        *v *= amplitude;
+    }
     let mut sim = Simulation::new(setup, parts).unwrap();
     let t_end = 60.0 * DX / speed;
     let mut log = EnergyLog::new(&sim, t_end / 100.0);
@@ -61,7 +86,19 @@ fn budget(setup: Setup, parts: Particles, speed: f64) -> (f64, f64) {
         log.last("diffusion") / e0,
         sim.step
     );
-    out
+    println!(
+        "plastic {:.3e} E0, damage {:.3e} E0, removed {:.3e} E0 ({} particles)",
+        log.last("plastic") / e0,
+        log.last("damage") / e0,
+        log.last("removed") / e0,
+        sim.removed.len()
+    );
+    Budget {
+        error: out.0,
+        viscous: out.1,
+        damage: -log.last("damage") / e0,
+        removed: sim.removed.len(),
+    }
 }
 
 fn slab(renormalised: bool, cfl: f64) -> (f64, f64) {
@@ -94,6 +131,70 @@ fn slab(renormalised: bool, cfl: f64) -> (f64, f64) {
         ..Setup::new(Geometry::Planar, DX)
     };
     budget(setup, parts, c_l)
+}
+
+/// The slab of `slab`, plastic (50 MPa, perfectly plastic) and failing at eps_p = eps_f,
+/// with the pulse scaled by `amplitude`.
+fn failing_slab(eps_f: f64, amplitude: f64) -> Budget {
+    let mut m = MaterialLibrary::builtin().get("a2205").unwrap().clone();
+    m.strength = Strength::JohnsonCook(JohnsonCook::perfectly_plastic(50e6));
+    m.fracture_strain = Some(eps_f);
+    let c_l = m.longitudinal_speed();
+    let mut sb = SceneBuilder::new(Geometry::Planar, DX, Tait::default());
+    let rho0 = m.density;
+    sb.fill_with_density(
+        &Shape::Rectangle {
+            min: [0.0, 0.0],
+            max: [WIDTH, LENGTH],
+        },
+        Kind::Solid,
+        DVec2::ZERO,
+        |_| rho0,
+    );
+    let mut parts = sb.parts;
+    add_pulse(&mut parts);
+    let mut sd = SolidSetup::new(m);
+    sd.numerics.renormalised_gradient = false;
+    sd.damage = DamageSpec {
+        model: DamageModel::FractureStrain,
+        ramp_steps: 5,
+    };
+    let setup = Setup {
+        periodic: [Some((0.0, WIDTH)), None],
+        solid: Some(sd),
+        threads: 2,
+        ..Setup::new(Geometry::Planar, DX)
+    };
+    budget_with(setup, parts, c_l, amplitude)
+}
+
+/// Damage: the slab of `slab` with a soft (50 MPa) perfectly plastic steel that fails at
+/// eps_p = 3e-4, hit with a 10 m/s pulse (5 times the elastic one). Particles fail, their
+/// stress is ramped to zero over 5 steps and they are removed. The stress ramp releases
+/// their stored energy, which the `damage` term books (simulation::energy). The budget must
+/// close to 5e-3 of the initial energy. Measured: 2.5e-3. This is the error of the 5-step
+/// ramp's trapezoid rule: a 20-step ramp gives 1.7e-3. The released energy must be at least
+/// ten times that bar (measured 0.10 E0). A ramp left out of the budget then fails the
+/// test: the former bookkeeping, which took the whole stored energy away at the removal,
+/// measured 2.0e-2.
+#[test]
+fn failing_particles_energy_closes_with_the_damage_term() {
+    let b = failing_slab(3e-4, 5.0);
+    assert!(
+        b.removed >= 100,
+        "{} particles removed: the test must fail many",
+        b.removed
+    );
+    assert!(
+        b.damage >= 10.0 * 5e-3,
+        "released {:.3e} E0: the test must release more than ten times the bar",
+        b.damage
+    );
+    assert!(
+        b.error <= 5e-3,
+        "energy error {:.3e} of the initial energy",
+        b.error
+    );
 }
 
 fn column(corrected_divergence: bool, cfl: f64) -> (f64, f64) {

@@ -193,6 +193,9 @@ impl crate::output::bytes::Persist for Probes {
     }
 }
 
+/// Column of the balance in an `EnergyLog` row (after the 4 state energies and the ledger).
+const BALANCE: usize = 4 + crate::simulation::LEDGER_TERMS.len();
+
 /// The energy budget over time (`energy.csv`): state energies and the ledger terms
 /// (simulation::energy), sampled every `every` of simulated time.
 pub struct EnergyLog {
@@ -247,7 +250,7 @@ impl EnergyLog {
         let e = sim.state_energy();
         let terms = sim.energy_ledger().terms();
         let balance = e.total() - terms.iter().sum::<f64>();
-        let error = balance - self.history.first().map_or(balance, |h| h.1[12]);
+        let error = balance - self.history.first().map_or(balance, |h| h.1[BALANCE]);
         let mut row = vec![e.kinetic, e.tait, e.solid_volumetric, e.solid_deviatoric];
         row.extend_from_slice(&terms);
         row.push(balance);
@@ -259,7 +262,7 @@ impl EnergyLog {
     pub fn max_error(&self) -> f64 {
         self.history
             .iter()
-            .map(|h| h.1[13].abs())
+            .map(|h| h.1[BALANCE + 1].abs())
             .fold(0.0, f64::max)
     }
 

@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 const MAGIC: &[u8; 8] = b"CAVIRST\0";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 /// What a checkpoint says about the run that wrote it.
 #[derive(Clone, Debug, PartialEq)]

@@ -16,7 +16,11 @@
 //! - `constraint`: kinetic energy changed by the prescribed velocities of roller and
 //!   indenter layers;
 //! - `shifting`: Tait internal energy changed by the particle-shifting density correction;
-//! - `removed`: minus the energy of particles removed by damage or with the released layer.
+//! - `removed`: minus the energy of particles removed by damage or with the released layer;
+//! - `damage`: minus the stored energy a failing particle gives up as its stress is ramped
+//!   to zero (its stored energy counts with the factor of its ramped stress,
+//!   DamageSpec::energy_factor; each step books the factor's change times the stored energy,
+//!   trapezoid over the step). The removal then takes only its kinetic energy.
 //!
 //! Power terms (the first four) are computed in the one pair loop at every evaluation and
 //! integrated with the trapezoid rule over each step, like the KDK kicks; the others are
@@ -30,7 +34,7 @@ use crate::physics::energy::{
 };
 
 /// Names of the ledger terms, in order.
-pub const LEDGER_TERMS: [&str; 8] = [
+pub const LEDGER_TERMS: [&str; 9] = [
     "viscous",
     "external",
     "diffusion",
@@ -39,7 +43,11 @@ pub const LEDGER_TERMS: [&str; 8] = [
     "constraint",
     "shifting",
     "removed",
+    "damage",
 ];
+
+/// Per-particle increments of one step, in the order of `EnergyLedger::close_step`.
+const INCREMENTS: [usize; 4] = [4, 5, 6, 8];
 
 /// Integrated work and dissipation.
 #[derive(Clone, Copy, Debug, Default)]
@@ -47,7 +55,7 @@ pub struct EnergyLedger {
     /// Power sums of the last evaluation: viscous, external, diffusion, artificial stress, W.
     pub(super) last: [f64; 4],
     /// The terms of `LEDGER_TERMS`, J.
-    pub(super) work: [KahanSum; 8],
+    pub(super) work: [KahanSum; 9],
 }
 
 impl EnergyLedger {
@@ -57,8 +65,9 @@ impl EnergyLedger {
     }
 
     /// Adds one step: trapezoid rule on the powers (those of the step's evaluation and of the
-    /// previous one), plus the per-particle increments `work` (plastic, constraint, shifting).
-    pub(super) fn close_step(&mut self, dt: f64, power: &[[f64; 4]], work: &[[f64; 3]]) {
+    /// previous one), plus the per-particle increments `work` (plastic, constraint, shifting,
+    /// damage).
+    pub(super) fn close_step(&mut self, dt: f64, power: &[[f64; 4]], work: &[[f64; 4]]) {
         let now = sum_powers(power);
         for ((w, last), now) in self.work.iter_mut().zip(self.last).zip(now) {
             w.add(0.5 * dt * (last + now));
@@ -66,14 +75,14 @@ impl EnergyLedger {
         self.last = now;
         // one step's increments: a plain sum (its round-off is far below the step's own
         // integration error); the running totals are compensated
-        let mut step = [0.0; 3];
+        let mut step = [0.0; 4];
         for w in work {
-            step[0] += w[0];
-            step[1] += w[1];
-            step[2] += w[2];
+            for (s, v) in step.iter_mut().zip(w) {
+                *s += v;
+            }
         }
-        for (k, v) in step.into_iter().enumerate() {
-            self.work[4 + k].add(v);
+        for (k, v) in INCREMENTS.into_iter().zip(step) {
+            self.work[k].add(v);
         }
     }
 
@@ -83,7 +92,7 @@ impl EnergyLedger {
     }
 
     /// The ledger terms, J.
-    pub fn terms(&self) -> [f64; 8] {
+    pub fn terms(&self) -> [f64; 9] {
         self.work.map(|k| k.value())
     }
 }
@@ -132,13 +141,17 @@ impl Simulation {
                 tait: m * tait_specific_energy(&self.setup.tait, self.setup.p_min, rho),
                 ..Default::default()
             },
-            (k, Some(sd)) if k.is_solid() => StateEnergy {
-                kinetic,
-                solid_volumetric: m * solid_volumetric_energy(&sd.material, rho),
-                solid_deviatoric: m / rho
-                    * deviatoric_energy_density(&p.stress[i], sd.material.shear_modulus()),
-                ..Default::default()
-            },
+            (k, Some(sd)) if k.is_solid() => {
+                // a failing particle stores only what its ramped stress can give back
+                let phi = sd.damage.energy_factor(p.failing[i]);
+                StateEnergy {
+                    kinetic,
+                    solid_volumetric: phi * m * solid_volumetric_energy(&sd.material, rho),
+                    solid_deviatoric: phi * m / rho
+                        * deviatoric_energy_density(&p.stress[i], sd.material.shear_modulus()),
+                    ..Default::default()
+                }
+            }
             _ => StateEnergy::default(),
         }
     }

@@ -339,10 +339,10 @@ pub struct Simulation {
     dt_floor: f64,
     dt_cause: &'static str,
     /// Energy budget: per-particle powers of the last evaluation (viscous, external,
-    /// diffusion, artificial stress; W), per-step increments (plastic, constraint, shifting;
-    /// J) and the integrated ledger.
+    /// diffusion, artificial stress; W), per-step increments (plastic, constraint, shifting,
+    /// damage; J) and the integrated ledger.
     power: Vec<[f64; 4]>,
-    work: Vec<[f64; 3]>,
+    work: Vec<[f64; 4]>,
     energy: EnergyLedger,
     /// The cell grid indexes the current particles (false after a compaction until the next
     /// evaluation).
@@ -420,7 +420,7 @@ impl Simulation {
             dt_cause: restart::DT_ACOUSTIC,
             grid_current: false,
             power: vec![[0.0; 4]; n],
-            work: vec![[0.0; 3]; n],
+            work: vec![[0.0; 4]; n],
             energy: EnergyLedger::default(),
             frozen: false,
             pulses: None,
@@ -490,7 +490,8 @@ impl Simulation {
         let kind = &self.parts.kind;
         let (dstress, solid) = (&self.dstress, self.setup.solid.as_ref());
         let (mass, tait, p_min) = (&self.parts.mass, self.setup.tait, self.setup.p_min);
-        self.work.resize(n, [0.0; 3]);
+        let failing = &self.parts.failing;
+        self.work.resize(n, [0.0; 4]);
         let reflections: u64 = self.parts.x[..n]
             .par_iter_mut()
             .zip(self.parts.v[..n].par_iter_mut())
@@ -500,7 +501,7 @@ impl Simulation {
             .enumerate()
             .with_min_len(1024)
             .map(|(i, ((((x, v), rho), st), wk))| {
-                *wk = [0.0; 3];
+                *wk = [0.0; 4];
                 if frozen {
                     *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                     return 0;
@@ -511,6 +512,13 @@ impl Simulation {
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                     }
                     Kind::Solid | Kind::Indenter | Kind::Roller => {
+                        if let (true, Some(sd)) = (failing[i] > 0, solid) {
+                            // the ramp's release, trapezoid in the stored energy: the half
+                            // at the start of the step (the other half after the kick)
+                            wk[3] = 0.5
+                                * damage_factor_change(&sd.damage, failing[i])
+                                * sd.stored_energy(mass[i], *rho, st);
+                        }
                         *v += 0.5 * dt * acc[i];
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                         *st += dstress[i] * (0.5 * dt);
@@ -613,9 +621,14 @@ impl Simulation {
                         let rr = sd.return_map(*st + dstress[i] * (0.5 * dt), *ep, dt);
                         *st = rr.s;
                         *ep += rr.d_eps_p;
-                        // plastic work S:d(eps^p) = sigma_eq d(eps_p) per unit volume
-                        wk[0] = -mass2[i] / *rho * st.von_mises() * rr.d_eps_p;
+                        // plastic work S:d(eps^p) = sigma_eq d(eps_p) per unit volume; of a
+                        // failing particle only the share its stored energy still counts
+                        // (mean energy factor over the step)
+                        let d_phi = damage_factor_change(&sd.damage, *failing);
+                        let phi = sd.damage.energy_factor(*failing) + 0.5 * d_phi;
+                        wk[0] = -phi * mass2[i] / *rho * st.von_mises() * rr.d_eps_p;
                         if *failing > 0 {
+                            wk[3] += 0.5 * d_phi * sd.stored_energy(mass2[i], *rho, st);
                             *failing = failing.saturating_add(1);
                         } else if sd.damage.model != DamageModel::None && kind[i] == Kind::Solid {
                             let sigma = *st + SymTensor::isotropic(-sd.material.pressure(*rho));
@@ -1173,8 +1186,7 @@ impl Simulation {
                     }
                     let failing = parts.failing[i];
                     if failing > 0 {
-                        let ramp = sd.damage.ramp_steps.max(1) as f64;
-                        total = total * (1.0 - failing as f64 / ramp).max(0.0);
+                        total = total * sd.damage.stress_factor(failing);
                     }
                     *sig = total;
                     *ast = artificial_stress(&total, sd.numerics.artificial_stress);
@@ -1716,6 +1728,16 @@ impl Simulation {
 /// equivalent to rho + tau drho, and never negative: a particle close to the axis with a
 /// large hoop strain rate v_r/r cannot be driven through zero density in one step.
 #[inline]
+/// Change of a particle's stored-energy factor (SolidSetup::stored_energy,
+/// DamageSpec::energy_factor) over the step that increments its counter `failing` (0 for an
+/// intact particle, whose counter, if it fails in this step, starts at the factor 1).
+fn damage_factor_change(damage: &DamageSpec, failing: u16) -> f64 {
+    if failing == 0 {
+        return 0.0;
+    }
+    damage.energy_factor(failing.saturating_add(1)) - damage.energy_factor(failing)
+}
+
 fn continuity_update(rho: f64, drho: f64, tau: f64) -> f64 {
     rho * (tau * drho / rho).exp()
 }

@@ -219,7 +219,7 @@ impl Simulation {
         self.snormal_next.resize(n, Default::default());
         self.layer_next.resize(n, Default::default());
         self.power.resize(n, [0.0; 4]);
-        self.work.resize(n, [0.0; 3]);
+        self.work.resize(n, [0.0; 4]);
         Ok(())
     }
 }

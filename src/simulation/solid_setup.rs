@@ -4,6 +4,7 @@
 use crate::boundary::indenter::{IndentPhase, Indenter};
 use crate::material::{DamageModel, ReturnResult, SolidMaterial, SymTensor};
 use crate::particles::Kind;
+use crate::physics::energy::{deviatoric_energy_density, solid_volumetric_energy};
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
@@ -97,6 +98,24 @@ pub struct DamageSpec {
     /// Steps over which a failed particle's stress is ramped to zero before it is removed
     /// (default 5; no shock is injected).
     pub ramp_steps: u16,
+}
+
+impl DamageSpec {
+    /// Factor on the stress of a particle `failing` steps into its ramp (0: intact):
+    /// 1 - failing / ramp_steps, at least 0. The stress ramp releases the particle's load
+    /// gradually so that no shock is injected.
+    pub fn stress_factor(&self, failing: u16) -> f64 {
+        (1.0 - f64::from(failing) / f64::from(self.ramp_steps.max(1))).max(0.0)
+    }
+
+    /// Factor on the stored (elastic and volumetric) energy of a particle with the counter
+    /// `failing`: the stress factor of the last evaluation, which ran before the counter's
+    /// latest increment, so that the particle's stored energy is what its ramped stress can
+    /// still give back to its neighbours (the energy budget, simulation::energy). The
+    /// difference the ramp makes is the `damage` ledger term.
+    pub fn energy_factor(&self, failing: u16) -> f64 {
+        self.stress_factor(failing.saturating_sub(1))
+    }
 }
 
 impl Default for DamageSpec {
@@ -215,6 +234,14 @@ pub struct SolidSetup {
 }
 
 impl SolidSetup {
+    /// Elastic energy a solid particle stores at density rho with deviatoric stress s, J:
+    /// m e_vol(rho) + (m / rho) S:S / (4 G) (physics::energy), before any damage factor.
+    pub fn stored_energy(&self, mass: f64, rho: f64, s: &SymTensor) -> f64 {
+        let m = &self.material;
+        mass * solid_volumetric_energy(m, rho)
+            + mass / rho * deviatoric_energy_density(s, m.shear_modulus())
+    }
+
     /// A solid of `material` with the default numerics, no indenter and no damage.
     pub fn new(material: SolidMaterial) -> Self {
         SolidSetup {
