@@ -27,7 +27,7 @@ use cavisph::observe::EnergyLog;
 use cavisph::particles::{Kind, Particles};
 use cavisph::physics::eos::Tait;
 use cavisph::scene::{InitialPressure, SceneBuilder, Shape};
-use cavisph::simulation::{DamageSpec, Numerics, Setup, Simulation, SolidSetup};
+use cavisph::simulation::{DamageSpec, MomentumForm, Numerics, Setup, Simulation, SolidSetup};
 use glam::DVec2;
 
 const DX: f64 = 10e-6;
@@ -43,10 +43,10 @@ fn add_pulse(parts: &mut Particles) {
     }
 }
 
-/// Runs until the pulses have run `60 dx` at `speed`; returns (max |error|, viscous
+/// Runs until the pulses have run `travel` at `speed`; returns (max |error|, viscous
 /// dissipation), both relative to the initial energy.
 fn budget(setup: Setup, parts: Particles, speed: f64) -> (f64, f64) {
-    let b = budget_with(setup, parts, speed, 1.0);
+    let b = budget_with(setup, parts, speed, 1.0, 60.0 * DX);
     (b.error, b.viscous)
 }
 
@@ -63,12 +63,18 @@ struct Budget {
 }
 
 /// Like `budget`, with the pulse scaled by `amplitude`.
-fn budget_with(setup: Setup, mut parts: Particles, speed: f64, amplitude: f64) -> Budget {
+fn budget_with(
+    setup: Setup,
+    mut parts: Particles,
+    speed: f64,
+    amplitude: f64,
+    travel: f64,
+) -> Budget {
     for v in &mut parts.v[..parts.n_owned] {
         *v *= amplitude;
     }
     let mut sim = Simulation::new(setup, parts).unwrap();
-    let t_end = 60.0 * DX / speed;
+    let t_end = travel / speed;
     let mut log = EnergyLog::new(&sim, t_end / 100.0);
     while sim.t < t_end {
         sim.step().unwrap();
@@ -165,7 +171,80 @@ fn failing_slab(eps_f: f64, amplitude: f64) -> Budget {
         threads: 2,
         ..Setup::new(Geometry::Planar, DX)
     };
-    budget_with(setup, parts, c_l, amplitude)
+    budget_with(setup, parts, c_l, amplitude, 60.0 * DX)
+}
+
+/// An axisymmetric column of water, r in [0, 48 dx], z periodic over 16 dx, free outer
+/// surface, with a ring pulse v_r = 2 m/s exp(-((r - 24 dx)/8 dx)^2); runs 12 dx.
+fn ring_pulse(form: MomentumForm, corrected_divergence: bool, cfl: f64) -> Budget {
+    let lz = 16.0 * DX;
+    let mut sb = SceneBuilder::new(Geometry::Axisymmetric, DX, Tait::default());
+    sb.fill(
+        &Shape::Rectangle {
+            min: [0.0, 0.0],
+            max: [48.0 * DX, lz],
+        },
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: 0.0 },
+    );
+    let mut parts = sb.parts;
+    for i in 0..parts.n_owned {
+        let s = (parts.x[i].x - 24.0 * DX) / (8.0 * DX);
+        parts.v[i] = DVec2::new(2.0 * (-s * s).exp(), 0.0);
+    }
+    let setup = Setup {
+        periodic: [None, Some((0.0, lz))],
+        numerics: Numerics {
+            momentum_form: form,
+            corrected_divergence,
+            cfl,
+            ..Numerics::default()
+        },
+        threads: 2,
+        ..Setup::new(Geometry::Axisymmetric, DX)
+    };
+    budget_with(setup, parts, Tait::default().c0, 1.0, 12.0 * DX)
+}
+
+/// Axisymmetric liquid: the energy-consistent pair in RZ is the ring-weighted pressure
+/// force (García-Senz et al. 2009: (1/rho_a) sum_b V_b (p_a + p_b r_b/r_a) grad W minus
+/// the hoop force p_a/(rho_a r_a) e_r) with the plain divergence plus v_r/r. Their pair
+/// sums are exact adjoints, up to the signed radius of the axis ghosts. It is not the
+/// default because it fails the axis lattice tests of tests/fluid_engine.rs (uniform 60 MPa
+/// and the quiescent lattice, measured with it as the default). Its residual must stay below 1e-3 E0 (measured 4.2e-4) and
+/// shrink when dt is halved (measured 1.7e-4), because it is the integrator's. The default
+/// area-weighted force (physics::momentum) is not the adjoint of the hoop term. It gives
+/// 3.9e-3 E0 here, 3.5e-3 at half dt (a semi-discrete inconsistency, not the integrator's),
+/// and 5.7e-3 with the default corrected divergence. It is held below 1e-2 so that it cannot
+/// grow unnoticed. In the coupled bubble case it is the largest term of the error
+/// (docs/notes/2026-12-14-energy-diagnostic.patch).
+#[test]
+fn axisymmetric_ring_pulse_energy_closes_with_the_ring_weighted_force() {
+    let cfl = Numerics::default().cfl;
+    let ring = ring_pulse(MomentumForm::RingWeighted, false, cfl);
+    assert!(
+        ring.error <= 1e-3,
+        "ring-weighted: energy error {:.3e} E0",
+        ring.error
+    );
+    assert!(
+        ring.viscous > 1e-3,
+        "the test must book a dissipation above the bar"
+    );
+    let half = ring_pulse(MomentumForm::RingWeighted, false, 0.5 * cfl);
+    assert!(
+        half.error < 0.6 * ring.error,
+        "halving dt: {:.3e} vs {:.3e}",
+        half.error,
+        ring.error
+    );
+    let default = ring_pulse(MomentumForm::Symmetric, true, cfl);
+    assert!(
+        default.error <= 1e-2,
+        "default numerics: {:.3e} E0",
+        default.error
+    );
 }
 
 /// Damage: the slab of `slab` with a soft (50 MPa) perfectly plastic steel that fails at
