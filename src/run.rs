@@ -140,6 +140,10 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
         // repeated impacts: per-impact records, impacts.csv and its plot
         return crate::observe::impacts::run_impacts(case, opts);
     }
+    if case.relaxation.is_some() {
+        // a solid relaxed alone: its record and relaxation.csv
+        return crate::observe::impacts::run_relaxation(case, opts);
+    }
     run_case_observed(case, opts, &mut |_| false)
 }
 
@@ -201,6 +205,9 @@ pub fn resume_case(dir: &Path, opts: &RunOptions) -> Result<(Case, RunResult), R
     let mut res = run_inner(&case, &o, &mut |_| false, Some(restart))?;
     if case.pulses.is_some() {
         crate::observe::impacts::finish_impacts(&case, &o, &mut res)?;
+    }
+    if case.relaxation.is_some() {
+        crate::observe::impacts::finish_relaxation(&o, &mut res)?;
     }
     Ok((case, res))
 }

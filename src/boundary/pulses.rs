@@ -42,6 +42,12 @@
 //! (a single time at which KE/E_el dips below the bar can be the turning point of a standing
 //! mode); stress, eps_p and damage are carried on to the next pulse. A relaxation that has not
 //! met the bar after `relax_max` ends anyway and is flagged (`relaxed = false`).
+//!
+//! The same relaxation, without any pulse, is the train of `PulseTrain::relaxation_only`
+//! (case table `[relaxation]`, `RelaxSpec`): it starts in its relaxation phase at t = 0 and
+//! finishes when that ends. The repeated collapses of issue 6 run it on the solid between two
+//! collapses (validate::bubble_near_wall::relaxation_case), so that both uses share one
+//! state machine, one damping term in the solid pass and one checkpoint record.
 
 use crate::kernel::{Kernel, KernelEval};
 use crate::output::bytes::{Dec, Persist};
@@ -145,6 +151,101 @@ fn default_relax_max() -> f64 {
 /// A bad `[pulses]` value: (key below `pulses.`, value as written, reason).
 pub type PulseError = (&'static str, String, String);
 
+/// The damped relaxation of the solid (case table `[relaxation]` or `[repeat.relaxation]`;
+/// the same keys and defaults as the relaxation keys of `[pulses]`, see `PulseSpec`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RelaxSpec {
+    /// Mass-proportional damping rate, 1/s (a -= damping v).
+    #[serde(default = "default_damping")]
+    pub damping: f64,
+    /// Relaxed when kinetic / elastic strain energy of the solid is at most this.
+    #[serde(default = "default_ratio")]
+    pub energy_ratio: f64,
+    /// ... continuously over this time, s.
+    #[serde(default = "default_window")]
+    pub relax_window: f64,
+    /// Longest relaxation, s; after it the relaxation ends anyway (flagged).
+    #[serde(default = "default_relax_max")]
+    pub relax_max: f64,
+}
+
+impl Default for RelaxSpec {
+    fn default() -> Self {
+        RelaxSpec {
+            damping: default_damping(),
+            energy_ratio: default_ratio(),
+            relax_window: default_window(),
+            relax_max: default_relax_max(),
+        }
+    }
+}
+
+/// One step of the relaxation bar: whether it is met, and the stretch below it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RelaxStep {
+    /// Still relaxing; first time of the current stretch below the bar.
+    Continue {
+        /// Start of the stretch below the bar (None: above it now).
+        below: Option<f64>,
+    },
+    /// The relaxation is over at this step.
+    Done {
+        /// Kinetic / elastic energy at the end.
+        ratio: f64,
+        /// The bar was met (false: ended by `relax_max`).
+        relaxed: bool,
+    },
+}
+
+impl RelaxSpec {
+    /// Checks the values (keys as below the table).
+    pub fn check(&self) -> Result<(), PulseError> {
+        let bad = |k: &'static str, v: f64, why: &str| Err((k, v.to_string(), why.to_string()));
+        if !(self.relax_max > 0.0 && self.relax_max.is_finite()) {
+            return bad(
+                "relax_max",
+                self.relax_max,
+                "must be a positive finite number",
+            );
+        }
+        for (k, v) in [
+            ("damping", self.damping),
+            ("relax_window", self.relax_window),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return bad(k, v, "must be finite and >= 0");
+            }
+        }
+        if !(self.energy_ratio > 0.0 && self.energy_ratio < 1.0) {
+            return bad("energy_ratio", self.energy_ratio, "must lie in (0, 1)");
+        }
+        Ok(())
+    }
+
+    /// The bar at the end of a step at time t of a relaxation that began at t0, below the bar
+    /// since `below`: KE <= energy_ratio E_el held for `relax_window`, or t - t0 >= relax_max.
+    /// An unstressed solid (E_el = 0) counts as above the bar (its ratio is infinite).
+    pub fn step(&self, t: f64, t0: f64, below: Option<f64>, kinetic: f64, elastic: f64) -> RelaxStep {
+        let ratio = if elastic > 0.0 {
+            kinetic / elastic
+        } else {
+            f64::INFINITY
+        };
+        let below = if ratio <= self.energy_ratio {
+            Some(below.unwrap_or(t))
+        } else {
+            None
+        };
+        let relaxed = below.is_some_and(|b| t - b >= self.relax_window);
+        if relaxed || t - t0 >= self.relax_max {
+            RelaxStep::Done { ratio, relaxed }
+        } else {
+            RelaxStep::Continue { below }
+        }
+    }
+}
+
 impl PulseSpec {
     /// Checks the values against the geometry and the lateral extent [lo, hi] of the solid's
     /// top surface (x, or r).
@@ -158,23 +259,12 @@ impl PulseSpec {
             ("s", self.s),
             ("tau", self.tau),
             ("amplitude_cap", self.amplitude_cap),
-            ("relax_max", self.relax_max),
         ] {
             if !(v > 0.0 && v.is_finite()) {
                 return bad(k, v, "must be a positive finite number");
             }
         }
-        for (k, v) in [
-            ("damping", self.damping),
-            ("relax_window", self.relax_window),
-        ] {
-            if !(v >= 0.0 && v.is_finite()) {
-                return bad(k, v, "must be finite and >= 0");
-            }
-        }
-        if !(self.energy_ratio > 0.0 && self.energy_ratio < 1.0) {
-            return bad("energy_ratio", self.energy_ratio, "must lie in (0, 1)");
-        }
+        self.relaxation().check()?;
         let outside = |v: f64| !(v >= lo && v <= hi);
         let extent = format!("the solid's top surface spans [{lo:e}, {hi:e}] m");
         match self.placement {
@@ -226,6 +316,16 @@ impl PulseSpec {
             }
         }
         Ok(())
+    }
+
+    /// The relaxation keys of the table.
+    pub fn relaxation(&self) -> RelaxSpec {
+        RelaxSpec {
+            damping: self.damping,
+            energy_ratio: self.energy_ratio,
+            relax_window: self.relax_window,
+            relax_max: self.relax_max,
+        }
     }
 
     /// The N pulses (position, peak amplitude), drawn once from the seed.
@@ -426,6 +526,39 @@ impl PulseTrain {
         }
     }
 
+    /// A relaxation alone (case table `[relaxation]`): one null impact (p_max = 0) whose
+    /// relaxation phase starts at t = 0, so the train damps the solid from its initial state
+    /// until the bar of `relax` is met (or `relax_max`), then finishes with one log record.
+    pub fn relaxation_only(relax: RelaxSpec) -> Self {
+        let spec = PulseSpec {
+            count: 1,
+            p_max: 0.0,
+            s: default_s(),
+            tau: default_tau(),
+            placement: Placement::Spot,
+            x: 0.0,
+            center: 0.0,
+            radius: 0.0,
+            seed: default_seed(),
+            amplitude_cap: default_cap(),
+            damping: relax.damping,
+            energy_ratio: relax.energy_ratio,
+            relax_window: relax.relax_window,
+            relax_max: relax.relax_max,
+        };
+        PulseTrain {
+            impacts: vec![Impact { x: 0.0, p_max: 0.0 }],
+            spec,
+            index: 0,
+            phase: PulsePhase::Relaxing {
+                t0: 0.0,
+                below: None,
+            },
+            log: Vec::new(),
+            inv_hk: 0.0,
+        }
+    }
+
     /// The load at time t (None outside a pulse).
     pub fn load_at(&self, t: f64) -> Option<PulseLoad> {
         let PulsePhase::Loading { t0 } = self.phase else {
@@ -470,37 +603,29 @@ impl PulseTrain {
                 }
             }
             PulsePhase::Relaxing { t0, below } => {
-                let ratio = if elastic > 0.0 {
-                    kinetic / elastic
-                } else {
-                    f64::INFINITY
-                };
-                let below = if ratio <= self.spec.energy_ratio {
-                    Some(below.unwrap_or(t))
-                } else {
-                    None
-                };
-                let relaxed = below.is_some_and(|b| t - b >= self.spec.relax_window);
-                if relaxed || t - t0 >= self.spec.relax_max {
-                    let t_start = self.log.last().map_or(0.0, |l| l.t_end);
-                    self.log.push(ImpactLog {
-                        t_start,
-                        t_end: t,
-                        energy_ratio: ratio,
-                        elastic,
-                        max_eps_p: 0.0,
-                        max_eps_p_remaining: 0.0,
-                        mass_loss: 0.0,
-                        relaxed,
-                    });
-                    self.index += 1;
-                    self.phase = if self.index < self.impacts.len() {
-                        PulsePhase::Loading { t0: t }
-                    } else {
-                        PulsePhase::Finished
-                    };
-                } else {
-                    self.phase = PulsePhase::Relaxing { t0, below };
+                match self.spec.relaxation().step(t, t0, below, kinetic, elastic) {
+                    RelaxStep::Continue { below } => {
+                        self.phase = PulsePhase::Relaxing { t0, below };
+                    }
+                    RelaxStep::Done { ratio, relaxed } => {
+                        let t_start = self.log.last().map_or(0.0, |l| l.t_end);
+                        self.log.push(ImpactLog {
+                            t_start,
+                            t_end: t,
+                            energy_ratio: ratio,
+                            elastic,
+                            max_eps_p: 0.0,
+                            max_eps_p_remaining: 0.0,
+                            mass_loss: 0.0,
+                            relaxed,
+                        });
+                        self.index += 1;
+                        self.phase = if self.index < self.impacts.len() {
+                            PulsePhase::Loading { t0: t }
+                        } else {
+                            PulsePhase::Finished
+                        };
+                    }
                 }
             }
             PulsePhase::Finished => {}
@@ -631,5 +756,30 @@ mod tests {
         assert_eq!(tr.index, 2);
         assert!(!tr.log[1].relaxed);
         assert_eq!(tr.damping(), 0.0);
+    }
+
+    #[test]
+    fn relaxation_only_train_damps_from_the_start_and_finishes_once() {
+        let r = RelaxSpec::default();
+        let mut tr = PulseTrain::relaxation_only(r);
+        assert!(tr.load_at(0.0).is_none());
+        assert_eq!(tr.damping(), r.damping);
+        // above the bar: goes on
+        assert!(!tr.advance(1e-8, 1.0, 1.0));
+        // below the bar for the whole window: done, relaxed, finished
+        assert!(!tr.advance(2e-8, 1e-4, 1.0));
+        assert!(tr.advance(2e-8 + r.relax_window, 1e-4, 1.0));
+        assert!(tr.finished() && tr.log.len() == 1 && tr.log[0].relaxed);
+        assert_eq!(tr.damping(), 0.0);
+        // and its state survives a checkpoint
+        let mut b = Vec::new();
+        tr.put_state(&mut b);
+        let mut back = PulseTrain::relaxation_only(r);
+        back.get_state(&mut Dec::new(&b)).unwrap();
+        assert!(back.finished() && back.log == tr.log);
+        // an unstressed solid never meets the bar: ended by relax_max, flagged
+        let mut tr = PulseTrain::relaxation_only(r);
+        assert!(tr.advance(r.relax_max, 0.0, 0.0));
+        assert!(!tr.log[0].relaxed);
     }
 }

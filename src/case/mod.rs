@@ -112,9 +112,6 @@ pub struct SolidSpec {
     pub absorbing: Option<crate::simulation::Absorbing>,
 }
 
-fn default_true() -> bool {
-    true
-}
 
 impl SolidSpec {
     /// The material this spec names, from the built-in library merged with the user's file.
@@ -305,6 +302,19 @@ pub struct PeriodicSpec {
 pub struct RepeatSpec {
     /// Number of runs (collapses), >= 1.
     pub count: u32,
+    /// Relax the solid between two runs (default true): before run k >= 2 the solid of run
+    /// k - 1 is damped alone until it is at rest (a `[relaxation]` run, see
+    /// validate::bubble_near_wall::relaxation_case); false loads it as run k - 1 left it,
+    /// still ringing, with its velocities set to zero.
+    #[serde(default = "default_true")]
+    pub relax: bool,
+    /// The relaxation's damping and bar (`[repeat.relaxation]`; defaults of `[pulses]`).
+    #[serde(default)]
+    pub relaxation: crate::boundary::pulses::RelaxSpec,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 /// Observers.
@@ -396,6 +406,10 @@ pub struct Case {
     /// Repeated surface pressure pulses on the solid (boundary::pulses).
     #[serde(default)]
     pub pulses: Option<crate::boundary::pulses::PulseSpec>,
+    /// A damped relaxation of the solid from its initial state alone (no load): the run ends
+    /// when the solid is at rest (boundary::pulses::PulseTrain::relaxation_only).
+    #[serde(default)]
+    pub relaxation: Option<crate::boundary::pulses::RelaxSpec>,
     /// Periodic directions.
     #[serde(default)]
     pub periodic: PeriodicSpec,
@@ -423,7 +437,8 @@ pub struct Built {
     pub particles: Particles,
     /// Resolution name.
     pub resolution: String,
-    /// The surface pressure pulses, if the case has `[pulses]`.
+    /// The surface pressure pulses, if the case has `[pulses]`, or the relaxation-only train
+    /// of `[relaxation]`.
     pub pulses: Option<crate::boundary::pulses::PulseTrain>,
 }
 
@@ -693,6 +708,27 @@ impl Case {
                     "repeat.count",
                     r.count,
                     "needs solid particles to carry from one run to the next",
+                ));
+            }
+            r.relaxation
+                .check()
+                .map_err(|(k, v, why)| invalid(format!("repeat.relaxation.{k}"), v, why))?;
+        }
+        if let Some(r) = &self.relaxation {
+            r.check()
+                .map_err(|(k, v, why)| invalid(format!("relaxation.{k}"), v, why))?;
+            if self.pulses.is_some() {
+                return Err(invalid(
+                    "relaxation",
+                    "[relaxation]",
+                    "cannot be combined with [pulses] (which relaxes after each pulse itself)",
+                ));
+            }
+            if !self.particles.iter().any(|s| s.kind == Kind::Solid) {
+                return Err(invalid(
+                    "relaxation",
+                    "[relaxation]",
+                    "needs solid particles to relax",
                 ));
             }
         }
@@ -1052,9 +1088,11 @@ impl Case {
             threads,
             density_band: (self.run.density_band[0], self.run.density_band[1]),
         };
+        use crate::boundary::pulses::PulseTrain;
         let pulses = self
             .pulses
-            .map(|p| crate::boundary::pulses::PulseTrain::new(p, self.numerics.kernel, h, dx));
+            .map(|p| PulseTrain::new(p, self.numerics.kernel, h, dx))
+            .or_else(|| self.relaxation.map(PulseTrain::relaxation_only));
         Ok(Built {
             setup,
             particles: parts,

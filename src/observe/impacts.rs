@@ -108,6 +108,35 @@ pub fn run_impacts(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError
     Ok(res)
 }
 
+/// Runs a `[relaxation]` case (the solid damped from its initial state until it is at rest;
+/// boundary::pulses::PulseTrain::relaxation_only) and adds its record.
+pub fn run_relaxation(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
+    let mut res = run_case_observed(case, opts, &mut |_| false)?;
+    finish_relaxation(opts, &mut res)?;
+    Ok(res)
+}
+
+/// Summary metrics and relaxation.csv (one row) of a finished `[relaxation]` run (also after
+/// `--resume`): `relaxation_completed`, `relaxed` (the bar was met), `relax_time` (s),
+/// `relax_energy_ratio` (KE / E_el at the end), `relax_elastic_energy` (J).
+pub fn finish_relaxation(opts: &RunOptions, res: &mut RunResult) -> Result<(), RunError> {
+    let records = impact_records(&res.sim);
+    let s = &mut res.summary;
+    s.set_value("relaxation_completed", !records.is_empty());
+    if let Some(r) = records.first() {
+        s.set_value("relaxed", r.relaxed);
+        s.set("relax_time", r.t_end - r.t_start);
+        s.set("relax_energy_ratio", r.energy_ratio);
+        s.set("relax_elastic_energy", r.elastic);
+    } else {
+        s.note("the relaxation did not end before run.end_time");
+    }
+    if let Some(dir) = &opts.out {
+        write_relaxation(dir, &records)?;
+    }
+    Ok(())
+}
+
 /// Summary metrics and files (impacts.csv, relaxation.csv, plots) of a finished impacts run
 /// (also after `--resume`: the record is part of the simulation state).
 pub fn finish_impacts(case: &Case, opts: &RunOptions, res: &mut RunResult) -> Result<(), RunError> {
@@ -181,29 +210,7 @@ fn write_impacts(dir: &Path, recs: &[ImpactRecord], axi: bool) -> Result<(), Run
         &rows,
     )
     .map_err(|e| io_err(&p, e))?;
-    let p = dir.join("relaxation.csv");
-    let rows: Vec<Vec<f64>> = recs
-        .iter()
-        .map(|r| {
-            vec![
-                r.impact as f64,
-                r.t_start,
-                r.t_end,
-                r.energy_ratio,
-                r.elastic,
-                r.relaxed as u8 as f64,
-                r.max_eps_p,
-                r.max_eps_p_remaining,
-            ]
-        })
-        .collect();
-    write_csv(
-        &p,
-        &["impact", "t_start", "t_end", "energy_ratio", "elastic_energy", "relaxed", "max_eps_p", "max_eps_p_remaining"],
-        &["impact start and end of its relaxation (s), kinetic / elastic strain energy of the solid at the end, the elastic strain energy at the end (J; axisymmetric: whole body, planar: per m of depth), relaxed = 1 when the energy bar was met (0: ended by relax_max), max eps_p after the impact (removed particles included) and of the particles still in the specimen"],
-        &rows,
-    )
-    .map_err(|e| io_err(&p, e))?;
+    write_relaxation(dir, recs)?;
     let (scale, unit) = if axi {
         (1e9, "mass loss (ug)")
     } else {
@@ -235,5 +242,33 @@ fn write_impacts(dir: &Path, recs: &[ImpactRecord], axi: bool) -> Result<(), Run
     ) {
         eprintln!("warning: could not draw {}: {e}", png.display());
     }
+    Ok(())
+}
+
+/// relaxation.csv: one row per impact (or the one relaxation of a `[relaxation]` run).
+fn write_relaxation(dir: &Path, recs: &[ImpactRecord]) -> Result<(), RunError> {
+    let p = dir.join("relaxation.csv");
+    let rows: Vec<Vec<f64>> = recs
+        .iter()
+        .map(|r| {
+            vec![
+                r.impact as f64,
+                r.t_start,
+                r.t_end,
+                r.energy_ratio,
+                r.elastic,
+                r.relaxed as u8 as f64,
+                r.max_eps_p,
+                r.max_eps_p_remaining,
+            ]
+        })
+        .collect();
+    write_csv(
+        &p,
+        &["impact", "t_start", "t_end", "energy_ratio", "elastic_energy", "relaxed", "max_eps_p", "max_eps_p_remaining"],
+        &["impact start and end of its relaxation (s), kinetic / elastic strain energy of the solid at the end, the elastic strain energy at the end (J; axisymmetric: whole body, planar: per m of depth), relaxed = 1 when the energy bar was met (0: ended by relax_max), max eps_p after the impact (removed particles included) and of the particles still in the specimen"],
+        &rows,
+    )
+    .map_err(|e| io_err(&p, e))?;
     Ok(())
 }

@@ -335,3 +335,48 @@ impl crate::output::bytes::Persist for LineSampler {
         })
     }
 }
+
+/// Stress of the solid on its axis column (the `Kind::Solid` particles with x < dx: the
+/// first lattice column, at r = dx/2 in an axisymmetric case), full Cauchy stress
+/// sigma = S - p(rho) I, Pa: at the column's top particle (the surface on the axis) and the
+/// extremes of sigma_zz down the column. A residual stress state at rest is read from it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AxisStress {
+    /// sigma_zz of the top particle of the axis column.
+    pub surface_zz: f64,
+    /// sigma_rr of the top particle of the axis column.
+    pub surface_rr: f64,
+    /// Smallest (most compressive) sigma_zz down the column.
+    pub min_zz: f64,
+    /// Largest sigma_zz down the column.
+    pub max_zz: f64,
+}
+
+/// The axis-column stress of a simulation's solid (NaN without solid particles on the axis).
+pub fn axis_stress(sim: &Simulation) -> AxisStress {
+    let mut out = AxisStress {
+        surface_zz: f64::NAN,
+        surface_rr: f64::NAN,
+        min_zz: f64::NAN,
+        max_zz: f64::NAN,
+    };
+    let Some(sd) = sim.setup.solid.as_ref() else {
+        return out;
+    };
+    let p = &sim.parts;
+    let mut top = f64::NEG_INFINITY;
+    for i in 0..p.n_owned {
+        if p.kind[i] != Kind::Solid || p.x[i].x >= sim.setup.dx {
+            continue;
+        }
+        let sig = p.stress[i] + SymTensor::isotropic(-sd.material.pressure(p.rho[i]));
+        out.min_zz = out.min_zz.min(sig.zz);
+        out.max_zz = out.max_zz.max(sig.zz);
+        if p.x[i].y > top {
+            top = p.x[i].y;
+            out.surface_zz = sig.zz;
+            out.surface_rr = sig.rr;
+        }
+    }
+    out
+}

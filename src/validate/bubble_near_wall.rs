@@ -371,26 +371,82 @@ pub fn run(opts: &WallOptions) -> Result<bool, RunError> {
 
 /// Repeated collapses at one spot (`[repeat] count = N`, cases/repeated_collapses.toml):
 /// runs the case N times; from the second run on, every `solid` particle set is replaced by
-/// the solid of the previous run's `checkpoint.bin` (scene composition: positions, density,
+/// the solid of a previous `checkpoint.bin` (scene composition: positions, density,
 /// residual stress, plastic strain and damage carried over, velocities zero), under fresh
-/// quiescent liquid and a fresh bubble. Each run writes into `DIR/collapse_K`; `DIR` gets
-/// `collapses.csv` (collapse, delta_max_eps_p, max_eps_p, mass_loss: cumulative removed
-/// mass) and `collapses.png`, and `summary.json` the per-collapse numbers.
+/// quiescent liquid and a fresh bubble. With `repeat.relax` (default) that checkpoint is the
+/// one of a relaxation run `DIR/relax_K` (`relaxation_case`) of collapse K - 1's solid, so
+/// that collapse K starts over a solid at rest carrying only its residual stress, plastic
+/// strain and damage; without it, collapse K - 1's own final state (still ringing). Each
+/// collapse writes into `DIR/collapse_K`; `DIR` gets `collapses.csv` (one row per collapse:
+/// increment and value of max eps_p, cumulative removed mass, peak wall pressure, and the
+/// state the solid started from: relaxed (1 / 0 / -1 = no relaxation run), KE / E_el and
+/// elastic energy of that state, the axis stresses of observe::solid::axis_stress) and
+/// `collapses.png`, and `summary.json` the per-collapse numbers.
 pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError> {
-    let n = case.repeat.map_or(1, |r| r.count);
+    let rep = case.repeat.unwrap_or(crate::case::RepeatSpec {
+        count: 1,
+        relax: false,
+        relaxation: Default::default(),
+    });
+    let n = rep.count;
     let dir = opts
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&case.name));
     let mut summary = Summary::new(case.name.clone());
     let (mut rows, mut prev_max, mut lost) = (Vec::new(), 0.0, 0.0);
+    // the state collapse k starts from: (relaxed, KE/E_el, E_el, axis stress); virgin at k = 1
+    let virgin = crate::observe::solid::AxisStress {
+        surface_zz: 0.0,
+        surface_rr: 0.0,
+        min_zz: 0.0,
+        max_zz: 0.0,
+    };
+    let mut start = (-1.0, f64::NAN, 0.0, virgin);
     for k in 1..=n {
         let mut c = case.clone();
         c.repeat = None;
         if k > 1 {
-            let file = dir
-                .join(format!("collapse_{}", k - 1))
-                .join("checkpoint.bin");
+            let file = dir.join(format!("collapse_{}", k - 1)).join("checkpoint.bin");
+            let file = if rep.relax {
+                let rc = relaxation_case(case, &file, rep.relaxation);
+                let o = RunOptions {
+                    out: Some(dir.join(format!("relax_{k}"))),
+                    end_time: None,
+                    ..opts.clone()
+                };
+                let r = run_case(&rc, &o)?;
+                let p = dir.join(format!("relax_{k}")).join("summary.json");
+                r.summary.write(&p).map_err(|source| RunError::Io {
+                    path: p.display().to_string(),
+                    source,
+                })?;
+                let log = r.sim.pulses.as_ref().and_then(|t| t.log.first().copied());
+                let relaxed = log.map_or(0.0, |l| l.relaxed as u8 as f64);
+                let ratio = log.map_or(f64::NAN, |l| l.energy_ratio);
+                let elastic = log.map_or(f64::NAN, |l| l.elastic);
+                let ax = crate::observe::solid::axis_stress(&r.sim);
+                lost += metric(&r.summary, "mass_loss");
+                eprintln!(
+                    "relaxation before collapse {k}: relaxed {} after {:.3e} s, KE/E_el {ratio:.2e}, E_el {elastic:.3e} J, axis sigma_zz surface {:.1} MPa [min {:.1}, max {:.1}], sigma_rr surface {:.1} MPa",
+                    relaxed == 1.0,
+                    metric(&r.summary, "relax_time"),
+                    ax.surface_zz * 1e-6,
+                    ax.min_zz * 1e-6,
+                    ax.max_zz * 1e-6,
+                    ax.surface_rr * 1e-6
+                );
+                summary.set(format!("relax_{k}.relaxed"), relaxed);
+                summary.set(
+                    format!("relax_{k}.relax_time"),
+                    metric(&r.summary, "relax_time"),
+                );
+                summary.set(format!("relax_{k}.energy_ratio"), ratio);
+                start = (relaxed, ratio, elastic, ax);
+                dir.join(format!("relax_{k}")).join("checkpoint.bin")
+            } else {
+                file
+            };
             for set in c.particles.iter_mut().filter(|s| s.kind == Kind::Solid) {
                 set.shape = None;
                 set.from = Some(FromState {
@@ -410,10 +466,12 @@ pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError>
             source,
         })?;
         let max_eps = metric(&r.summary, "max_eps_p");
+        let wall = metric(&r.summary, "max_wall_pressure");
         lost += metric(&r.summary, "mass_loss");
         eprintln!(
-            "collapse {k}/{n}: max eps_p {max_eps:.4e} (+{:.4e}), mass loss {lost:.4e} kg",
-            max_eps - prev_max
+            "collapse {k}/{n}: max eps_p {max_eps:.4e} (+{:.4e}), mass loss {lost:.4e} kg, wall peak {:.3} GPa",
+            max_eps - prev_max,
+            wall * 1e-9
         );
         summary.set(format!("collapse_{k}.max_eps_p"), max_eps);
         summary.set(format!("collapse_{k}.delta_max_eps_p"), max_eps - prev_max);
@@ -426,14 +484,51 @@ pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError>
         ] {
             summary.set(format!("collapse_{k}.{key}"), metric(&r.summary, key));
         }
-        rows.push(vec![k as f64, max_eps - prev_max, max_eps, lost]);
+        let (relaxed, ratio, elastic, ax) = start;
+        rows.push(vec![
+            k as f64,
+            max_eps - prev_max,
+            max_eps,
+            lost,
+            wall,
+            relaxed,
+            ratio,
+            elastic,
+            ax.surface_zz,
+            ax.surface_rr,
+            ax.min_zz,
+            ax.max_zz,
+        ]);
         prev_max = max_eps;
+        if !rep.relax {
+            // the next collapse starts from this one's final state, ringing
+            let e = crate::observe::solid::solid_energy(&r.sim);
+            start = (
+                -1.0,
+                e.ratio(),
+                e.elastic,
+                crate::observe::solid::axis_stress(&r.sim),
+            );
+        }
     }
     let p = dir.join("collapses.csv");
     crate::output::write_csv(
         &p,
-        &["collapse", "delta_max_eps_p", "max_eps_p", "mass_loss"],
-        &["repeated collapses at one spot: increment and value of the largest plastic strain in the solid after each collapse, cumulative mass removed by damage (kg)"],
+        &[
+            "collapse",
+            "delta_max_eps_p",
+            "max_eps_p",
+            "mass_loss",
+            "max_wall_pressure",
+            "relaxed",
+            "start_ke_over_eel",
+            "start_elastic_energy",
+            "start_sigma_zz_axis_surface",
+            "start_sigma_rr_axis_surface",
+            "start_sigma_zz_axis_min",
+            "start_sigma_zz_axis_max",
+        ],
+        &["repeated collapses at one spot: increment and value of the largest plastic strain in the solid after each collapse, cumulative mass removed by damage (kg), peak wall pressure (Pa); the state the solid started the collapse from: relaxed = 1 (relaxation met its bar) / 0 (ended by relax_max) / -1 (no relaxation run: virgin solid, or repeat.relax = false), its kinetic / elastic strain energy (before the velocities are set to zero) and elastic energy (J, whole body), and the full stress (Pa) on the axis column (r < dx): sigma_zz and sigma_rr at the surface, min and max sigma_zz down the column"],
         &rows,
     )
     .map_err(|source| RunError::Io {
@@ -459,4 +554,58 @@ pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError>
         source,
     })?;
     Ok(summary)
+}
+
+/// The relaxation run between two collapses: the solid of `checkpoint` alone, damped until it
+/// is at rest (`[relaxation]`, boundary::pulses::PulseTrain::relaxation_only), then its
+/// `checkpoint.bin` seeds the next collapse.
+///
+/// - Solid alone (liquid, bubble, piston and walls removed; `solid` and `roller` sets kept,
+///   each loaded from the checkpoint), not under liquid at rest: the
+///   next collapse starts under fresh quiescent liquid at the ambient pressure of the case
+///   (0 here), i.e. with a traction-free top surface up to that ambient pressure, which a
+///   free surface reproduces; the liquid left by the collapse is not at rest (the 100 MPa
+///   reflected wave, the rebound) and would keep loading the solid, and relaxing it too would
+///   need its own damping in the one integrator. Without the liquid the relaxation costs
+///   only the solid's particles. The absorbing faces stay (they are the far field of the
+///   block and take energy out).
+/// - Velocities from the collapse are kept (`keep_velocity`): the relaxation damps the real
+///   ringing rather than restarting it from a zero-velocity state.
+/// - `solid.numerics.artificial_stress = 0`: the Gray–Monaghan artificial stress is a
+///   force proportional to the (tensile) stress, not to velocity, so it does not vanish at
+///   rest; on a residually stressed block under damping it feeds energy in (measured in
+///   issue 4: E_el grew 50-fold over 5 us with 0.3, held to four digits with 0). It guards
+///   against the tensile instability of fast flows, which a damped block at rest is not.
+/// - `run.end_time` is `relax_max` (plus 1 %), so the run ends when the relaxation does.
+pub fn relaxation_case(
+    case: &Case,
+    checkpoint: &Path,
+    relax: crate::boundary::pulses::RelaxSpec,
+) -> Case {
+    let mut c = case.clone();
+    c.name = format!("{}_relaxation", case.name);
+    c.repeat = None;
+    c.bubble.clear();
+    c.piston = None;
+    c.wavemaker = None;
+    c.pulses = None;
+    c.relaxation = Some(relax);
+    c.particles
+        .retain(|s| matches!(s.kind, Kind::Solid | Kind::Roller));
+    for set in &mut c.particles {
+        set.shape = None;
+        set.from = Some(FromState {
+            file: checkpoint.display().to_string(),
+            keep_velocity: true,
+        });
+    }
+    if let Some(sd) = c.solid.as_mut() {
+        sd.numerics.artificial_stress = 0.0;
+    }
+    c.observe.probes.clear();
+    c.observe.collapse = false;
+    c.observe.reference_1d = false;
+    c.run.end_time = relax.relax_max * 1.01;
+    c.output.snapshot_every = 0.0;
+    c
 }
