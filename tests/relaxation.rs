@@ -80,8 +80,15 @@ snapshot_every = 0.0
         before.ratio(),
         before.elastic
     );
-    assert!(eps_before > 1e-3, "the pulse must yield the block: {eps_before}");
-    assert!(before.ratio() > 100.0 * bar, "not ringing: {}", before.ratio());
+    assert!(
+        eps_before > 1e-3,
+        "the pulse must yield the block: {eps_before}"
+    );
+    assert!(
+        before.ratio() > 100.0 * bar,
+        "not ringing: {}",
+        before.ratio()
+    );
 
     let rc = relaxation_case(&case, &dir.join("checkpoint.bin"), RelaxSpec::default());
     let relaxed = run_case(

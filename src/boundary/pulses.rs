@@ -226,7 +226,14 @@ impl RelaxSpec {
     /// The bar at the end of a step at time t of a relaxation that began at t0, below the bar
     /// since `below`: KE <= energy_ratio E_el held for `relax_window`, or t - t0 >= relax_max.
     /// An unstressed solid (E_el = 0) counts as above the bar (its ratio is infinite).
-    pub fn step(&self, t: f64, t0: f64, below: Option<f64>, kinetic: f64, elastic: f64) -> RelaxStep {
+    pub fn step(
+        &self,
+        t: f64,
+        t0: f64,
+        below: Option<f64>,
+        kinetic: f64,
+        elastic: f64,
+    ) -> RelaxStep {
         let ratio = if elastic > 0.0 {
             kinetic / elastic
         } else {

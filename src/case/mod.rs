@@ -112,7 +112,6 @@ pub struct SolidSpec {
     pub absorbing: Option<crate::simulation::Absorbing>,
 }
 
-
 impl SolidSpec {
     /// The material this spec names, from the built-in library merged with the user's file.
     pub fn resolve_material(&self) -> Result<SolidMaterial, CaseError> {

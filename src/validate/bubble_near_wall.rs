@@ -407,7 +407,9 @@ pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError>
         let mut c = case.clone();
         c.repeat = None;
         if k > 1 {
-            let file = dir.join(format!("collapse_{}", k - 1)).join("checkpoint.bin");
+            let file = dir
+                .join(format!("collapse_{}", k - 1))
+                .join("checkpoint.bin");
             let file = if rep.relax {
                 let rc = relaxation_case(case, &file, rep.relaxation);
                 let o = RunOptions {
