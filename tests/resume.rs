@@ -414,3 +414,64 @@ fn full_disk_is_reported_and_the_last_checkpoint_survives() {
     resume_and_compare(&copy, 1, &reference);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A `[relaxation]` run (the solid between two repeated collapses, issue 6): the relaxation
+/// phase is part of the checkpoint, so a run killed while relaxing resumes to the
+/// uninterrupted final state and the same relaxation.csv. The solid is a block left ringing
+/// by one pulse whose own relaxation is cut after 1 ns.
+#[test]
+fn relaxation_resumes_with_its_phase() {
+    let dir = scratch("relaxation");
+    let hit = dir.join("hit");
+    let ringing = IMPACTS
+        .replace("count = 2", "count = 1\nrelax_max = 1e-9")
+        .replace("end_time = 20e-6", "end_time = 1e-6");
+    run_to_end(&case_file(&dir, &ringing), &hit, 1);
+    let text = format!(
+        r#"
+name = "resume_relaxation"
+geometry = "axisymmetric"
+[resolution]
+default = "coarse"
+dx = {{ coarse = 6.25e-6 }}
+[run]
+end_time = 5.05e-6
+[solid]
+material = "a2205"
+numerics = {{ artificial_stress = 0.0 }}
+damage = {{ model = "fracture_strain" }}
+[relaxation]
+[[particles]]
+kind = "solid"
+from = {{ file = "{0}", keep_velocity = true }}
+[[particles]]
+kind = "roller"
+from = {{ file = "{0}", keep_velocity = true }}
+[output]
+checkpoint_every = 0.02e-6
+"#,
+        hit.join("checkpoint.bin").display()
+    );
+    let case = case_file(&dir, &text);
+    let full = dir.join("full");
+    run_to_end(&case, &full, 1);
+    let reference = checksum(&full);
+    let csv = std::fs::read_to_string(full.join("relaxation.csv")).unwrap();
+    assert!(
+        csv.lines().last().unwrap().contains(",1,"),
+        "not relaxed: {csv}"
+    );
+    let out = dir.join("killed");
+    let mut child = start(&case, &out, 1);
+    // the relaxation ends near step 700 (tests/relaxation.rs: 0.28 us at dt ~ 4e-10 s)
+    wait_for_step(&mut child, &out, 300, 0);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let from = resume_and_compare(&out, 1, &reference);
+    assert!(from >= 300, "resumed from {from}");
+    assert_eq!(
+        std::fs::read(full.join("relaxation.csv")).unwrap(),
+        std::fs::read(out.join("relaxation.csv")).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
