@@ -575,9 +575,15 @@ pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError>
 ///   ringing rather than restarting it from a zero-velocity state.
 /// - `solid.numerics.artificial_stress = 0`: the Gray–Monaghan artificial stress is a
 ///   force proportional to the (tensile) stress, not to velocity, so it does not vanish at
-///   rest; on a residually stressed block under damping it feeds energy in (measured in
-///   issue 4: E_el grew 50-fold over 5 us with 0.3, held to four digits with 0). It guards
-///   against the tensile instability of fast flows, which a damped block at rest is not.
+///   rest; on a residually stressed block under damping it feeds energy in. Measured here
+///   (collapse 1's solid, coarse, damping 1.5e7): with 0.3, E_el fell to 1.35e-6 J at
+///   1.36 us, then grew to 9.7e-5 J by 5 us (the ledger's artificial-stress term +9.7e-5 J)
+///   and the bar was never met (ended by relax_max, KE/E_el 2.0e-3); with 0, the bar was met
+///   at 2.65 us with E_el 4.93e-7 J (issue 4 measured the same on the impact blocks). It
+///   guards against the tensile instability of fast flows, which a damped block at rest is
+///   not. The collapse runs keep the case's value: the relaxed solid of collapse 1 released
+///   from rest without damping for 0.3 us (until the wave arrives) behaved the same with
+///   0.3 and 0 (KE/E_el 1.8e-3 vs 2.0e-3 at 0.3 us, E_el -1.1 % in both).
 /// - `run.end_time` is `relax_max` (plus 1 %), so the run ends when the relaxation does.
 pub fn relaxation_case(
     case: &Case,
