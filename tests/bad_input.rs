@@ -315,3 +315,33 @@ fn bad_pulses_are_rejected() {
         assert_rejected(key, &t, &[key, shown]);
     }
 }
+
+const REPEATED: &str = include_str!("../cases/repeated_collapses.toml");
+
+#[test]
+fn bad_relaxations_are_rejected() {
+    // the bar of the relaxation between collapses must lie in (0, 1)
+    let t = REPEATED.replace("damping = 1.5e7", "damping = 1.5e7\nenergy_ratio = 2.0");
+    assert_rejected(
+        "repeat-relaxation-ratio",
+        &t,
+        &["repeat.relaxation.energy_ratio", "2", "(0, 1)"],
+    );
+    let t = REPEATED.replace("damping = 1.5e7", "damping = -1.0");
+    assert_rejected(
+        "repeat-relaxation-damping",
+        &t,
+        &["repeat.relaxation.damping", "-1", ">= 0"],
+    );
+    // a [relaxation] run relaxes the solid alone; [pulses] has its own relaxations
+    let t = format!("{IMPACTS}\n[relaxation]\n");
+    assert_rejected("relaxation-with-pulses", &t, &["relaxation", "[pulses]"]);
+    let pulses = "[pulses]\ncount = 20\nplacement = \"spot\"\nx = 0.0\np_max = 2e9\ns = 25e-6\ntau = 50e-9\n";
+    assert!(IMPACTS.contains(pulses));
+    let t = IMPACTS.replace(pulses, "[relaxation]\nrelax_max = 0.0\n");
+    assert_rejected(
+        "relaxation-max",
+        &t,
+        &["relaxation.relax_max", "0", "positive"],
+    );
+}
