@@ -502,6 +502,7 @@ pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError>
             ax.max_zz,
         ]);
         prev_max = max_eps;
+        write_collapses(&dir, &rows)?;
         if !rep.relax {
             // the next collapse starts from this one's final state, ringing
             let e = crate::observe::solid::solid_energy(&r.sim);
@@ -513,30 +514,6 @@ pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError>
             );
         }
     }
-    let p = dir.join("collapses.csv");
-    crate::output::write_csv(
-        &p,
-        &[
-            "collapse",
-            "delta_max_eps_p",
-            "max_eps_p",
-            "mass_loss",
-            "max_wall_pressure",
-            "relaxed",
-            "start_ke_over_eel",
-            "start_elastic_energy",
-            "start_sigma_zz_axis_surface",
-            "start_sigma_rr_axis_surface",
-            "start_sigma_zz_axis_min",
-            "start_sigma_zz_axis_max",
-        ],
-        &["repeated collapses at one spot: increment and value of the largest plastic strain in the solid after each collapse, cumulative mass removed by damage (kg), peak wall pressure (Pa); the state the solid started the collapse from: relaxed = 1 (relaxation met its bar) / 0 (ended by relax_max) / -1 (no relaxation run: virgin solid, or repeat.relax = false), its kinetic / elastic strain energy (before the velocities are set to zero) and elastic energy (J, whole body), and the full stress (Pa) on the axis column (r < dx): sigma_zz and sigma_rr at the surface, min and max sigma_zz down the column"],
-        &rows,
-    )
-    .map_err(|source| RunError::Io {
-        path: p.display().to_string(),
-        source,
-    })?;
     let pts = |j: usize| rows.iter().map(|r| (r[0], r[j])).collect::<Vec<_>>();
     if let Err(e) = crate::output::line_plot(
         &dir.join("collapses.png"),
@@ -616,4 +593,34 @@ pub fn relaxation_case(
     c.run.end_time = relax.relax_max * 1.01;
     c.output.snapshot_every = 0.0;
     c
+}
+
+/// collapses.csv of the collapses done so far (rewritten after each one, so that a collapse
+/// that fails leaves the table of the earlier ones).
+fn write_collapses(dir: &Path, rows: &[Vec<f64>]) -> Result<(), RunError> {
+    let p = dir.join("collapses.csv");
+    crate::output::write_csv(
+        &p,
+        &[
+            "collapse",
+            "delta_max_eps_p",
+            "max_eps_p",
+            "mass_loss",
+            "max_wall_pressure",
+            "relaxed",
+            "start_ke_over_eel",
+            "start_elastic_energy",
+            "start_sigma_zz_axis_surface",
+            "start_sigma_rr_axis_surface",
+            "start_sigma_zz_axis_min",
+            "start_sigma_zz_axis_max",
+        ],
+        &["repeated collapses at one spot: increment and value of the largest plastic strain in the solid after each collapse, cumulative mass removed by damage (kg), peak wall pressure (Pa); the state the solid started the collapse from: relaxed = 1 (relaxation met its bar) / 0 (ended by relax_max) / -1 (no relaxation run: virgin solid, or repeat.relax = false), its kinetic / elastic strain energy (before the velocities are set to zero) and elastic energy (J, whole body), and the full stress (Pa) on the axis column (r < dx): sigma_zz and sigma_rr at the surface, min and max sigma_zz down the column"],
+        rows,
+    )
+    .map_err(|source| RunError::Io {
+        path: p.display().to_string(),
+        source,
+    })?;
+    Ok(())
 }
