@@ -6,7 +6,7 @@ use cavisph::boundary::pulses::RelaxSpec;
 use cavisph::case::Case;
 use cavisph::observe::impacts::max_plastic_strain;
 use cavisph::observe::solid::solid_energy;
-use cavisph::run::{run_case, RunOptions};
+use cavisph::run::{run_case, run_case_observed, RunOptions};
 use cavisph::validate::bubble_near_wall::relaxation_case;
 use std::time::Instant;
 
@@ -31,7 +31,13 @@ fn out_dir(name: &str) -> std::path::PathBuf {
 /// - the plastic strain is kept: the max eps_p after the relaxation is at least the one it
 ///   was loaded with (eps_p never decreases; losing it means the checkpoint chain dropped it)
 ///   and at most 10 % above it (the damped unloading of the ringing may yield a little more,
-///   but the relaxation is not a second load).
+///   but the relaxation is not a second load);
+/// - the relaxed state is an equilibrium: loaded at rest (velocities zero, as the next
+///   collapse loads it) and run for 0.2 us without damping, its kinetic energy stays below
+///   1 % of its elastic energy. Released from rest, a state that still holds an excess
+///   elastic energy dE over its equilibrium turns up to dE into motion, so this bounds the
+///   excess by about 1 % of E_el (measured on the coarse collapse solid of
+///   cases/repeated_collapses.toml: 2.5e-3 within the 0.3 us before the next wave arrives).
 #[test]
 fn relaxed_block_is_at_rest_and_keeps_its_plastic_strain() {
     let start = Instant::now();
@@ -91,11 +97,12 @@ snapshot_every = 0.0
     );
 
     let rc = relaxation_case(&case, &dir.join("checkpoint.bin"), RelaxSpec::default());
+    let rdir = out_dir("relax");
     let relaxed = run_case(
         &rc,
         &RunOptions {
-            out: Some(out_dir("relax")),
-            ..opts
+            out: Some(rdir.clone()),
+            ..opts.clone()
         },
     )
     .unwrap();
@@ -115,5 +122,32 @@ snapshot_every = 0.0
     assert!(
         eps_after >= eps_before && eps_after <= 1.1 * eps_before,
         "eps_p {eps_before} -> {eps_after}"
+    );
+
+    // the next run loads it at rest, undamped
+    let mut rest = relaxation_case(&case, &rdir.join("checkpoint.bin"), RelaxSpec::default());
+    rest.relaxation = None;
+    rest.run.end_time = 0.2e-6;
+    for set in &mut rest.particles {
+        if let Some(f) = set.from.as_mut() {
+            f.keep_velocity = false;
+        }
+    }
+    let mut worst: f64 = 0.0;
+    let held = run_case_observed(&rest, &RunOptions { out: None, ..opts }, &mut |s| {
+        worst = worst.max(solid_energy(s).ratio());
+        false
+    })
+    .unwrap();
+    let end = solid_energy(&held.sim);
+    println!(
+        "released at rest for 0.2 us: max KE/E_el {worst:.3e}, E_el {:.4e} -> {:.4e} J, {:.1} s",
+        after.elastic,
+        end.elastic,
+        start.elapsed().as_secs_f64()
+    );
+    assert!(
+        worst < 1e-2,
+        "the relaxed state is not at rest: KE/E_el up to {worst}"
     );
 }
