@@ -15,6 +15,9 @@ use std::f64::consts::PI;
 /// Floor of the radius in the 1/r terms, in units of h.
 pub const AXIS_FLOOR_H: f64 = 1e-3;
 
+/// Floor of r_a in `adjoint_divergence_weight`, in units of h.
+pub const ADJOINT_FLOOR_H: f64 = 0.25;
+
 /// The geometry of a case (case key `geometry`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -91,6 +94,56 @@ impl Geometry {
         match self {
             Geometry::Planar => DVec2::ZERO,
             Geometry::Axisymmetric => DVec2::new(p / (rho * x.x), 0.0),
+        }
+    }
+
+    /// Hoop force of the `area_adjoint` momentum form, m/s^2:
+    /// (p_a / (rho_a r_a)) (m0 e_r - M_a e_r), with M_a e_r = sum_b V_b (r_b - r_a) grad_a W_ab
+    /// = (m_rr, m_rz) the first row of the particle's moment matrix and m0 its value on a
+    /// full lattice (`Kernel::lattice_moment`). Derivation (this project, issue 7): the
+    /// area-weighted pair force -(1/rho_a) sum_b V_b (p_a + p_b) grad W does the work of the
+    /// continuity equation's 2-D divergence only up to the mismatch
+    /// sum_a 2 pi V_a v_a . [sum_b V_b p_b (r_b - r_a) grad_a W_ab - m0 p_a e_r] together with
+    /// the hoop compression m0 v_r/r. Its part in p_a is this force; its part in (p_b - p_a)
+    /// is moved into the continuity equation (`adjoint_divergence_weight`), where it is a
+    /// small O(h^2/r) correction and no attraction between particles (the ring-weighted form
+    /// of García-Senz et al. 2009 keeps it in the momentum equation, where it attracts the
+    /// outer particle of each pair near the axis: measured unstable, 84 m/s on the quiescent
+    /// 60 MPa lattice). On a regular lattice M_a e_r = m0 e_r, so a uniform pressure stays
+    /// in equilibrium also on the axis rows. Zero in planar geometry.
+    #[inline]
+    pub fn self_hoop_acceleration(
+        self,
+        x: DVec2,
+        p: f64,
+        rho: f64,
+        moment_r: DVec2,
+        m0: f64,
+        r_floor: f64,
+    ) -> DVec2 {
+        match self {
+            Geometry::Planar => DVec2::ZERO,
+            Geometry::Axisymmetric => {
+                let k = p / (rho * x.x.max(r_floor));
+                DVec2::new(k * (m0 - moment_r.x), -k * moment_r.y)
+            }
+        }
+    }
+
+    /// Weight of a pair's velocity difference in the `area_adjoint` continuity equation:
+    /// 1 + (r_b - r_a) / max(r_a, ADJOINT_FLOOR_H h), with the signed radius r_b of axis
+    /// ghosts; 1 in planar geometry. With it the 2-D divergence becomes
+    /// (1/r_a) sum_b V_b r_b (v_b - v_a) . grad W, the exact adjoint of the area-weighted
+    /// force plus `self_hoop_acceleration` (derivation there). For smooth fields the extra
+    /// part is O(h^2 / r) and vanishes with h; within ADJOINT_FLOOR_H h of the axis its 1/r_a
+    /// is floored, because there it amplifies particle noise (measured: unfloored, a particle
+    /// at r = 0.05 h reached a NaN density in the coarse bubble-near-wall case). Takes
+    /// 1 / max(r_a, floor) precomputed.
+    #[inline(always)]
+    pub fn adjoint_divergence_weight(self, xa: DVec2, xb: DVec2, inv_ra_floored: f64) -> f64 {
+        match self {
+            Geometry::Planar => 1.0,
+            Geometry::Axisymmetric => 1.0 + (xb.x - xa.x) * inv_ra_floored,
         }
     }
 

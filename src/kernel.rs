@@ -37,6 +37,26 @@ impl Kernel {
     pub fn grad_factor(&self, r: f64, h: f64) -> f64 {
         KernelEval::new(*self, h).w_and_f(r).1
     }
+
+    /// Moment m_xx = sum_b dx^2 (x_b - x_a)_x (grad_a W_ab)_x of a full square lattice of
+    /// spacing dx around a lattice point (dimensionless; 1 in the continuum limit, 0.996
+    /// for Wendland C2 at h = 1.6 dx). It is the value the moment matrix of a particle with
+    /// a complete, regular neighbourhood takes (`lattice_normalisation_and_gradient`).
+    pub fn lattice_moment(&self, h: f64, dx: f64) -> f64 {
+        let ke = KernelEval::new(*self, h);
+        let n = (self.support(h) / dx).ceil() as i64;
+        let mut m = 0.0;
+        for i in -n..=n {
+            for j in -n..=n {
+                let (x, y) = (i as f64 * dx, j as f64 * dx);
+                let r = (x * x + y * y).sqrt();
+                if r > 0.0 && r < self.support(h) {
+                    m -= ke.w_and_f(r).1 * dx * dx * x * x;
+                }
+            }
+        }
+        m
+    }
 }
 
 #[cfg(test)]

@@ -247,6 +247,31 @@ fn axisymmetric_ring_pulse_energy_closes_with_the_ring_weighted_force() {
     );
 }
 
+/// The `area_adjoint` form (the area-weighted force plus the self hoop force, with the
+/// adjoint continuity weight; geometry::self_hoop_acceleration) on the same ring pulse with
+/// the plain divergence. Measured 1.75e-4 E0 (1.4e-4 at half dt), against 3.9e-3 for the
+/// area-weighted form alone and 4.2e-4 for the ring-weighted form. Bar 3e-4: below the
+/// ring-weighted form's residual and a tenth of the area-weighted form's error, so a
+/// broken pairing (the hoop force or the weight left out) fails it.
+#[test]
+fn axisymmetric_ring_pulse_energy_closes_with_the_area_adjoint_form() {
+    let cfl = Numerics::default().cfl;
+    let adj = ring_pulse(MomentumForm::AreaAdjoint, false, cfl);
+    println!(
+        "area_adjoint ring pulse: error {:.3e} E0, viscous {:.3e} E0",
+        adj.error, adj.viscous
+    );
+    assert!(
+        adj.error <= 3e-4,
+        "area_adjoint: energy error {:.3e} E0",
+        adj.error
+    );
+    assert!(
+        adj.viscous > 1e-3,
+        "the test must book a dissipation above the bar"
+    );
+}
+
 /// Damage: the slab of `slab` with a soft (50 MPa) perfectly plastic steel that fails at
 /// eps_p = 3e-4, hit with a 10 m/s pulse (5 times the elastic one). Particles fail, their
 /// stress is ramped to zero over 5 steps and they are removed. The stress ramp releases

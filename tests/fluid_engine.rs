@@ -401,3 +401,49 @@ fn coarse_clean_bubble_matches_the_1d_reference() {
         "t_02 = {t02:e} s vs 1-D {reference:e} s: error {err}"
     );
 }
+
+/// The energy-consistent `area_adjoint` form (simulation::MomentumForm::AreaAdjoint) must
+/// keep the axis lattice tests of the default: a uniform 60 MPa lattice in equilibrium
+/// (|a| rho h / p < 1e-3 on every row, also r < 2h), and the quiescent lattice at rest
+/// over 1000 steps (max |v| < 0.4 m/s, |rho/rho_init - 1| < 1e-3). The ring-weighted form,
+/// the other energy-consistent candidate, fails both (84 m/s).
+#[test]
+fn area_adjoint_form_keeps_the_axis_lattice_at_rest() {
+    use cavisph::simulation::MomentumForm;
+    let adjoint = |periodic| Setup {
+        numerics: Numerics {
+            momentum_form: MomentumForm::AreaAdjoint,
+            ..Numerics::default()
+        },
+        ..setup(Geometry::Axisymmetric, periodic, 2)
+    };
+    let h = Numerics::default().h_over_dx * DX;
+    let (p0, rho0) = (60e6, 1000.0);
+    let lz = 16.0 * DX;
+    let rho_init = Tait::default().density(p0);
+    let (parts, _) = axis_lattice(|_| p0, lz);
+    let mut sim = Simulation::new(adjoint([None, Some((0.0, lz))]), parts).unwrap();
+    for i in 0..sim.parts.n_owned {
+        if sim.parts.kind[i] == Kind::Fluid {
+            let a = sim.acc[i].length() * rho0 * h / p0;
+            assert!(
+                a < 1e-3,
+                "uniform p: |a| rho h / p = {a} at {:?}",
+                sim.parts.x[i] / DX
+            );
+        }
+    }
+    let (mut vmax, mut drho): (f64, f64) = (0.0, 0.0);
+    for _ in 0..1000 {
+        sim.step().unwrap();
+        for i in 0..sim.parts.n_owned {
+            if sim.parts.kind[i] == Kind::Fluid {
+                vmax = vmax.max(sim.parts.v[i].length());
+                drho = drho.max((sim.parts.rho[i] / rho_init - 1.0).abs());
+            }
+        }
+    }
+    println!("area_adjoint quiescent lattice: max |v| {vmax:.3e} m/s, max drho {drho:.3e}");
+    assert!(vmax < 0.4, "max |v| = {vmax} m/s");
+    assert!(drho < 1e-3, "max |rho/rho_init - 1| = {drho}");
+}

@@ -58,6 +58,11 @@ pub enum MomentumForm {
     Difference,
     /// GS09 ring-weighted symmetric form with explicit hoop term (experimental).
     RingWeighted,
+    /// The area-weighted symmetric form plus `Geometry::self_hoop_acceleration`, paired
+    /// with the continuity equation of `Geometry::adjoint_divergence_weight` and the hoop
+    /// compression m0 v_r/r: energy-consistent in RZ (with the plain divergence exactly,
+    /// up to the floor within 0.25 h of the axis). Experimental: see docs/case-keys.md.
+    AreaAdjoint,
 }
 
 /// Numerical parameters (case table `[numerics]`). The same values are used at every
@@ -1384,6 +1389,14 @@ impl Simulation {
         let ring = num.momentum_form == MomentumForm::RingWeighted;
         let corrected = num.kernel_correction;
         let corr_div = num.corrected_divergence;
+        // the energy-consistent axisymmetric pair (MomentumForm::AreaAdjoint)
+        let adjoint = num.momentum_form == MomentumForm::AreaAdjoint && geom.is_axisymmetric();
+        let m0 = if adjoint {
+            kernel.lattice_moment(h, self.setup.dx)
+        } else {
+            1.0
+        };
+        let adjoint_floor = crate::geometry::ADJOINT_FLOOR_H * h;
         let r_floor = crate::geometry::AXIS_FLOOR_H * h;
         let eps_xsph = num.xsph;
         let shifting = num.shifting > 0.0;
@@ -1502,6 +1515,7 @@ impl Simulation {
                         (x[a], v[a], rho[a], p[a], c[a], grad[a], lmat[a]);
                     let inv_ra_abs = 1.0 / xa.x.abs();
                     let inv_wa = 1.0 / geom.radius_weight(xa);
+                    let inv_ra_floored = 1.0 / xa.x.max(adjoint_floor);
                     let mut force = DVec2::ZERO; // sum_b V_b (coefficient) grad W
                                                  // the parts of `force` from viscosity and from boundary particles (energy)
                     let mut f_visc = DVec2::ZERO;
@@ -1593,7 +1607,11 @@ impl Simulation {
                         // continuity
                         let dv = velocity_divergence_pair(
                             vb,
-                            vab,
+                            if adjoint {
+                                vab * geom.adjoint_divergence_weight(xa, x[b], inv_ra_floored)
+                            } else {
+                                vab
+                            },
                             if corr_div { sym_apply(la, gw) } else { gw },
                         );
                         div += dv;
@@ -1624,6 +1642,15 @@ impl Simulation {
                     let mut acc = -force / ra + g;
                     if ring {
                         acc += geom.hoop_pressure_acceleration(xa, pa, ra);
+                    } else if adjoint {
+                        acc += geom.self_hoop_acceleration(
+                            xa,
+                            pa,
+                            ra,
+                            DVec2::new(m[0], m[1]),
+                            m0,
+                            r_floor,
+                        );
                     }
                     *acc_a = acc;
                     *xsph_a = smooth * eps_xsph;
@@ -1635,7 +1662,7 @@ impl Simulation {
                         0.0
                     };
                     // 3-D velocity divergence: div_2D v + v_r/r = -(div - hoop)
-                    let div3 = -(div - geom.hoop_divergence(xa, va, r_floor));
+                    let div3 = -(div - m0 * geom.hoop_divergence(xa, va, r_floor));
                     *divv_a = div3;
                     *drho_a = -ra * div3 + diff_coef * diff_on * diff;
                     // powers (W) of viscosity; of the boundary particles (their pair forces
