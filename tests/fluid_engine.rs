@@ -55,22 +55,11 @@ fn axis_lattice(p: impl Fn(DVec2) -> f64, lz: f64) -> (Particles, f64) {
     (parts, rmax)
 }
 
-/// physics-notes §2.4 lattice tests: uniform p, p linear in z, p linear in r. The initial
-/// accelerations must be those of -(1/rho) grad p.
-#[test]
-fn axis_lattice_uniform_and_linear_pressure() {
+/// Uniform p0 on the lattice: |a| rho0 h / p0 < 1e-3 for every liquid particle, also for
+/// r < 2h.
+fn assert_uniform_pressure_equilibrium(sim: &Simulation, p0: f64) {
     let h = Numerics::default().h_over_dx * DX;
     let rho0 = 1000.0;
-    // uniform p: |a| < 1e-3 p/(rho h) everywhere, also for r < 2h (the notes' signed-ghost
-    // GS09 variant gives 0.027 in the first row; the area-weighted form is exact on a lattice)
-    let p0 = 60e6;
-    let lz = 24.0 * DX;
-    let (parts, rmax) = axis_lattice(|_| p0, lz);
-    let sim = Simulation::new(
-        setup(Geometry::Axisymmetric, [None, Some((0.0, lz))], 2),
-        parts,
-    )
-    .unwrap();
     for i in 0..sim.parts.n_owned {
         if sim.parts.kind[i] == Kind::Fluid {
             let a = sim.acc[i].length() * rho0 * h / p0;
@@ -81,6 +70,39 @@ fn axis_lattice_uniform_and_linear_pressure() {
             );
         }
     }
+}
+
+/// Runs 1000 steps; returns the largest liquid speed (m/s) and |rho/rho_init - 1| seen.
+fn quiescent_extremes(sim: &mut Simulation, rho_init: f64) -> (f64, f64) {
+    let (mut vmax, mut drho): (f64, f64) = (0.0, 0.0);
+    for _ in 0..1000 {
+        sim.step().unwrap();
+        for i in 0..sim.parts.n_owned {
+            if sim.parts.kind[i] == Kind::Fluid {
+                vmax = vmax.max(sim.parts.v[i].length());
+                drho = drho.max((sim.parts.rho[i] / rho_init - 1.0).abs());
+            }
+        }
+    }
+    (vmax, drho)
+}
+
+/// physics-notes §2.4 lattice tests: uniform p, p linear in z, p linear in r. The initial
+/// accelerations must be those of -(1/rho) grad p.
+#[test]
+fn axis_lattice_uniform_and_linear_pressure() {
+    let h = Numerics::default().h_over_dx * DX;
+    // uniform p: |a| < 1e-3 p/(rho h) everywhere, also for r < 2h (the notes' signed-ghost
+    // GS09 variant gives 0.027 in the first row; the area-weighted form is exact on a lattice)
+    let p0 = 60e6;
+    let lz = 24.0 * DX;
+    let (parts, rmax) = axis_lattice(|_| p0, lz);
+    let sim = Simulation::new(
+        setup(Geometry::Axisymmetric, [None, Some((0.0, lz))], 2),
+        parts,
+    )
+    .unwrap();
+    assert_uniform_pressure_equilibrium(&sim, p0);
     // linear in z (non-periodic z: check the rows away from the z ends): a_z = -G/rho within 1 %
     let g = 1e12; // Pa/m: 1 MPa per micrometre, 24 MPa over the column
     let lz = 40.0 * DX;
@@ -152,16 +174,7 @@ fn quiescent_liquid_at_60_mpa_stays_at_rest() {
         parts,
     )
     .unwrap();
-    let (mut vmax, mut drho): (f64, f64) = (0.0, 0.0);
-    for _ in 0..1000 {
-        sim.step().unwrap();
-        for i in 0..sim.parts.n_owned {
-            if sim.parts.kind[i] == Kind::Fluid {
-                vmax = vmax.max(sim.parts.v[i].length());
-                drho = drho.max((sim.parts.rho[i] / rho_init - 1.0).abs());
-            }
-        }
-    }
+    let (vmax, drho) = quiescent_extremes(&mut sim, rho_init);
     assert!(vmax < 0.4, "max |v| = {vmax} m/s");
     assert!(drho < 1e-3, "max |rho/rho_init - 1| = {drho}");
 }
@@ -417,32 +430,13 @@ fn area_adjoint_form_keeps_the_axis_lattice_at_rest() {
         },
         ..setup(Geometry::Axisymmetric, periodic, 2)
     };
-    let h = Numerics::default().h_over_dx * DX;
-    let (p0, rho0) = (60e6, 1000.0);
+    let p0 = 60e6;
     let lz = 16.0 * DX;
     let rho_init = Tait::default().density(p0);
     let (parts, _) = axis_lattice(|_| p0, lz);
     let mut sim = Simulation::new(adjoint([None, Some((0.0, lz))]), parts).unwrap();
-    for i in 0..sim.parts.n_owned {
-        if sim.parts.kind[i] == Kind::Fluid {
-            let a = sim.acc[i].length() * rho0 * h / p0;
-            assert!(
-                a < 1e-3,
-                "uniform p: |a| rho h / p = {a} at {:?}",
-                sim.parts.x[i] / DX
-            );
-        }
-    }
-    let (mut vmax, mut drho): (f64, f64) = (0.0, 0.0);
-    for _ in 0..1000 {
-        sim.step().unwrap();
-        for i in 0..sim.parts.n_owned {
-            if sim.parts.kind[i] == Kind::Fluid {
-                vmax = vmax.max(sim.parts.v[i].length());
-                drho = drho.max((sim.parts.rho[i] / rho_init - 1.0).abs());
-            }
-        }
-    }
+    assert_uniform_pressure_equilibrium(&sim, p0);
+    let (vmax, drho) = quiescent_extremes(&mut sim, rho_init);
     println!("area_adjoint quiescent lattice: max |v| {vmax:.3e} m/s, max drho {drho:.3e}");
     assert!(vmax < 0.4, "max |v| = {vmax} m/s");
     assert!(drho < 1e-3, "max |rho/rho_init - 1| = {drho}");
