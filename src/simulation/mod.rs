@@ -1750,11 +1750,6 @@ impl Simulation {
     }
 }
 
-/// Density after a (half) step tau of the continuity equation, integrated in ln rho:
-/// rho exp(tau drho/rho). Exact for the -rho div v part over the step, second-order
-/// equivalent to rho + tau drho, and never negative: a particle close to the axis with a
-/// large hoop strain rate v_r/r cannot be driven through zero density in one step.
-#[inline]
 /// Change of a particle's stored-energy factor (SolidSetup::stored_energy,
 /// DamageSpec::energy_factor) over the step that increments its counter `failing` (0 for an
 /// intact particle, whose counter, if it fails in this step, starts at the factor 1).
@@ -1765,6 +1760,11 @@ fn damage_factor_change(damage: &DamageSpec, failing: u16) -> f64 {
     damage.energy_factor(failing.saturating_add(1)) - damage.energy_factor(failing)
 }
 
+/// Density after a (half) step tau of the continuity equation, integrated in ln rho:
+/// rho exp(tau drho/rho). Exact for the -rho div v part over the step, second-order
+/// equivalent to rho + tau drho, and never negative: a particle close to the axis with a
+/// large hoop strain rate v_r/r cannot be driven through zero density in one step.
+#[inline]
 fn continuity_update(rho: f64, drho: f64, tau: f64) -> f64 {
     rho * (tau * drho / rho).exp()
 }
