@@ -22,7 +22,7 @@
 //! test).
 
 use cavisph::geometry::Geometry;
-use cavisph::material::{DamageModel, JohnsonCook, MaterialLibrary, Strength};
+use cavisph::material::{DamageModel, JohnsonCook, MaterialLibrary, SolidMaterial, Strength};
 use cavisph::observe::EnergyLog;
 use cavisph::particles::{Kind, Particles};
 use cavisph::physics::eos::Tait;
@@ -107,9 +107,9 @@ fn budget_with(
     }
 }
 
-fn slab(renormalised: bool, cfl: f64) -> (f64, f64) {
-    let mut m = MaterialLibrary::builtin().get("a2205").unwrap().clone();
-    m.strength = Strength::Elastic;
+/// The laterally periodic slab of material `m` at rest with the Gaussian pulse, as particles
+/// and the solid setup `sd` (returned with c_L).
+fn slab_scene(m: SolidMaterial) -> (Particles, SolidSetup, f64) {
     let c_l = m.longitudinal_speed();
     let mut sb = SceneBuilder::new(Geometry::Planar, DX, Tait::default());
     let rho0 = m.density;
@@ -124,9 +124,12 @@ fn slab(renormalised: bool, cfl: f64) -> (f64, f64) {
     );
     let mut parts = sb.parts;
     add_pulse(&mut parts);
-    let mut sd = SolidSetup::new(m);
-    sd.numerics.renormalised_gradient = renormalised;
-    let setup = Setup {
+    (parts, SolidSetup::new(m), c_l)
+}
+
+/// The planar setup of the slab with solid `sd` and time-step factor `cfl`.
+fn slab_setup(sd: SolidSetup, cfl: f64) -> Setup {
+    Setup {
         periodic: [Some((0.0, WIDTH)), None],
         solid: Some(sd),
         numerics: Numerics {
@@ -135,8 +138,15 @@ fn slab(renormalised: bool, cfl: f64) -> (f64, f64) {
         },
         threads: 2,
         ..Setup::new(Geometry::Planar, DX)
-    };
-    budget(setup, parts, c_l)
+    }
+}
+
+fn slab(renormalised: bool, cfl: f64) -> (f64, f64) {
+    let mut m = MaterialLibrary::builtin().get("a2205").unwrap().clone();
+    m.strength = Strength::Elastic;
+    let (parts, mut sd, c_l) = slab_scene(m);
+    sd.numerics.renormalised_gradient = renormalised;
+    budget(slab_setup(sd, cfl), parts, c_l)
 }
 
 /// The slab of `slab`, plastic (50 MPa, perfectly plastic) and failing at eps_p = eps_f,
@@ -145,32 +155,13 @@ fn failing_slab(eps_f: f64, amplitude: f64) -> Budget {
     let mut m = MaterialLibrary::builtin().get("a2205").unwrap().clone();
     m.strength = Strength::JohnsonCook(JohnsonCook::perfectly_plastic(50e6));
     m.fracture_strain = Some(eps_f);
-    let c_l = m.longitudinal_speed();
-    let mut sb = SceneBuilder::new(Geometry::Planar, DX, Tait::default());
-    let rho0 = m.density;
-    sb.fill_with_density(
-        &Shape::Rectangle {
-            min: [0.0, 0.0],
-            max: [WIDTH, LENGTH],
-        },
-        Kind::Solid,
-        DVec2::ZERO,
-        |_| rho0,
-    );
-    let mut parts = sb.parts;
-    add_pulse(&mut parts);
-    let mut sd = SolidSetup::new(m);
+    let (parts, mut sd, c_l) = slab_scene(m);
     sd.numerics.renormalised_gradient = false;
     sd.damage = DamageSpec {
         model: DamageModel::FractureStrain,
         ramp_steps: 5,
     };
-    let setup = Setup {
-        periodic: [Some((0.0, WIDTH)), None],
-        solid: Some(sd),
-        threads: 2,
-        ..Setup::new(Geometry::Planar, DX)
-    };
+    let setup = slab_setup(sd, Numerics::default().cfl);
     budget_with(setup, parts, c_l, amplitude, 60.0 * DX)
 }
 
