@@ -63,6 +63,21 @@ impl Kernel {
 mod tests {
     use super::*;
 
+    /// `lattice_moment` is the moment m_xx at a lattice point: within 1 % of the continuum
+    /// value 1 (as `lattice_normalisation_and_gradient` at an off-lattice point), 0.996 for
+    /// Wendland C2 at h = 1.6 dx as its doc says, and independent of the scale dx.
+    #[test]
+    fn lattice_moment_is_the_discrete_second_moment() {
+        for kernel in [Kernel::WendlandC2, Kernel::CubicSpline] {
+            let m = kernel.lattice_moment(1.6, 1.0);
+            assert!((m - 1.0).abs() < 0.01, "{kernel:?}: {m}");
+            let scaled = kernel.lattice_moment(1.6e-6, 1e-6);
+            assert!((scaled / m - 1.0).abs() < 1e-12, "{kernel:?}: {scaled} vs {m}");
+        }
+        let m = Kernel::WendlandC2.lattice_moment(1.6, 1.0);
+        assert!((m - 0.996).abs() < 5e-4, "Wendland C2 at h = 1.6 dx: {m}");
+    }
+
     /// On a square lattice of spacing dx the sum of W dx^2 approximates the integral (= 1) and
     /// sum (x_b - x_a) (x) grad_a W dx^2 approximates +I: to 1 % for h >= 1.6 dx, and to 2 % at
     /// h = 1.3 dx, where the lattice factor is 1.01 (physics-notes §2.4).
