@@ -50,13 +50,7 @@ fn jet_points_at_the_wall_and_no_liquid_enters_the_solid() {
         }
         false
     };
-    let opts = RunOptions {
-        out: None,
-        threads: 0,
-        resolution: None,
-        end_time: None,
-        progress: false,
-    };
+    let opts = RunOptions::default(); // quiet, all cores, the case's resolution
     run_case_observed(&case, &opts, &mut observer).expect("runs");
     let ((top0, bottom0), (top1, bottom1)) = (first.unwrap(), last.unwrap());
     let (d_top, d_bottom) = (top0 - top1, bottom1 - bottom0);
@@ -90,11 +84,8 @@ fn rayleigh_collapse_is_slower_next_to_the_wall() {
     let t_min = |wall: Option<WallKind>| {
         let case = rayleigh_case(wall, "coarse").unwrap();
         let opts = RunOptions {
-            out: None,
-            threads: 0,
             resolution: Some("coarse".into()),
-            end_time: None,
-            progress: false,
+            ..RunOptions::default()
         };
         let r = run_case_observed(&case, &opts, &mut |_| false).expect("runs");
         r.summary.metrics["t_minvol"].as_f64().expect("t_minvol")
@@ -158,9 +149,10 @@ shape = {{ type = "rectangle", min = [0.0, {bottom:e}], max = [1.04e-3, 0.0] }}
 /// exact Tait/elastic matching with Z2 = rho c_L, 100.20 MPa (`reference::impedance`).
 /// Mean of the axis sensor over 0.1 us of the plateau, from 0.1 us after the front's
 /// arrival (the coarse front rings for about 0.05 us) to before the wave reflected at the
-/// wall comes back from the piston. Tolerance 3 %: the coarse water/steel transmission
-/// coefficients of issue 5 are within 1-2 % (tests/fsi.rs); the rigid and elastic readings
-/// must also come out in the impedance order (rigid higher, by 4 % in theory).
+/// wall comes back from the piston. Tolerance 1.5 %: well below the 4 % by which the rigid
+/// and the steel values differ in theory, so a sensor that read the other wall's value
+/// fails; measured +0.09 % (steel) and -0.48 % (rigid). The readings must also come out in
+/// the impedance order (rigid higher).
 #[test]
 fn wall_sensors_read_impedance_matching_under_a_plane_wave() {
     use cavisph::observe::solid::WallSensor;
@@ -173,13 +165,7 @@ fn wall_sensors_read_impedance_matching_under_a_plane_wave() {
             s.sample(sim);
             false
         };
-        let opts = RunOptions {
-            out: None,
-            threads: 0,
-            resolution: None,
-            end_time: None,
-            progress: false,
-        };
+        let opts = RunOptions::default();
         run_case_observed(&case, &opts, &mut observer).expect("runs");
         let s = sensor.unwrap();
         // arrival: the axis reading first crosses 25 MPa (half the incident amplitude)
@@ -221,11 +207,11 @@ fn wall_sensors_read_impedance_matching_under_a_plane_wave() {
         p_rigid / 1e6
     );
     assert!(
-        (steel / p_steel - 1.0).abs() < 0.03,
+        (steel / p_steel - 1.0).abs() < 0.015,
         "steel {steel:e} vs {p_steel:e}"
     );
     assert!(
-        (rigid / p_rigid - 1.0).abs() < 0.03,
+        (rigid / p_rigid - 1.0).abs() < 0.015,
         "rigid {rigid:e} vs {p_rigid:e}"
     );
     assert!(rigid > steel, "rigid {rigid:e} not above steel {steel:e}");
