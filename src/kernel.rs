@@ -72,7 +72,10 @@ mod tests {
             let m = kernel.lattice_moment(1.6, 1.0);
             assert!((m - 1.0).abs() < 0.01, "{kernel:?}: {m}");
             let scaled = kernel.lattice_moment(1.6e-6, 1e-6);
-            assert!((scaled / m - 1.0).abs() < 1e-12, "{kernel:?}: {scaled} vs {m}");
+            assert!(
+                (scaled / m - 1.0).abs() < 1e-12,
+                "{kernel:?}: {scaled} vs {m}"
+            );
         }
         let m = Kernel::WendlandC2.lattice_moment(1.6, 1.0);
         assert!((m - 0.996).abs() < 5e-4, "Wendland C2 at h = 1.6 dx: {m}");

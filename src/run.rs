@@ -116,7 +116,8 @@ pub struct RunResult {
     pub summary: Summary,
 }
 
-fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+/// The error of a failed write of `path` (for `map_err`): one place that names the file.
+pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
     move |source| RunError::Io {
         path: path.display().to_string(),
         source,

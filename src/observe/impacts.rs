@@ -19,7 +19,7 @@
 use crate::case::Case;
 use crate::output::{line_plot, write_csv, Series, Style};
 use crate::particles::Kind;
-use crate::run::{run_case_observed, RunError, RunOptions, RunResult};
+use crate::run::{io_err, run_case_observed, RunError, RunOptions, RunResult};
 use crate::simulation::Simulation;
 use std::path::Path;
 
@@ -173,13 +173,6 @@ pub fn finish_impacts(case: &Case, opts: &RunOptions, res: &mut RunResult) -> Re
     Ok(())
 }
 
-fn io_err(path: &Path, source: std::io::Error) -> RunError {
-    RunError::Io {
-        path: path.display().to_string(),
-        source,
-    }
-}
-
 /// impacts.csv, relaxation.csv and the two plots.
 fn write_impacts(dir: &Path, recs: &[ImpactRecord], axi: bool) -> Result<(), RunError> {
     let mass_unit = if axi {
@@ -209,7 +202,7 @@ fn write_impacts(dir: &Path, recs: &[ImpactRecord], axi: bool) -> Result<(), Run
         &[comment.as_str()],
         &rows,
     )
-    .map_err(|e| io_err(&p, e))?;
+    .map_err(io_err(&p))?;
     write_relaxation(dir, recs)?;
     let (scale, unit) = if axi {
         (1e9, "mass loss (ug)")
@@ -269,6 +262,6 @@ fn write_relaxation(dir: &Path, recs: &[ImpactRecord]) -> Result<(), RunError> {
         &["impact start and end of its relaxation (s), kinetic / elastic strain energy of the solid at the end, the elastic strain energy at the end (J; axisymmetric: whole body, planar: per m of depth), relaxed = 1 when the energy bar was met (0: ended by relax_max), max eps_p after the impact (removed particles included) and of the particles still in the specimen"],
         &rows,
     )
-    .map_err(|e| io_err(&p, e))?;
+    .map_err(io_err(&p))?;
     Ok(())
 }

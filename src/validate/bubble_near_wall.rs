@@ -22,7 +22,7 @@
 use crate::case::{Case, CaseError, FromState};
 use crate::output::Summary;
 use crate::particles::Kind;
-use crate::run::{run_case, RunError, RunOptions};
+use crate::run::{io_err, run_case, RunError, RunOptions};
 use crate::scene::Shape;
 use std::path::{Path, PathBuf};
 
@@ -228,10 +228,7 @@ fn run_one(case: &Case, res: &str, dir: &Path, threads: usize) -> Result<Summary
         Err(e) => return Err(e),
     };
     let p = dir.join("summary.json");
-    r.summary.write(&p).map_err(|source| RunError::Io {
-        path: p.display().to_string(),
-        source,
-    })?;
+    r.summary.write(&p).map_err(io_err(&p))?;
     Ok(r.summary)
 }
 
@@ -356,15 +353,9 @@ pub fn run(opts: &WallOptions) -> Result<bool, RunError> {
         report.note("T = t_minvol: first time the void volume falls to 1 % of V0 (observe::collapse), the same definition with and without the wall");
     }
     report.passed = Some(passed);
-    std::fs::create_dir_all(&opts.out).map_err(|source| RunError::Io {
-        path: opts.out.display().to_string(),
-        source,
-    })?;
+    std::fs::create_dir_all(&opts.out).map_err(io_err(&opts.out))?;
     let p = opts.out.join("summary.json");
-    report.write(&p).map_err(|source| RunError::Io {
-        path: p.display().to_string(),
-        source,
-    })?;
+    report.write(&p).map_err(io_err(&p))?;
     println!("{}", report.to_json());
     Ok(passed)
 }
@@ -419,10 +410,7 @@ pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError>
                 };
                 let r = run_case(&rc, &o)?;
                 let p = dir.join(format!("relax_{k}")).join("summary.json");
-                r.summary.write(&p).map_err(|source| RunError::Io {
-                    path: p.display().to_string(),
-                    source,
-                })?;
+                r.summary.write(&p).map_err(io_err(&p))?;
                 let log = r.sim.pulses.as_ref().and_then(|t| t.log.first().copied());
                 let relaxed = log.map_or(0.0, |l| l.relaxed as u8 as f64);
                 let ratio = log.map_or(f64::NAN, |l| l.energy_ratio);
@@ -463,10 +451,7 @@ pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError>
         };
         let r = run_case(&c, &o)?;
         let p = dir.join(format!("collapse_{k}")).join("summary.json");
-        r.summary.write(&p).map_err(|source| RunError::Io {
-            path: p.display().to_string(),
-            source,
-        })?;
+        r.summary.write(&p).map_err(io_err(&p))?;
         let max_eps = metric(&r.summary, "max_eps_p");
         let wall = metric(&r.summary, "max_wall_pressure");
         lost += metric(&r.summary, "mass_loss");
@@ -528,10 +513,7 @@ pub fn run_repeated(case: &Case, opts: &RunOptions) -> Result<Summary, RunError>
         eprintln!("warning: could not draw collapses.png: {e}");
     }
     let p = dir.join("summary.json");
-    summary.write(&p).map_err(|source| RunError::Io {
-        path: p.display().to_string(),
-        source,
-    })?;
+    summary.write(&p).map_err(io_err(&p))?;
     Ok(summary)
 }
 
@@ -618,9 +600,6 @@ fn write_collapses(dir: &Path, rows: &[Vec<f64>]) -> Result<(), RunError> {
         &["repeated collapses at one spot: increment and value of the largest plastic strain in the solid after each collapse, cumulative mass removed by damage (kg), peak wall pressure (Pa); the state the solid started the collapse from: relaxed = 1 (relaxation met its bar) / 0 (ended by relax_max) / -1 (no relaxation run: virgin solid, or repeat.relax = false), its kinetic / elastic strain energy (before the velocities are set to zero) and elastic energy (J, whole body), and the full stress (Pa) on the axis column (r < dx): sigma_zz and sigma_rr at the surface, min and max sigma_zz down the column"],
         rows,
     )
-    .map_err(|source| RunError::Io {
-        path: p.display().to_string(),
-        source,
-    })?;
+    .map_err(io_err(&p))?;
     Ok(())
 }

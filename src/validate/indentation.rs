@@ -17,7 +17,7 @@ use crate::reference::calculix::{
     find_ccx, jc_hardening_table, run_indentation, FemError, IndentDeck, PRODUCTION_ELEMENT_SIZE,
 };
 use crate::reference::profile::{profile_errors, LineProfile, ProfileErrors};
-use crate::run::{run_case_observed, RunError, RunOptions};
+use crate::run::{io_err, run_case_observed, RunError, RunOptions};
 use crate::simulation::Simulation;
 use std::path::{Path, PathBuf};
 
@@ -191,10 +191,7 @@ pub fn run(opts: &IndentOptions) -> anyhow::Result<IndentReport> {
         opts.resolution
     );
     let dir = opts.out.join(&name);
-    std::fs::create_dir_all(&dir).map_err(|e| RunError::Io {
-        path: dir.display().to_string(),
-        source: e,
-    })?;
+    std::fs::create_dir_all(&dir).map_err(io_err(&dir))?;
     // FEM first: seconds, and a failing ccx stops the validation before the SPH run
     let hardening = match (opts.variant, material.strength.johnson_cook()) {
         (Variant::Plastic, Some(jc)) => Some(jc_hardening_table(jc.a, jc.b, jc.n, 64, 1e-6, 0.5)),
@@ -265,10 +262,7 @@ pub fn run(opts: &IndentOptions) -> anyhow::Result<IndentReport> {
     let sph_loaded = sampler.as_ref().map(|s| s.profile()).unwrap_or_default();
     let write = |p: &LineProfile, file: &str| -> Result<(), RunError> {
         let path = dir.join(file);
-        p.write_csv(&path).map_err(|e| RunError::Io {
-            path: path.display().to_string(),
-            source: e,
-        })
+        p.write_csv(&path).map_err(io_err(&path))
     };
     write(&sph_loaded, "profile_sph.csv")?;
     write(&fem_loaded, "profile_fem.csv")?;
@@ -346,10 +340,7 @@ pub fn run(opts: &IndentOptions) -> anyhow::Result<IndentReport> {
     ));
     summary.passed = Some(passed);
     let p = dir.join("summary.json");
-    summary.write(&p).map_err(|e| RunError::Io {
-        path: p.display().to_string(),
-        source: e,
-    })?;
+    summary.write(&p).map_err(io_err(&p))?;
     eprintln!(
         "{name}: errors rr {:.2} %, zz {:.2} %, tt {:.2} %, rz {:.2} %, vM {:.2} % (bound {:.0} %), KE/IE {:.2e}; {} particles, {:.1} s; results in {}",
         100.0 * e_loaded.l2_sigma_rr,

@@ -11,7 +11,7 @@
 use crate::case::{Case, CaseError};
 use crate::material::DamageModel;
 use crate::output::{line_plot, write_csv, Series, Style, Summary};
-use crate::run::{run_case_observed, RunError, RunOptions};
+use crate::run::{io_err, run_case_observed, RunOptions};
 use crate::simulation::{DamageSpec, KahanSum, Simulation};
 use crate::validate::indentation::INDENT_CASE;
 use serde_json::Value;
@@ -131,10 +131,7 @@ pub fn run(opts: &MassLossOptions) -> anyhow::Result<(Vec<RadiusResult>, bool)> 
         .iter()
         .map(|&a| cyclic_case(opts, a))
         .collect::<Result<_, _>>()?;
-    std::fs::create_dir_all(&opts.out).map_err(|e| RunError::Io {
-        path: opts.out.display().to_string(),
-        source: e,
-    })?;
+    std::fs::create_dir_all(&opts.out).map_err(io_err(&opts.out))?;
     let mut results = Vec::new();
     for (case, &a) in cases.iter().zip(&RADII) {
         eprintln!(
@@ -240,7 +237,7 @@ pub fn run(opts: &MassLossOptions) -> anyhow::Result<(Vec<RadiusResult>, bool)> 
         &["mass loss of the specimen per full ring (axisymmetric: the whole body of revolution), kg; radius = indent radius, m; t in s"],
         &rows,
     )
-    .map_err(|e| RunError::Io { path: p.display().to_string(), source: e })?;
+    .map_err(io_err(&p))?;
     let t_stroke = cases[0].indenter.map_or(1.0, |i| i.t_load);
     let series_t: Vec<Series> = results
         .iter()
@@ -312,10 +309,7 @@ pub fn run(opts: &MassLossOptions) -> anyhow::Result<(Vec<RadiusResult>, bool)> 
     ));
     summary.passed = Some(passed);
     let p = opts.out.join("summary.json");
-    summary.write(&p).map_err(|e| RunError::Io {
-        path: p.display().to_string(),
-        source: e,
-    })?;
+    summary.write(&p).map_err(io_err(&p))?;
     println!("{}", summary.to_json());
     Ok((results, passed))
 }

@@ -13,7 +13,7 @@ use crate::reference::bubble_odes::{integrate_bubble, time_to_radius, BubbleMode
 use crate::reference::spherical1d::{
     converged_reference, Initial, Outer, Spherical1dConfig, Spherical1dSolution,
 };
-use crate::run::{run_case, RunError, RunOptions, RunResult};
+use crate::run::{io_err, run_case, RunError, RunOptions, RunResult};
 use crate::scene::{InitialPressure, Shape};
 use glam::DVec2;
 use std::path::Path;
@@ -159,10 +159,7 @@ fn with_reference(
     }
     if let Some(dir) = &opts.out {
         let p = dir.join("summary.json");
-        res.summary.write(&p).map_err(|e| RunError::Io {
-            path: p.display().to_string(),
-            source: e,
-        })?;
+        res.summary.write(&p).map_err(io_err(&p))?;
     }
     Ok(res)
 }

@@ -8,7 +8,7 @@ use crate::case::{Case, CaseError};
 use crate::output::{Style, Summary};
 use crate::reference::bubble_odes::{integrate_bubble, time_to_radius, BubbleHistory, BubbleModel};
 use crate::reference::spherical1d::{converged_reference, Spherical1dSolution};
-use crate::run::{run_case, RunError, RunOptions};
+use crate::run::{io_err, run_case, RunError, RunOptions};
 use crate::scene::{InitialPressure, Shape};
 use std::path::Path;
 
@@ -226,10 +226,7 @@ pub fn run(
         all_passed &= passed;
         errors.push((name.clone(), err.abs(), rms, res.sim.setup.dx));
         let p = dir.join("summary.json");
-        s.write(&p).map_err(|e| RunError::Io {
-            path: p.display().to_string(),
-            source: e,
-        })?;
+        s.write(&p).map_err(io_err(&p))?;
         plot_radius(&dir, r0, &b.history, &reference, &models);
         eprintln!("{name}: t_02 = {:.2} ns (reference {:.2} ns, error {:+.2} %), RMS {:.2} %, {} particles, {:.1} s", t02 * 1e9, t02_ref * 1e9, 100.0 * err, 100.0 * rms, res.particles, res.wall_seconds);
         combined.set(format!("t_02_error_{name}"), err);
@@ -250,10 +247,7 @@ pub fn run(
         combined.note("passed also requires both errors to decrease with each refinement");
         combined.passed = Some(all_passed);
         let p = out.join("summary.json");
-        combined.write(&p).map_err(|e| RunError::Io {
-            path: p.display().to_string(),
-            source: e,
-        })?;
+        combined.write(&p).map_err(io_err(&p))?;
     }
     Ok(all_passed)
 }

@@ -21,7 +21,7 @@
 use crate::case::{Case, CaseError};
 use crate::output::{line_plot, write_csv, Series, Style};
 use crate::reference::impedance::{linear, tait_on_elastic};
-use crate::run::{run_case_observed, RunError, RunOptions};
+use crate::run::{io_err, run_case_observed, RunOptions};
 use crate::simulation::Simulation;
 use glam::DVec2;
 use std::path::PathBuf;
@@ -290,15 +290,8 @@ pub fn run(opts: &WaveOptions) -> anyhow::Result<WaveReport> {
         opts.resolution
     ));
     s.passed = Some(passed);
-    let io = |p: &std::path::Path| {
-        let p = p.to_path_buf();
-        move |e| RunError::Io {
-            path: p.display().to_string(),
-            source: e,
-        }
-    };
     let p = dir.join("summary.json");
-    s.write(&p).map_err(io(&p))?;
+    s.write(&p).map_err(io_err(&p))?;
     let rows: Vec<Vec<f64>> = hist.iter().map(|h| vec![h.0, h.1, -h.2]).collect();
     let p = dir.join("probes.csv");
     write_csv(
@@ -307,7 +300,7 @@ pub fn run(opts: &WaveOptions) -> anyhow::Result<WaveReport> {
         &["water probe 20 dx above, solid probe 20 dx below the interface; SI (s, Pa)"],
         &rows,
     )
-    .map_err(io(&p))?;
+    .map_err(io_err(&p))?;
     let png = dir.join("probes.png");
     let series = vec![
         Series::new(
