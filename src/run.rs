@@ -681,36 +681,42 @@ fn write_energy(dir: &Path, log: &EnergyLog) -> Result<(), RunError> {
         &head,
         &[
             "energy budget, J (planar: per metre of depth; axisymmetric: per full ring)",
-            "state: kinetic, tait_internal (int p/rho^2 drho), solid_volumetric, solid_deviatoric (S:S/4G)",
+            "state: kinetic, tait_internal (int p/rho^2 drho), solid_volumetric, solid_deviatoric (S:S/4G), contact (liquid-solid penalty contact potential)",
             "ledger (energy given to the particles): viscous (AV and damping, <= 0), external (walls, piston, wavemaker, gravity, released layer, surface pressure pulses), diffusion (density diffusion), artificial_stress, plastic (-plastic work), constraint (prescribed layer velocities), shifting, removed (-energy of removed particles), damage (-stored energy released by the stress ramp of failing particles)",
             "balance = state - sum(ledger); error = balance - balance(t = 0)",
         ],
         &rows,
     )
     .map_err(io_err(&p))?;
-    let pick = |k: usize| -> Vec<(f64, f64)> {
-        log.history.iter().map(|(t, r)| (t * 1e9, r[k])).collect()
+    let col = EnergyLog::column;
+    let series_of = |names: &[&str]| -> Vec<(f64, f64)> {
+        log.history
+            .iter()
+            .map(|(t, r)| (t * 1e9, names.iter().map(|n| r[col(n)]).sum()))
+            .collect()
     };
     let series = vec![
-        Series::new("kinetic", pick(0), Style::Line),
+        Series::new("kinetic", series_of(&["kinetic"]), Style::Line),
         Series::new(
             "internal",
-            log.history
-                .iter()
-                .map(|(t, r)| (t * 1e9, r[1] + r[2] + r[3]))
-                .collect(),
+            series_of(&[
+                "tait_internal",
+                "solid_volumetric",
+                "solid_deviatoric",
+                "contact",
+            ]),
             Style::Line,
         ),
-        Series::new("external work", pick(5), Style::Line),
+        Series::new("external work", series_of(&["external"]), Style::Line),
         Series::new(
             "dissipated",
             log.history
                 .iter()
-                .map(|(t, r)| (t * 1e9, -(r[4] + r[8])))
+                .map(|(t, r)| (t * 1e9, -(r[col("viscous")] + r[col("plastic")])))
                 .collect(),
             Style::Line,
         ),
-        Series::new("error", pick(13), Style::Line),
+        Series::new("error", series_of(&["error"]), Style::Line),
     ];
     let png = dir.join("energy.png");
     if let Err(e) = line_plot(&png, "Energy budget", "t (ns)", "E (J)", &series) {

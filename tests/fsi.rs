@@ -153,7 +153,9 @@ fn coarse_water_steel_coefficients() {
 }
 
 /// A 100 m/s water column hits a steel plate (coarse): no liquid particle ends below the
-/// surface through the top row of solid particles, nor closer than 0.5 dx to a solid particle.
+/// surface through the top row of solid particles, nor closer than 0.5 dx to a solid particle,
+/// and the penalty contact (physics::solid::contact_potential) never engages: the impact is
+/// carried by the pressure term alone.
 #[test]
 fn impacting_water_does_not_penetrate_the_plate() {
     let m = steel();
@@ -181,8 +183,10 @@ fn impacting_water_does_not_penetrate_the_plate() {
     let mut sim = Simulation::new(setup(width, m), sb.parts).expect("start");
     let mut worst_gap = f64::INFINITY;
     let mut worst_depth = f64::NEG_INFINITY;
+    let mut contact: f64 = 0.0;
     for step in 0..1500 {
         sim.step().expect("stable");
+        contact = contact.max(sim.state_energy().contact);
         if step % 10 != 0 {
             continue;
         }
@@ -219,6 +223,9 @@ fn impacting_water_does_not_penetrate_the_plate() {
         "liquid {:.3} dx from a solid particle",
         worst_gap / DX
     );
+    // the pressure term alone keeps a compressed liquid off the solid: the penalty contact
+    // (range 0.75 dx) never acts here
+    assert!(contact == 0.0, "contact potential {contact:e} J");
 }
 
 /// Free slip (issue 5): the solid slides tangentially under still water at 1 MPa (Adami wall

@@ -754,6 +754,14 @@ impl Case {
             nonneg("solid.numerics.axis_alpha", sn.axis_alpha)?;
             nonneg("solid.numerics.axis_beta", sn.axis_beta)?;
             nonneg("solid.numerics.axis_band", sn.axis_band)?;
+            nonneg("solid.numerics.contact_strength", sn.contact_strength)?;
+            if !(0.0..=0.95).contains(&sn.contact_range) {
+                return Err(invalid(
+                    "solid.numerics.contact_range",
+                    sn.contact_range,
+                    "must lie in [0, 0.95] (units of dx; the lattice spacing dx must stay free)",
+                ));
+            }
             if let Some(ab) = &sd.absorbing {
                 for (key, v) in [
                     ("solid.absorbing.bottom", ab.bottom),

@@ -194,7 +194,10 @@ impl crate::output::bytes::Persist for Probes {
 }
 
 /// Column of the balance in an `EnergyLog` row (after the 4 state energies and the ledger).
-const BALANCE: usize = 4 + crate::simulation::LEDGER_TERMS.len();
+const BALANCE: usize = STATE_COLUMNS + crate::simulation::LEDGER_TERMS.len();
+/// Number of state-energy columns (kinetic, tait_internal, solid_volumetric,
+/// solid_deviatoric, contact).
+const STATE_COLUMNS: usize = 5;
 
 /// The energy budget over time (`energy.csv`): state energies and the ledger terms
 /// (simulation::energy), sampled every `every` of simulated time.
@@ -214,6 +217,7 @@ impl EnergyLog {
             "tait_internal",
             "solid_volumetric",
             "solid_deviatoric",
+            "contact",
         ];
         c.extend(crate::simulation::LEDGER_TERMS);
         c.extend(["balance", "error"]);
@@ -251,7 +255,13 @@ impl EnergyLog {
         let terms = sim.energy_ledger().terms();
         let balance = e.total() - terms.iter().sum::<f64>();
         let error = balance - self.history.first().map_or(balance, |h| h.1[BALANCE]);
-        let mut row = vec![e.kinetic, e.tait, e.solid_volumetric, e.solid_deviatoric];
+        let mut row = vec![
+            e.kinetic,
+            e.tait,
+            e.solid_volumetric,
+            e.solid_deviatoric,
+            e.contact,
+        ];
         row.extend_from_slice(&terms);
         row.push(balance);
         row.push(error);
@@ -266,17 +276,24 @@ impl EnergyLog {
             .fold(0.0, f64::max)
     }
 
-    /// Kinetic plus internal energy of the first sample, J.
+    /// Kinetic plus internal (and contact) energy of the first sample, J.
     pub fn initial_energy(&self) -> f64 {
-        self.history.first().map_or(0.0, |h| h.1[..4].iter().sum())
+        self.history
+            .first()
+            .map_or(0.0, |h| h.1[..STATE_COLUMNS].iter().sum())
+    }
+
+    /// Index of column `name` (one of `columns()`) in a history row.
+    pub fn column(name: &str) -> usize {
+        Self::columns()
+            .iter()
+            .position(|&c| c == name)
+            .expect("column")
     }
 
     /// The last sample's value of column `name` (one of `columns()`).
     pub fn last(&self, name: &str) -> f64 {
-        let k = Self::columns()
-            .iter()
-            .position(|&c| c == name)
-            .expect("column");
+        let k = Self::column(name);
         self.history.last().map_or(f64::NAN, |h| h.1[k])
     }
 }
@@ -286,7 +303,16 @@ impl crate::output::bytes::Persist for EnergyLog {
         (self.history.clone(), self.every, self.next).put(b);
     }
     fn get(d: &mut crate::output::bytes::Dec) -> Result<Self, String> {
-        let (history, every, next) = d.get()?;
+        let (history, every, next): (Vec<(f64, Vec<f64>)>, f64, f64) = d.get()?;
+        let width = Self::columns().len();
+        for (_, row) in history.iter() {
+            if row.len() != width {
+                return Err(format!(
+                    "energy log row of {} columns, expected {width}",
+                    row.len()
+                ));
+            }
+        }
         Ok(EnergyLog {
             history,
             every,

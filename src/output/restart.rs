@@ -17,7 +17,9 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 const MAGIC: &[u8; 8] = b"CAVIRST\0";
-const VERSION: u32 = 2;
+/// 3: the liquid-solid contact potential (the state energy of the last evaluation) and the
+/// `contact` column of the energy log.
+const VERSION: u32 = 3;
 
 /// What a checkpoint says about the run that wrote it.
 #[derive(Clone, Debug, PartialEq)]

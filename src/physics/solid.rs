@@ -97,6 +97,55 @@ pub fn interface_coefficient(p_sum: f64) -> f64 {
     p_sum.max(0.0)
 }
 
+/// Penalty contact of a liquid-solid pair, a pressure-independent repulsion that keeps the
+/// liquid's particles off the solid's when the pressure pair term cannot (a penalty contact
+/// between SPH bodies, Campbell, Vignjevic & Libersky 2000, CMAME 184, 49-65, in the
+/// potential form of Monaghan & Kajtar 2009, CPC 180, 1811). The pair potential is
+///
+///   U_ab = mu_ab phi(r),   phi(r) = phi0 (r_c / r - 1)^2 for r < r_c, 0 beyond,
+///
+/// with the reduced mass mu_ab = m_a m_b / (m_a + m_b) (ring masses in the axisymmetric
+/// geometry). Then the relative motion of the pair obeys d^2 r/dt^2 = -phi'(r): a pair that
+/// closes at the normal speed u stops where phi(r) = u^2 / 2, whatever the masses, and the
+/// force -mu phi'(r) e_ab on a (its opposite on b) conserves momentum and, with U counted
+/// as state energy (the `contact` column of energy.csv), energy. phi and phi' vanish at r_c,
+/// so the force starts smoothly.
+///
+/// Why it is needed: the pressure pair term is clipped at zero (interface_coefficient), and
+/// the solid particle enters it with the liquid pressure extrapolated to it, so next to a
+/// cavitating film the pair repels weakly or not at all. On the medium seed case
+/// (bubble_near_wall) a wall-jet particle at the -10 MPa clip, sliding at 414 m/s over the
+/// dented surface row that rebounds at 10 m/s, came within 0.494 dx of a surface particle at
+/// 1.044 us and stopped the run (issue 5's penetration criterion, 0.5 dx). With
+/// phi0 = 0.25 c0^2 that run went on to 1.092 us, where a lone liquid particle at 1.2 GPa in
+/// the dent under the jet (two liquid neighbours within 2 dx) came within 0.496 dx; with the
+/// default phi0 = c0^2 (c0 the liquid's sound speed) it runs to its end. The defaults
+/// r_c = 0.75 dx, phi0 = c0^2 give phi(0.55 dx) = 3.0e5 J/kg and phi(0.5 dx) = 5.6e5 J/kg:
+/// they stop a normal approach of 770 m/s before 0.55 dx and one of 1060 m/s before 0.5 dx
+/// (the medium jet reaches 1140 m/s; the pressure term takes most of it). A compressed
+/// liquid never gets that close (the pressure keeps pairs near dx: 0.88 dx at 1.5 GPa from
+/// Tait, closest approach 0.96 dx in the 100 m/s impact of tests/fsi.rs, where the contact
+/// never engages), so the contact acts only where the pressure term has let go. Its
+/// stiffness phi'' at 0.6 dx, 12 phi0/dx^2, gives a period of 1.2e-3 s/m times dx, 17
+/// acoustic steps of the steel (dt = 0.25 h/c_L, h = 1.6 dx, c_L = 5.66 km/s for A-2205);
+/// its force at 0.5 dx, 3 phi0/dx, allows a force-criterion dt 1.7 times the acoustic one.
+///
+/// Returns (phi, dphi/dr) in J/kg and J/(kg m).
+#[inline(always)]
+pub fn contact_potential(r: f64, r_c: f64, phi0: f64) -> (f64, f64) {
+    if r >= r_c {
+        return (0.0, 0.0);
+    }
+    let s = r_c / r - 1.0;
+    (phi0 * s * s, -2.0 * phi0 * s * r_c / (r * r))
+}
+
+/// Reduced mass m_a m_b / (m_a + m_b) of a pair, kg.
+#[inline(always)]
+pub fn reduced_mass(m_a: f64, m_b: f64) -> f64 {
+    m_a * m_b / (m_a + m_b)
+}
+
 /// v_ab . x_ab of a liquid-solid pair for the artificial viscosity, with v_ab replaced by its
 /// component along the solid's surface normal n (when the particle has one): the viscosity
 /// then damps the normal approach only and leaves the tangential slip free. Measured: with
@@ -195,6 +244,50 @@ pub fn artificial_stress_weight(w: f64, inv_w_dx: f64, n: i32) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// phi and phi' vanish at r_c (smooth onset), phi' is the derivative of phi (central
+    /// difference, 1e-6 relative), and a pair of masses 1 and 7.8 closing head-on at u under
+    /// the force -mu phi' integrated by leapfrog (200 steps across the bounce) turns where
+    /// phi = u^2/2, r* = r_c / (1 + u / sqrt(2 phi0)), to 1e-3 relative, and leaves with
+    /// its approach speed to 1e-3 (energy and momentum conserved).
+    #[test]
+    fn contact_pair_turns_where_the_potential_equals_the_approach_energy() {
+        let (rc, phi0) = (0.75, 2.25e6 * 0.25);
+        assert_eq!(contact_potential(rc, rc, phi0), (0.0, 0.0));
+        let (phi, dphi) = contact_potential(rc * (1.0 - 1e-9), rc, phi0);
+        assert!(phi < 1e-9 * phi0 && dphi.abs() < 1e-6 * phi0);
+        for r in [0.3, 0.5, 0.6, 0.7] {
+            let e = 1e-6 * r;
+            let num = (contact_potential(r + e, rc, phi0).0 - contact_potential(r - e, rc, phi0).0)
+                / (2.0 * e);
+            let (_, d) = contact_potential(r, rc, phi0);
+            assert!((num / d - 1.0).abs() < 1e-6, "r {r}: {num} vs {d}");
+        }
+        let (ma, mb) = (1.0, 7.8);
+        let mu = reduced_mass(ma, mb);
+        let u = 500.0;
+        // positions on a line (dx = 1 m units, speeds m/s), a moving at -u*mb/(ma+mb)
+        let (mut xa, mut xb) = (1.0, 0.0);
+        let (mut va, mut vb) = (-u * mb / (ma + mb), u * ma / (ma + mb));
+        let dt = (rc / u) / 200.0;
+        let force = |xa: f64, xb: f64| -> f64 { -mu * contact_potential(xa - xb, rc, phi0).1 };
+        let mut f = force(xa, xb);
+        let mut r_min = f64::INFINITY;
+        for _ in 0..2000 {
+            va += 0.5 * dt * f / ma;
+            vb -= 0.5 * dt * f / mb;
+            xa += dt * va;
+            xb += dt * vb;
+            f = force(xa, xb);
+            va += 0.5 * dt * f / ma;
+            vb -= 0.5 * dt * f / mb;
+            r_min = r_min.min(xa - xb);
+        }
+        let r_star = rc / (1.0 + u / (2.0 * phi0).sqrt());
+        assert!((r_min / r_star - 1.0).abs() < 1e-3, "{r_min} vs {r_star}");
+        assert!(((va - vb) / u - 1.0).abs() < 1e-3, "leaves at {}", va - vb);
+        assert!((ma * va + mb * vb).abs() < 1e-9 * u);
+    }
 
     #[test]
     fn artificial_stress_acts_on_tension_only_and_rotates_back() {

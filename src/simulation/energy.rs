@@ -102,12 +102,15 @@ pub struct StateEnergy {
     pub solid_volumetric: f64,
     /// sum (m/rho) S:S/(4G) over the solid.
     pub solid_deviatoric: f64,
+    /// Liquid-solid penalty contact potential sum mu phi(r) over the pairs in contact
+    /// (physics::solid::contact_potential; zero for a single particle).
+    pub contact: f64,
 }
 
 impl StateEnergy {
     /// Kinetic plus internal, J.
     pub fn total(&self) -> f64 {
-        self.kinetic + self.tait + self.solid_volumetric + self.solid_deviatoric
+        self.kinetic + self.tait + self.solid_volumetric + self.solid_deviatoric + self.contact
     }
 }
 
@@ -157,6 +160,7 @@ impl Simulation {
             tait: s[1].value(),
             solid_volumetric: s[2].value(),
             solid_deviatoric: s[3].value(),
+            contact: self.contact_energy,
         }
     }
 

@@ -40,7 +40,8 @@ use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_a
 use crate::physics::eos::Tait;
 use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
 use crate::physics::solid::{
-    artificial_stress, coupling_pressure, interface_coefficient, normal_approach, stress_dot,
+    artificial_stress, contact_potential, coupling_pressure, interface_coefficient,
+    normal_approach, reduced_mass, stress_dot,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -372,6 +373,11 @@ pub struct Simulation {
     /// and the integrated ledger.
     power_sum: [f64; 4],
     power_chunks: Vec<[f64; 4]>,
+    /// The force pass's chunk sums: the four powers and the contact potential (J).
+    force_chunks: Vec<[f64; 5]>,
+    /// Liquid-solid penalty contact potential sum_pairs mu phi(r) at the last evaluation
+    /// (physics::solid::contact_potential), J: state energy of the budget.
+    contact_energy: f64,
     kick_chunks: Vec<(u64, [f64; 4])>,
     energy: EnergyLedger,
     /// The cell grid indexes the current particles (false after a compaction until the next
@@ -450,6 +456,8 @@ impl Simulation {
             grid_current: false,
             power_sum: [0.0; 4],
             power_chunks: Vec::new(),
+            force_chunks: Vec::new(),
+            contact_energy: 0.0,
             kick_chunks: Vec::new(),
             energy: EnergyLedger::default(),
             frozen: false,
@@ -1522,6 +1530,9 @@ impl Simulation {
             .as_ref()
             .map_or(Coupling::Extrapolated, |sd| sd.numerics.coupling);
         let solid_pairs = self.setup.solid.as_ref().map(|sd| SolidPairs {
+            mass: &self.parts.mass,
+            contact_rc: sd.numerics.contact_range * self.setup.dx,
+            contact_phi0: sd.numerics.contact_strength * c0 * c0,
             x,
             v,
             kind,
@@ -1564,6 +1575,14 @@ impl Simulation {
         self.layer_next.resize(n, DVec2::ZERO);
         self.snormal_next.resize(n, DVec2::ZERO);
         let mass = &self.parts.mass;
+        // liquid-solid penalty contact (physics::solid::contact_potential): range, phi0
+        let (contact_rc, contact_phi0) = self.setup.solid.as_ref().map_or((0.0, 0.0), |sd| {
+            (
+                sd.numerics.contact_range * self.setup.dx,
+                sd.numerics.contact_strength * c0 * c0,
+            )
+        });
+        let contact_rc2 = contact_rc * contact_rc;
         self.acc[..n]
             .par_iter_mut()
             .zip(self.drho[..n].par_iter_mut())
@@ -1577,7 +1596,7 @@ impl Simulation {
             .enumerate()
             .fold_chunks(
                 LEDGER_CHUNK,
-                || [0.0; 4],
+                || [0.0; 5],
                 |pow_sum,
                  (
                     a,
@@ -1588,7 +1607,8 @@ impl Simulation {
                 )| {
                     if let (true, Some(sp)) = (kind[a].is_solid(), solid_pairs.as_ref()) {
                         let out = sp.rates(a);
-                        let pow_a = out.power.map(|w| w * mass[a]);
+                        let [p0, p1, p2, p3] = out.power.map(|w| w * mass[a]);
+                        let pow_a = [p0, p1, p2, p3, 0.0];
                         *nrm_a = out.normal;
                         *layer_a = out.layer_acc;
                         *acc_a = out.acc;
@@ -1624,6 +1644,9 @@ impl Simulation {
                     let mut m = [0.0; 3];
                     let mut gr = DVec2::ZERO;
                     let mut gc = DVec2::ZERO;
+                    // penalty contact with solid neighbours: acceleration, potential (J)
+                    let mut acc_contact = DVec2::ZERO;
+                    let mut u_contact = 0.0;
                     // flux-form hoop sums and dv_r/dr (all pairs; of boundary pairs)
                     let (mut hflux, mut dvr, mut hflux_ext, mut dvr_ext) = (0.0, 0.0, 0.0, 0.0);
                     grid.for_each_candidate(xa, |b| {
@@ -1637,6 +1660,13 @@ impl Simulation {
                         let vb = area[b];
                         let vab = va - v[b];
                         let solid_b = kind[b].is_solid();
+                        if solid_b && r2 < contact_rc2 {
+                            let r = r2.sqrt();
+                            let (phi, dphi) = contact_potential(r, contact_rc, contact_phi0);
+                            let mu = reduced_mass(mass[a], mass[b]);
+                            acc_contact -= xab * (mu * dphi / (r * mass[a]));
+                            u_contact += mu * phi;
+                        }
                         // liquid-solid pair: the solid's stress enters as the pressure the
                         // pair formula needs (physics::solid::coupling_pressure)
                         let pb = if solid_b {
@@ -1752,7 +1782,7 @@ impl Simulation {
                             diff += vb * fw * f * antuono_psi_dot_x(ra, rb, ga, grad[b], xab);
                         }
                     });
-                    let mut acc = -force / ra + g;
+                    let mut acc = -force / ra + g + acc_contact;
                     if ring {
                         acc += geom.hoop_pressure_acceleration(xa, pa, ra);
                     } else if adjoint {
@@ -1796,6 +1826,7 @@ impl Simulation {
                         ma * (va.dot(g - f_ext / ra) + pa / ra * div_ext),
                         ma * pa / (ra * ra) * diff_coef * diff_on * diff,
                         0.0,
+                        u_contact,
                     ];
                     let l = renormalisation_matrix(m);
                     *next_a = (l, sym_apply(l, gr));
@@ -1804,8 +1835,10 @@ impl Simulation {
                     add4(pow_sum, pow_a)
                 },
             )
-            .collect_into_vec(&mut self.power_chunks);
-        self.power_sum = sum4(self.power_chunks.iter().copied());
+            .collect_into_vec(&mut self.force_chunks);
+        let [p0, p1, p2, p3, u] = sum4(self.force_chunks.iter().copied());
+        self.power_sum = [p0, p1, p2, p3];
+        self.contact_energy = u;
         let driving = self
             .setup
             .solid
@@ -1974,13 +2007,13 @@ const LEDGER_CHUNK: usize = 256;
 
 /// Component-wise sum of two ledger entries.
 #[inline]
-fn add4(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]
+fn add4<const N: usize>(a: [f64; N], b: [f64; N]) -> [f64; N] {
+    std::array::from_fn(|k| a[k] + b[k])
 }
 
 /// Sum of ledger entries in order (sequential: deterministic).
-fn sum4(it: impl Iterator<Item = [f64; 4]>) -> [f64; 4] {
-    it.fold([0.0; 4], add4)
+fn sum4<const N: usize>(it: impl Iterator<Item = [f64; N]>) -> [f64; N] {
+    it.fold([0.0; N], add4)
 }
 
 /// Bounding box of a set of positions.

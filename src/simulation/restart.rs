@@ -130,6 +130,7 @@ impl Simulation {
         put_slice(&self.layer_acc[..n], b);
         self.energy.last.put(b);
         self.energy.work.to_vec().put(b);
+        self.contact_energy.put(b);
         self.pulses.is_some().put(b);
         if let Some(p) = &self.pulses {
             p.put_state(b);
@@ -200,6 +201,7 @@ impl Simulation {
         self.energy.work = work
             .try_into()
             .map_err(|_| "energy ledger: wrong number of terms".to_string())?;
+        self.contact_energy = d.get()?;
         let has_pulses: bool = d.get()?;
         match (has_pulses, self.pulses.as_mut()) {
             (true, Some(p)) => p.get_state(d)?,

@@ -11,8 +11,8 @@ use crate::neighbours::CellGrid;
 use crate::particles::Kind;
 use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
 use crate::physics::solid::{
-    artificial_stress_weight, coupling_pressure, dashpot_acceleration, interface_coefficient,
-    normal_approach, stress_dot, velocity_gradient_pair,
+    artificial_stress_weight, contact_potential, coupling_pressure, dashpot_acceleration,
+    interface_coefficient, normal_approach, reduced_mass, stress_dot, velocity_gradient_pair,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -36,6 +36,11 @@ pub(super) struct SolidRates {
 
 /// Read-only view of the evaluation fields that the solid pair sums need.
 pub(super) struct SolidPairs<'a> {
+    /// Particle masses (ring masses in the axisymmetric geometry), kg.
+    pub(super) mass: &'a [f64],
+    /// Range (m) and phi0 (J/kg) of the liquid-solid penalty contact.
+    pub(super) contact_rc: f64,
+    pub(super) contact_phi0: f64,
     pub(super) x: &'a [DVec2],
     pub(super) v: &'a [DVec2],
     pub(super) kind: &'a [Kind],
@@ -90,6 +95,8 @@ impl SolidPairs<'_> {
         let mut f_visc = DVec2::ZERO;
         let mut f_as = DVec2::ZERO;
         let mut layer_force = DVec2::ZERO;
+        let mut acc_contact = DVec2::ZERO;
+        let rc2 = self.contact_rc * self.contact_rc;
         let mut color = DVec2::ZERO;
         let mut l = [[0.0; 2]; 2];
         let mut m = [0.0; 3];
@@ -102,6 +109,13 @@ impl SolidPairs<'_> {
                 return;
             }
             if kb == Kind::Fluid {
+                // penalty contact: the opposite of the liquid particle's contact force
+                if r2 < rc2 {
+                    let r = r2.sqrt();
+                    let (_, dphi) = contact_potential(r, self.contact_rc, self.contact_phi0);
+                    let mu = reduced_mass(self.mass[a], self.mass[b]);
+                    acc_contact -= xab * (mu * dphi / (r * self.mass[a]));
+                }
                 // solid-liquid pair (the same formula as seen from the liquid particle)
                 let (_, f) = self.ke.w_and_f(r2.sqrt());
                 let gw = xab * f;
@@ -178,7 +192,8 @@ impl SolidPairs<'_> {
             + self
                 .geom
                 .hoop_stress_acceleration(xa, &sa, ra, self.r_floor)
-            - va * self.damping;
+            - va * self.damping
+            + acc_contact;
         let mut p_ext = 0.0;
         if let Some(ab) = self.absorbing.as_ref() {
             for n in ab.faces_near(xa, self.support).into_iter().flatten() {

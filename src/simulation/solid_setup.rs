@@ -48,6 +48,12 @@ pub struct SolidNumerics {
     /// false: the plain gradient, the exact adjoint of the symmetric stress divergence, so
     /// that the scheme conserves energy (issue 7's budget closes to 1e-4; see tests/energy.rs).
     pub renormalised_gradient: bool,
+    /// Range r_c of the liquid-solid penalty contact in units of dx (default 0.75; 0 turns
+    /// it off): physics::solid::contact_potential.
+    pub contact_range: f64,
+    /// Strength phi0 of that contact in units of c0^2, c0 the liquid's sound speed (default
+    /// 1): a pair closing at speed u stops where phi0 (r_c/r - 1)^2 = u^2/2.
+    pub contact_strength: f64,
 }
 
 /// How a liquid-solid pair couples (case key `solid.numerics.coupling`).
@@ -85,6 +91,8 @@ impl Default for SolidNumerics {
             axis_band: 6.0,
             coupling: Coupling::Extrapolated,
             renormalised_gradient: true,
+            contact_range: 0.75,
+            contact_strength: 1.0,
         }
     }
 }
