@@ -214,6 +214,21 @@ fn density_diffusion_keeps_the_clean_case_field() {
 /// travels at c0 within 1 %.
 #[test]
 fn planar_acoustic_pulse_travels_at_c0() {
+    acoustic_pulse(Numerics::default());
+}
+
+/// The same with the plain divergence (`numerics.corrected_divergence = false`), whose
+/// grad W is normalised by the lattice moment (simulation::liquid_gradient_scale).
+/// Measured without that factor: 1484 m/s, 1.05 % slow, so the check can fail.
+#[test]
+fn planar_acoustic_pulse_travels_at_c0_with_the_plain_divergence() {
+    acoustic_pulse(Numerics {
+        corrected_divergence: false,
+        ..Numerics::default()
+    });
+}
+
+fn acoustic_pulse(numerics: Numerics) {
     let tait = Tait::default();
     let (lx, ly) = (400.0 * DX, 6.0 * DX);
     let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
@@ -235,7 +250,10 @@ fn planar_acoustic_pulse_travels_at_c0() {
         parts.v[i] = DVec2::new(p / (tait.rho0 * tait.c0), 0.0);
     }
     let mut sim = Simulation::new(
-        setup(Geometry::Planar, [Some((0.0, lx)), Some((0.0, ly))], 2),
+        Setup {
+            numerics,
+            ..setup(Geometry::Planar, [Some((0.0, lx)), Some((0.0, ly))], 2)
+        },
         parts,
     )
     .unwrap();
@@ -260,6 +278,7 @@ fn planar_acoustic_pulse_travels_at_c0() {
     }
     let (t2, x2) = (sim.t, peak(&sim));
     let c = (x2 - x1) / (t2 - t1);
+    println!("pulse speed {c:.1} m/s");
     assert!((c / tait.c0 - 1.0).abs() < 0.01, "pulse speed {c} m/s");
 }
 

@@ -113,10 +113,24 @@ pub struct Numerics {
     /// Ma = max|v|/c0, capped at 0.1 dx; at a free surface (smallest eigenvalue of the
     /// renormalisation moment < 0.75) the component towards the void is removed, and the
     /// density is corrected to first order, rho += dr . grad rho. Default 1.
+    ///
+    /// The shift is not a Hamiltonian motion (the budget books only its density
+    /// correction). Measured on the coupled coarse bubble-near-wall case (session 6): energy
+    /// error 1.31 % of the boundary work with the defaults, 1.76 % without shifting, 1.87 %
+    /// with the plain divergence, 0.55 % with the plain divergence and no shifting. That
+    /// last pair (with liquid_gradient_scale) also improves the clean coarse Rayleigh
+    /// collapse (t_02 error +0.15 %, RMS 0.18 %, against -1.37 %, 2.05 %), but without the
+    /// shift a jet-tip particle of the medium bubble-near-wall case expands to 8 % of rho0 at
+    /// the -10 MPa clip, its area grows twelvefold and the run diverges at 1.025 us; with the
+    /// particle area floored at the p_min density it stops at 1.092 us (penetration), with
+    /// the contact four times stiffer at 0.945 us (density band). So the defaults stay.
     pub shifting: f64,
     /// Velocity divergence of the continuity equation with the renormalised gradient
     /// L_a grad W (first-order consistent also at free surfaces, where the plain SPH sum
-    /// misses half the kernel; Bonet & Lok 1999, Vila 1999). Default true.
+    /// misses half the kernel; Bonet & Lok 1999, Vila 1999). Default true. false: the plain
+    /// divergence with grad W normalised by the lattice moment (liquid_gradient_scale), the
+    /// exact adjoint of the area-weighted pressure force together with the flux-form hoop
+    /// (see `shifting` for what it measured).
     pub corrected_divergence: bool,
     /// Pressure term form.
     pub momentum_form: MomentumForm,
@@ -1498,6 +1512,8 @@ impl Simulation {
             1.0
         };
         let adjoint_floor = crate::geometry::ADJOINT_FLOOR_H * h;
+        // grad W of the liquid's pairs normalised by the lattice moment (plain divergence)
+        let g_scale = liquid_gradient_scale(num, self.setup.dx, h);
         // the flux-form hoop of the continuity equation (Geometry::hoop_compression)
         let flux_hoop = geom.is_axisymmetric()
             && num.hoop == HoopForm::Flux
@@ -1530,6 +1546,7 @@ impl Simulation {
             .as_ref()
             .map_or(Coupling::Extrapolated, |sd| sd.numerics.coupling);
         let solid_pairs = self.setup.solid.as_ref().map(|sd| SolidPairs {
+            liquid_grad_scale: g_scale,
             mass: &self.parts.mass,
             contact_rc: sd.numerics.contact_range * self.setup.dx,
             contact_phi0: sd.numerics.contact_strength * c0 * c0,
@@ -1656,7 +1673,7 @@ impl Simulation {
                             return;
                         }
                         let (wk, f) = ke.w_and_f(r2.sqrt());
-                        let gw = xab * f;
+                        let gw = xab * (f * g_scale);
                         let vb = area[b];
                         let vab = va - v[b];
                         let solid_b = kind[b].is_solid();
@@ -2004,6 +2021,24 @@ pub const RESORT_FRACTION: f64 = 0.05;
 /// Particles per chunk of the energy-ledger sums (fixed, so the sums are the same for any
 /// number of threads; also the parallel grain of the loops that compute them).
 const LEDGER_CHUNK: usize = 256;
+
+/// Factor 1/m_xx on grad W in every pair term of a liquid particle (pressure, viscosity,
+/// continuity, hoop) and in the liquid-solid pairs seen from the solid, with the plain
+/// divergence and the symmetric momentum form; 1 otherwise. m_xx is the moment
+/// sum_b dx^2 x_ab,x (grad W)_x of a full regular lattice (Kernel::lattice_moment, 0.996 for
+/// Wendland C2 at h = 1.6 dx), so that the pressure gradient and the velocity divergence are
+/// exact for a linear field on the regular lattice, as the renormalised ones are, while a
+/// constant factor keeps the pairs antisymmetric: momentum and the exact adjoint pairing of
+/// the pressure force with the continuity equation (the energy budget) stay intact.
+/// Measured: without it the plain divergence carries a 10 dx planar acoustic pulse at
+/// 1484 m/s, 1.05 % below c0 (tests/fluid_engine.rs, bar 1 %); with it the pulse passes.
+pub fn liquid_gradient_scale(num: Numerics, dx: f64, h: f64) -> f64 {
+    if num.corrected_divergence || num.momentum_form != MomentumForm::Symmetric {
+        1.0
+    } else {
+        1.0 / num.kernel.lattice_moment(h, dx)
+    }
+}
 
 /// Component-wise sum of two ledger entries.
 #[inline]

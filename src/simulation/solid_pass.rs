@@ -36,6 +36,8 @@ pub(super) struct SolidRates {
 
 /// Read-only view of the evaluation fields that the solid pair sums need.
 pub(super) struct SolidPairs<'a> {
+    /// Factor on grad W in liquid-solid pairs (simulation::liquid_gradient_scale).
+    pub(super) liquid_grad_scale: f64,
     /// Particle masses (ring masses in the axisymmetric geometry), kg.
     pub(super) mass: &'a [f64],
     /// Range (m) and phi0 (J/kg) of the liquid-solid penalty contact.
@@ -118,7 +120,7 @@ impl SolidPairs<'_> {
                 }
                 // solid-liquid pair (the same formula as seen from the liquid particle)
                 let (_, f) = self.ke.w_and_f(r2.sqrt());
-                let gw = xab * f;
+                let gw = xab * (f * self.liquid_grad_scale);
                 let vb = self.area[b];
                 let vab = va - self.v[b];
                 let pa =
