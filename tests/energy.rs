@@ -394,3 +394,37 @@ fn coupled_bubble_near_wall_energy_error_stays_below_1p5_percent_of_the_boundary
         100.0 * err / work
     );
 }
+
+/// The same coupled case with the energy-consistent liquid numerics: the plain divergence
+/// (`numerics.corrected_divergence = false`, grad W normalised by the lattice moment) with
+/// the flux-form hoop is the exact adjoint of the area-weighted pressure force, and without
+/// particle shifting (`numerics.shifting = 0`, a non-Hamiltonian motion) nothing outside the
+/// ledger moves energy. Then the budget must close to the 1 % of the boundary work.
+/// Measured 0.55 %. It shows that the ledger books every term of the coupled case, liquid,
+/// solid, interface, penalty contact and absorbing faces; the defaults' 1.31 % is the
+/// non-adjointness of the renormalised divergence and the shift's splitting error, not a
+/// missing term. These numerics are not the default: the medium case diverges with them
+/// (docs/notes/2026-12-14-session-6.md).
+#[test]
+fn coupled_budget_closes_below_1_percent_with_the_energy_consistent_liquid_numerics() {
+    use cavisph::case::Case;
+    use cavisph::run::{run_case, RunOptions};
+    let text = include_str!("../cases/bubble_near_wall.toml").replace(
+        "[solid]",
+        "[numerics]\ncorrected_divergence = false\nshifting = 0.0\n\n[solid]",
+    );
+    let case = Case::from_toml(&text, "cases/bubble_near_wall.toml").unwrap();
+    let res = run_case(&case, &RunOptions::default()).expect("runs");
+    let metric = |k: &str| res.summary.metrics[k].as_f64().unwrap();
+    let (err, work) = (metric("energy_error_max"), metric("energy_external_work"));
+    println!(
+        "coupled coarse, energy-consistent numerics: energy error {err:.3e} J of boundary work {work:.3e} J ({:.2} %)",
+        100.0 * err / work
+    );
+    assert!(work > 1e-3, "the piston must do work: {work:e} J");
+    assert!(
+        err <= 0.01 * work,
+        "energy error {:.2} %",
+        100.0 * err / work
+    );
+}
