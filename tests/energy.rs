@@ -376,20 +376,26 @@ fn liquid_pulse_energy_closes_to_1e_minus_4() {
 /// about a tenth fails.
 #[test]
 fn coupled_bubble_near_wall_energy_error_stays_below_1p5_percent_of_the_boundary_work() {
+    let text = include_str!("../cases/bubble_near_wall.toml");
+    coupled_budget(text, "defaults", 0.015);
+}
+
+/// Runs the coupled coarse case `text` and asserts energy_error_max <= `bar` times the
+/// boundary work (which must be positive: the piston must do work).
+fn coupled_budget(text: &str, label: &str, bar: f64) {
     use cavisph::case::Case;
     use cavisph::run::{run_case, RunOptions};
-    let text = include_str!("../cases/bubble_near_wall.toml");
     let case = Case::from_toml(text, "cases/bubble_near_wall.toml").unwrap();
     let res = run_case(&case, &RunOptions::default()).expect("runs");
     let metric = |k: &str| res.summary.metrics[k].as_f64().unwrap();
     let (err, work) = (metric("energy_error_max"), metric("energy_external_work"));
     println!(
-        "coupled coarse: energy error {err:.3e} J of boundary work {work:.3e} J ({:.2} %)",
+        "coupled coarse, {label}: energy error {err:.3e} J of boundary work {work:.3e} J ({:.2} %)",
         100.0 * err / work
     );
     assert!(work > 1e-3, "the piston must do work: {work:e} J");
     assert!(
-        err <= 0.015 * work,
+        err <= bar * work,
         "energy error {:.2} %",
         100.0 * err / work
     );
@@ -407,24 +413,9 @@ fn coupled_bubble_near_wall_energy_error_stays_below_1p5_percent_of_the_boundary
 /// (docs/notes/2026-12-14-session-6.md).
 #[test]
 fn coupled_budget_closes_below_1_percent_with_the_energy_consistent_liquid_numerics() {
-    use cavisph::case::Case;
-    use cavisph::run::{run_case, RunOptions};
     let text = include_str!("../cases/bubble_near_wall.toml").replace(
         "[solid]",
         "[numerics]\ncorrected_divergence = false\nshifting = 0.0\n\n[solid]",
     );
-    let case = Case::from_toml(&text, "cases/bubble_near_wall.toml").unwrap();
-    let res = run_case(&case, &RunOptions::default()).expect("runs");
-    let metric = |k: &str| res.summary.metrics[k].as_f64().unwrap();
-    let (err, work) = (metric("energy_error_max"), metric("energy_external_work"));
-    println!(
-        "coupled coarse, energy-consistent numerics: energy error {err:.3e} J of boundary work {work:.3e} J ({:.2} %)",
-        100.0 * err / work
-    );
-    assert!(work > 1e-3, "the piston must do work: {work:e} J");
-    assert!(
-        err <= 0.01 * work,
-        "energy error {:.2} %",
-        100.0 * err / work
-    );
+    coupled_budget(&text, "energy-consistent numerics", 0.01);
 }
