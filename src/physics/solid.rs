@@ -146,6 +146,18 @@ pub fn reduced_mass(m_a: f64, m_b: f64) -> f64 {
     m_a * m_b / (m_a + m_b)
 }
 
+/// The penalty contact of `contact_potential` on particle a of a liquid-solid pair at
+/// separation x_ab = x_a - x_b (|x_ab|^2 = r2 < r_c^2, masses m_a, m_b): the acceleration
+/// -(mu/m_a) phi'(r) x_ab/r of a (m/s^2; b's is the same expression seen from b) and the
+/// pair's potential mu phi(r) (J).
+#[inline(always)]
+pub fn contact_pair(x_ab: DVec2, r2: f64, m_a: f64, m_b: f64, r_c: f64, phi0: f64) -> (DVec2, f64) {
+    let r = r2.sqrt();
+    let (phi, dphi) = contact_potential(r, r_c, phi0);
+    let mu = reduced_mass(m_a, m_b);
+    (x_ab * (-mu * dphi / (r * m_a)), mu * phi)
+}
+
 /// v_ab . x_ab of a liquid-solid pair for the artificial viscosity, with v_ab replaced by its
 /// component along the solid's surface normal n (when the particle has one): the viscosity
 /// then damps the normal approach only and leaves the tangential slip free. Measured: with

@@ -40,8 +40,8 @@ use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_a
 use crate::physics::eos::Tait;
 use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
 use crate::physics::solid::{
-    artificial_stress, contact_potential, coupling_pressure, interface_coefficient,
-    normal_approach, reduced_mass, stress_dot,
+    artificial_stress, contact_pair, coupling_pressure, interface_coefficient, normal_approach,
+    stress_dot,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -1678,11 +1678,10 @@ impl Simulation {
                         let vab = va - v[b];
                         let solid_b = kind[b].is_solid();
                         if solid_b && r2 < contact_rc2 {
-                            let r = r2.sqrt();
-                            let (phi, dphi) = contact_potential(r, contact_rc, contact_phi0);
-                            let mu = reduced_mass(mass[a], mass[b]);
-                            acc_contact -= xab * (mu * dphi / (r * mass[a]));
-                            u_contact += mu * phi;
+                            let (ac, u) =
+                                contact_pair(xab, r2, mass[a], mass[b], contact_rc, contact_phi0);
+                            acc_contact += ac;
+                            u_contact += u;
                         }
                         // liquid-solid pair: the solid's stress enters as the pressure the
                         // pair formula needs (physics::solid::coupling_pressure)

@@ -11,8 +11,8 @@ use crate::neighbours::CellGrid;
 use crate::particles::Kind;
 use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
 use crate::physics::solid::{
-    artificial_stress_weight, contact_potential, coupling_pressure, dashpot_acceleration,
-    interface_coefficient, normal_approach, reduced_mass, stress_dot, velocity_gradient_pair,
+    artificial_stress_weight, contact_pair, coupling_pressure, dashpot_acceleration,
+    interface_coefficient, normal_approach, stress_dot, velocity_gradient_pair,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -113,10 +113,9 @@ impl SolidPairs<'_> {
             if kb == Kind::Fluid {
                 // penalty contact: the opposite of the liquid particle's contact force
                 if r2 < rc2 {
-                    let r = r2.sqrt();
-                    let (_, dphi) = contact_potential(r, self.contact_rc, self.contact_phi0);
-                    let mu = reduced_mass(self.mass[a], self.mass[b]);
-                    acc_contact -= xab * (mu * dphi / (r * self.mass[a]));
+                    let (m_a, m_b) = (self.mass[a], self.mass[b]);
+                    acc_contact +=
+                        contact_pair(xab, r2, m_a, m_b, self.contact_rc, self.contact_phi0).0;
                 }
                 // solid-liquid pair (the same formula as seen from the liquid particle)
                 let (_, f) = self.ke.w_and_f(r2.sqrt());
