@@ -193,7 +193,7 @@ impl crate::output::bytes::Persist for Probes {
     }
 }
 
-/// Column of the balance in an `EnergyLog` row (after the 4 state energies and the ledger).
+/// Column of the balance in an `EnergyLog` row (after the state energies and the ledger).
 const BALANCE: usize = STATE_COLUMNS + crate::simulation::LEDGER_TERMS.len();
 /// Number of state-energy columns (kinetic, tait_internal, solid_volumetric,
 /// solid_deviatoric, contact).

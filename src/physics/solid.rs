@@ -258,10 +258,11 @@ mod tests {
     use super::*;
 
     /// phi and phi' vanish at r_c (smooth onset), phi' is the derivative of phi (central
-    /// difference, 1e-6 relative), and a pair of masses 1 and 7.8 closing head-on at u under
-    /// the force -mu phi' integrated by leapfrog (200 steps across the bounce) turns where
-    /// phi = u^2/2, r* = r_c / (1 + u / sqrt(2 phi0)), to 1e-3 relative, and leaves with
-    /// its approach speed to 1e-3 (energy and momentum conserved).
+    /// difference, 1e-6 relative), and a pair of masses 1 and 7.8 closing head-on at u,
+    /// each accelerated by `contact_pair` seen from itself (as the two sides of the pair loop
+    /// do) and integrated by leapfrog (200 steps across the bounce), turns where
+    /// phi = u^2/2, r* = r_c / (1 + u / sqrt(2 phi0)), to 1e-3 relative, leaves with its
+    /// approach speed to 1e-3 (energy) and keeps zero total momentum to round-off.
     #[test]
     fn contact_pair_turns_where_the_potential_equals_the_approach_energy() {
         let (rc, phi0) = (0.75, 2.25e6 * 0.25);
@@ -276,23 +277,34 @@ mod tests {
             assert!((num / d - 1.0).abs() < 1e-6, "r {r}: {num} vs {d}");
         }
         let (ma, mb) = (1.0, 7.8);
-        let mu = reduced_mass(ma, mb);
         let u = 500.0;
-        // positions on a line (dx = 1 m units, speeds m/s), a moving at -u*mb/(ma+mb)
+        // positions on the x axis (dx = 1 m units, speeds m/s), centre of mass at rest
         let (mut xa, mut xb) = (1.0, 0.0);
         let (mut va, mut vb) = (-u * mb / (ma + mb), u * ma / (ma + mb));
         let dt = (rc / u) / 200.0;
-        let force = |xa: f64, xb: f64| -> f64 { -mu * contact_potential(xa - xb, rc, phi0).1 };
-        let mut f = force(xa, xb);
+        let accel = |xa: f64, xb: f64| -> (f64, f64) {
+            let d = xa - xb;
+            if d * d >= rc * rc {
+                return (0.0, 0.0);
+            }
+            let aa = contact_pair(DVec2::new(d, 0.0), d * d, ma, mb, rc, phi0)
+                .0
+                .x;
+            let ab = contact_pair(DVec2::new(-d, 0.0), d * d, mb, ma, rc, phi0)
+                .0
+                .x;
+            (aa, ab)
+        };
+        let mut acc = accel(xa, xb);
         let mut r_min = f64::INFINITY;
         for _ in 0..2000 {
-            va += 0.5 * dt * f / ma;
-            vb -= 0.5 * dt * f / mb;
+            va += 0.5 * dt * acc.0;
+            vb += 0.5 * dt * acc.1;
             xa += dt * va;
             xb += dt * vb;
-            f = force(xa, xb);
-            va += 0.5 * dt * f / ma;
-            vb -= 0.5 * dt * f / mb;
+            acc = accel(xa, xb);
+            va += 0.5 * dt * acc.0;
+            vb += 0.5 * dt * acc.1;
             r_min = r_min.min(xa - xb);
         }
         let r_star = rc / (1.0 + u / (2.0 * phi0).sqrt());

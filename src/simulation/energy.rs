@@ -103,12 +103,12 @@ pub struct StateEnergy {
     /// sum (m/rho) S:S/(4G) over the solid.
     pub solid_deviatoric: f64,
     /// Liquid-solid penalty contact potential sum mu phi(r) over the pairs in contact
-    /// (physics::solid::contact_potential; zero for a single particle).
+    /// (physics::solid::contact_potential), a pair energy: `particle_energy` leaves it 0.
     pub contact: f64,
 }
 
 impl StateEnergy {
-    /// Kinetic plus internal, J.
+    /// Kinetic plus internal plus contact, J.
     pub fn total(&self) -> f64 {
         self.kinetic + self.tait + self.solid_volumetric + self.solid_deviatoric + self.contact
     }

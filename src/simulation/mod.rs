@@ -604,12 +604,12 @@ impl Simulation {
                         }
                     }
                     *x = wrap_periodic(xn, &periodic);
-                    (refl + reflected as u64, add4(sum, wk))
+                    (refl + reflected as u64, add_entries(sum, wk))
                 },
             )
             .collect_into_vec(&mut self.kick_chunks);
         let reflections: u64 = self.kick_chunks.iter().map(|c| c.0).sum();
-        let mut increments = sum4(self.kick_chunks.iter().map(|c| c.1));
+        let mut increments = sum_entries(self.kick_chunks.iter().map(|c| c.1));
         self.stats.axis_reflections += reflections;
         let u_face = self.wavemaker_mean_u();
         if let Some(wm) = self.setup.wavemaker.as_mut() {
@@ -706,11 +706,11 @@ impl Simulation {
                         *v = v_eval[i];
                         *rho = rho_eval[i];
                     }
-                    add4(sum, wk)
+                    add_entries(sum, wk)
                 },
             )
             .collect_into_vec(&mut self.power_chunks);
-        increments = add4(increments, sum4(self.power_chunks.iter().copied()));
+        increments = add_entries(increments, sum_entries(self.power_chunks.iter().copied()));
         self.energy.close_step(dt, self.power_sum, increments);
         self.remove_released_layer();
         self.remove_failed();
@@ -1545,11 +1545,19 @@ impl Simulation {
             .solid
             .as_ref()
             .map_or(Coupling::Extrapolated, |sd| sd.numerics.coupling);
+        // liquid-solid penalty contact (physics::solid::contact_potential): range, phi0
+        let (contact_rc, contact_phi0) = self.setup.solid.as_ref().map_or((0.0, 0.0), |sd| {
+            (
+                sd.numerics.contact_range * self.setup.dx,
+                sd.numerics.contact_strength * c0 * c0,
+            )
+        });
+        let contact_rc2 = contact_rc * contact_rc;
         let solid_pairs = self.setup.solid.as_ref().map(|sd| SolidPairs {
             liquid_grad_scale: g_scale,
             mass: &self.parts.mass,
-            contact_rc: sd.numerics.contact_range * self.setup.dx,
-            contact_phi0: sd.numerics.contact_strength * c0 * c0,
+            contact_rc,
+            contact_phi0,
             x,
             v,
             kind,
@@ -1592,14 +1600,6 @@ impl Simulation {
         self.layer_next.resize(n, DVec2::ZERO);
         self.snormal_next.resize(n, DVec2::ZERO);
         let mass = &self.parts.mass;
-        // liquid-solid penalty contact (physics::solid::contact_potential): range, phi0
-        let (contact_rc, contact_phi0) = self.setup.solid.as_ref().map_or((0.0, 0.0), |sd| {
-            (
-                sd.numerics.contact_range * self.setup.dx,
-                sd.numerics.contact_strength * c0 * c0,
-            )
-        });
-        let contact_rc2 = contact_rc * contact_rc;
         self.acc[..n]
             .par_iter_mut()
             .zip(self.drho[..n].par_iter_mut())
@@ -1635,7 +1635,7 @@ impl Simulation {
                         *ds_a = out.dstress;
                         *next_a = (out.lmat, DVec2::ZERO);
                         *sh_a = (DVec2::ZERO, out.lambda);
-                        return add4(pow_sum, pow_a);
+                        return add_entries(pow_sum, pow_a);
                     }
                     if !kind[a].is_dynamic() {
                         *acc_a = DVec2::ZERO;
@@ -1848,11 +1848,11 @@ impl Simulation {
                     *next_a = (l, sym_apply(l, gr));
                     // only particle a reads its own shifting data: updated in place
                     *sh_a = (gc, smallest_eigenvalue(m));
-                    add4(pow_sum, pow_a)
+                    add_entries(pow_sum, pow_a)
                 },
             )
             .collect_into_vec(&mut self.force_chunks);
-        let [p0, p1, p2, p3, u] = sum4(self.force_chunks.iter().copied());
+        let [p0, p1, p2, p3, u] = sum_entries(self.force_chunks.iter().copied());
         self.power_sum = [p0, p1, p2, p3];
         self.contact_energy = u;
         let driving = self
@@ -2041,13 +2041,13 @@ pub fn liquid_gradient_scale(num: Numerics, dx: f64, h: f64) -> f64 {
 
 /// Component-wise sum of two ledger entries.
 #[inline]
-fn add4<const N: usize>(a: [f64; N], b: [f64; N]) -> [f64; N] {
+fn add_entries<const N: usize>(a: [f64; N], b: [f64; N]) -> [f64; N] {
     std::array::from_fn(|k| a[k] + b[k])
 }
 
 /// Sum of ledger entries in order (sequential: deterministic).
-fn sum4<const N: usize>(it: impl Iterator<Item = [f64; N]>) -> [f64; N] {
-    it.fold([0.0; N], add4)
+fn sum_entries<const N: usize>(it: impl Iterator<Item = [f64; N]>) -> [f64; N] {
+    it.fold([0.0; N], add_entries)
 }
 
 /// Bounding box of a set of positions.
