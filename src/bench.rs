@@ -63,6 +63,7 @@ pub fn run(
     }
     let n = sim.parts.n_owned;
     let evals0 = sim.stats.force_evaluations;
+    sim.clock.reset();
     let start = Instant::now();
     for _ in 0..steps {
         sim.step()?;
@@ -78,6 +79,7 @@ pub fn run(
         "force_evaluations_per_step": fe,
         "particle_updates_per_s": n as f64 * steps as f64 * fe / seconds,
         "peak_rss_bytes": peak_rss_bytes(),
+        "profile_seconds": sim.clock.stages().map(|(k, v)| (k.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
     });
     Ok(line.to_string())
 }

@@ -15,12 +15,14 @@
 //! independent of the number of threads.
 
 mod energy;
+pub mod profile;
 mod pulse_pass;
 mod restart;
 mod solid_pass;
 mod solid_setup;
 
 pub use energy::{EnergyLedger, StateEnergy, LEDGER_TERMS};
+use profile::Stage;
 use solid_pass::SolidPairs;
 pub use solid_setup::{
     Absorbing, Coupling, DamageSpec, KahanSum, RemovedParticle, SolidNumerics, SolidSetup,
@@ -402,6 +404,8 @@ pub struct Simulation {
     pub frozen: bool,
     /// Repeated surface pressure pulses on the solid (`[pulses]`, boundary::pulses), if any.
     pub pulses: Option<crate::boundary::pulses::PulseTrain>,
+    /// Wall-clock seconds per stage of the step (for the benchmark's profile).
+    pub clock: profile::StageClock,
 }
 
 impl Simulation {
@@ -461,6 +465,7 @@ impl Simulation {
             step: 0,
             dt: 0.0,
             stats: Stats::default(),
+            clock: profile::StageClock::default(),
             grid: CellGrid::default(),
             perm: Vec::new(),
             scratch: PermuteScratch::default(),
@@ -516,6 +521,7 @@ impl Simulation {
     /// The step, inside this simulation's thread pool (every parallel loop is a gather over
     /// owned particles writing only its own slot: deterministic for any thread count).
     fn step_in_pool(&mut self) -> Result<(), SimError> {
+        self.clock.start();
         let dt = self.dt;
         let t_mid = self.t + 0.5 * dt;
         let geom = self.setup.geometry;
@@ -616,6 +622,7 @@ impl Simulation {
             wm.face_radius += dt * u_face;
         }
         self.t += dt;
+        self.clock.lap(Stage::KickDrift);
         // predicted state for the evaluation
         let (v, rho, kind) = (&self.parts.v, &self.parts.rho, &self.parts.kind);
         let (stress, eps_p, t1) = (&self.parts.stress, &self.parts.eps_p, self.t);
@@ -642,6 +649,7 @@ impl Simulation {
                     *ve = v[i];
                 }
             });
+        self.clock.lap(Stage::Predict);
         self.evaluate();
         // second kick
         let (acc, drho, v_eval, rho_eval, kind) = (
@@ -733,6 +741,7 @@ impl Simulation {
                 y: self.parts.x[i].y,
             });
         }
+        self.clock.lap(Stage::KickCheck);
         Ok(())
     }
 
@@ -1245,13 +1254,21 @@ impl Simulation {
         self.snormal.truncate(n);
         // the first evaluation always sorts the particles as the scene made them
         self.sort_owned_if_needed(self.stats.force_evaluations == 0);
+        self.clock.lap(Stage::Sort);
         self.build_halo();
+        self.clock.lap(Stage::Halo);
         self.grid.build(&self.parts.x);
+        self.clock.lap(Stage::Grid);
         self.equation_of_state();
+        self.clock.lap(Stage::EquationOfState);
         self.refresh_halo();
+        self.clock.lap(Stage::Halo);
         self.boundary_pass();
+        self.clock.lap(Stage::BoundaryPass);
         self.refresh_halo();
+        self.clock.lap(Stage::Halo);
         self.force_pass();
+        self.clock.lap(Stage::ForcePass);
         self.grid_current = true;
         self.stats.force_evaluations += 1;
     }
