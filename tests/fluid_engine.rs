@@ -460,3 +460,48 @@ fn area_adjoint_form_keeps_the_axis_lattice_at_rest() {
     assert!(vmax < 0.4, "max |v| = {vmax} m/s");
     assert!(drho < 1e-3, "max |rho/rho_init - 1| = {drho}");
 }
+
+/// The ALE-consistent shift (`shift_velocity_correction`, Sun et al. 2019) moves each
+/// particle's velocity by (dr . grad) v with the renormalised gradient of the last
+/// evaluation. On a periodic lattice carrying the shear field v = U (sin ky, cos kx),
+/// k = 2 pi / (40 dx), that gradient equals the analytic one, U k (0, cos ky, -sin kx, 0),
+/// to 1.5 % of U k. The renormalised gradient is exact for linear fields; a sinusoid leaves
+/// the cubic Taylor term, of order (k h)^2 / 6 at k h = 0.25 (measured: 0.88 %). A
+/// transposed gradient, a wrong sign or a missing renormalisation errs by order 100 %.
+#[test]
+fn shift_velocity_gradient_matches_a_periodic_shear_field() {
+    let tait = Tait::default();
+    let l = 40.0 * DX;
+    let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
+    sb.fill(
+        &Shape::Rectangle {
+            min: [0.0, 0.0],
+            max: [l, l],
+        },
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: 1e6 },
+    );
+    let mut parts = sb.parts;
+    let (u, k) = (10.0, 2.0 * std::f64::consts::PI / l);
+    for i in 0..parts.n_owned {
+        let x = parts.x[i];
+        parts.v[i] = DVec2::new((k * x.y).sin(), (k * x.x).cos()) * u;
+    }
+    let mut s = setup(Geometry::Planar, [Some((0.0, l)), Some((0.0, l))], 2);
+    s.numerics = Numerics {
+        shift_velocity_correction: true,
+        ..Numerics::default()
+    };
+    let sim = Simulation::new(s, parts).unwrap();
+    let mut worst: f64 = 0.0;
+    for i in 0..sim.parts.n_owned {
+        let x = sim.parts.x[i];
+        let want = [0.0, (k * x.y).cos(), -(k * x.x).sin(), 0.0];
+        let got = sim.shift_velocity_gradient(i);
+        for c in 0..4 {
+            worst = worst.max((got[c] / (u * k) - want[c]).abs());
+        }
+    }
+    assert!(worst < 0.015, "largest gradient error {worst} of U k");
+}

@@ -134,6 +134,17 @@ pub struct Numerics {
     /// exact adjoint of the area-weighted pressure force together with the flux-form hoop
     /// (see `shifting` for what it measured).
     pub corrected_divergence: bool,
+    /// ALE-consistent shift (Sun, Colagrossi, Marrone, Antuono & Zhang 2019, CMAME 348,
+    /// eq. 20): the shifted particle also carries the velocity of the field at its new
+    /// position, v += (dr . grad) v, the momentum counterpart of the density correction
+    /// rho += dr . grad rho (the terms div(rho v (x) du) - v div(rho du) of their momentum
+    /// equation for the shifting velocity du). grad v is the renormalised gradient over the
+    /// liquid neighbours of the previous evaluation. Its kinetic energy is booked with the
+    /// shifting. Default false: on the coupled coarse bubble-near-wall case it lowers the
+    /// energy error from 1.31 % to 1.23 % of the boundary work (with the plain divergence
+    /// from 1.47 % to 1.30 %), not enough for issue 7's 1 %, and the validations were run
+    /// without it.
+    pub shift_velocity_correction: bool,
     /// Pressure term form.
     pub momentum_form: MomentumForm,
     /// Apply the renormalised kernel gradient L_a grad W (Bonet & Lok 1999, CMAME 180, eq. 62)
@@ -157,6 +168,7 @@ impl Default for Numerics {
             xsph: 0.0,
             shifting: 1.0,
             corrected_divergence: true,
+            shift_velocity_correction: false,
             momentum_form: MomentumForm::Symmetric,
             kernel_correction: false,
             hoop: HoopForm::Flux,
@@ -347,7 +359,10 @@ pub struct Simulation {
     /// the owned particles at the last evaluation (1/s).
     alpha: Vec<f64>,
     divv: Vec<f64>,
-    shift: Vec<(DVec2, f64)>,
+    /// Shifting data of the last evaluation (owned): sum_b [1 + 0.2 (W/W(dx))^4] V_b grad W,
+    /// the smallest eigenvalue of the moment, and the renormalised velocity gradient
+    /// (dvx/dx, dvx/dy, dvy/dx, dvy/dy; 1/s) for `shift_velocity_correction`.
+    shift: Vec<(DVec2, f64, [f64; 4])>,
     /// Solid: predicted deviatoric stress of the evaluation (owned + halo), Pa.
     stress_eval: Vec<SymTensor>,
     /// Solid: total stress -p I + S of the evaluation (owned + halo), Pa.
@@ -457,7 +472,7 @@ impl Simulation {
             xsph_dv: vec![DVec2::ZERO; n],
             alpha: vec![setup.numerics.alpha; n],
             divv: vec![0.0; n],
-            shift: vec![(DVec2::ZERO, 1.0); n],
+            shift: vec![(DVec2::ZERO, 1.0, [0.0; 4]); n],
             pass1: vec![([1.0, 0.0, 1.0], DVec2::ZERO); n],
             parts,
             setup,
@@ -534,6 +549,7 @@ impl Simulation {
         let frozen = self.frozen;
         let shift_scale = self.shift_scale();
         let cap = 0.1 * self.setup.dx;
+        let shift_v = self.setup.numerics.shift_velocity_correction;
         let periodic = self.setup.periodic;
         let slip_plane = self.setup.slip_plane_x;
         // kick and drift
@@ -596,10 +612,16 @@ impl Simulation {
                         let dr = shifting_displacement(shift[i].0, shift[i].1, shift_scale, cap);
                         xn += dr;
                         let d_rho = shift_density_correction(dr, grad[i], *rho);
+                        if shift_v {
+                            // kinetic energy of the velocity correction, booked with the shift
+                            let dv = shift_velocity_change(dr, shift[i].2);
+                            wk[2] += mass[i] * v.dot(dv) + 0.5 * mass[i] * dv.length_squared();
+                            *v += dv;
+                        }
                         // its internal energy m p/rho^2 d_rho at the midpoint density (second
                         // order in d_rho <= 1 % rho, and without the powf of the exact e(rho))
                         let mid = *rho + 0.5 * d_rho;
-                        wk[2] = mass[i] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
+                        wk[2] += mass[i] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
                         *rho += d_rho;
                     }
                     let reflected = geom.reflect_at_axis(&mut xn, v);
@@ -1538,6 +1560,7 @@ impl Simulation {
         let r_floor = crate::geometry::AXIS_FLOOR_H * h;
         let eps_xsph = num.xsph;
         let shifting = num.shifting > 0.0;
+        let shift_v = shifting && num.shift_velocity_correction;
         let inv_w_dx = 1.0 / kernel.w(self.setup.dx, h);
         let ke = crate::kernel::KernelEval::new(kernel, h);
         let beta = num.beta;
@@ -1651,7 +1674,7 @@ impl Simulation {
                         *divv_a = out.div;
                         *ds_a = out.dstress;
                         *next_a = (out.lmat, DVec2::ZERO);
-                        *sh_a = (DVec2::ZERO, out.lambda);
+                        *sh_a = (DVec2::ZERO, out.lambda, [0.0; 4]);
                         return add_entries(pow_sum, pow_a);
                     }
                     if !kind[a].is_dynamic() {
@@ -1678,6 +1701,8 @@ impl Simulation {
                     let mut m = [0.0; 3];
                     let mut gr = DVec2::ZERO;
                     let mut gc = DVec2::ZERO;
+                    // sum_b V_b (v_b - v_a) (x) grad W over liquid neighbours (shift_v)
+                    let (mut gvx, mut gvy) = (DVec2::ZERO, DVec2::ZERO);
                     // penalty contact with solid neighbours: acceleration, potential (J)
                     let mut acc_contact = DVec2::ZERO;
                     let mut u_contact = 0.0;
@@ -1808,6 +1833,10 @@ impl Simulation {
                             gc += xab * (fv * (1.0 + 0.2 * q2 * q2));
                         }
                         if kind[b] == Kind::Fluid {
+                            if shift_v {
+                                gvx -= xab * (fv * vab.x);
+                                gvy -= xab * (fv * vab.y);
+                            }
                             if eps_xsph > 0.0 {
                                 smooth -= vab * (vb * wk);
                             }
@@ -1864,7 +1893,8 @@ impl Simulation {
                     let l = renormalisation_matrix(m);
                     *next_a = (l, sym_apply(l, gr));
                     // only particle a reads its own shifting data: updated in place
-                    *sh_a = (gc, smallest_eigenvalue(m));
+                    let (lx, ly) = (sym_apply(l, gvx), sym_apply(l, gvy));
+                    *sh_a = (gc, smallest_eigenvalue(m), [lx.x, lx.y, ly.x, ly.y]);
                     add_entries(pow_sum, pow_a)
                 },
             )
@@ -1894,6 +1924,13 @@ impl Simulation {
                     (*lm, *gr) = pass1[a];
                 }
             });
+    }
+
+    /// Renormalised velocity gradient of owned particle `i` at the last evaluation
+    /// (dvx/dx, dvx/dy, dvy/dx, dvy/dy; 1/s), computed for `shift_velocity_correction`
+    /// (zero otherwise).
+    pub fn shift_velocity_gradient(&self, i: usize) -> [f64; 4] {
+        self.shift[i].2
     }
 
     /// Total mass of the particles removed by damage (compensated sum, so that removed +
@@ -1998,6 +2035,17 @@ pub const SHIFT_DENSITY_CAP: f64 = 0.01;
 pub fn shift_density_correction(dr: DVec2, grad_rho: DVec2, rho: f64) -> f64 {
     let cap = SHIFT_DENSITY_CAP * rho;
     dr.dot(grad_rho).clamp(-cap, cap)
+}
+
+/// Velocity change (dr . grad) v of a particle shifted by dr, with grad v = (dvx/dx,
+/// dvx/dy, dvy/dx, dvy/dy): the first-order Taylor transport of the ALE-consistent shift
+/// (Sun et al. 2019, CMAME 348, eq. 20).
+#[inline]
+pub fn shift_velocity_change(dr: DVec2, grad_v: [f64; 4]) -> DVec2 {
+    DVec2::new(
+        grad_v[0] * dr.x + grad_v[1] * dr.y,
+        grad_v[2] * dr.x + grad_v[3] * dr.y,
+    )
 }
 
 /// Shift of one particle from its concentration gradient g = sum_b [..] V_b grad W (1/m) and

@@ -77,6 +77,9 @@ impl StageClock {
 
     /// (name, seconds) of every stage.
     pub fn stages(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
-        STAGE_NAMES.iter().copied().zip(self.seconds.iter().copied())
+        STAGE_NAMES
+            .iter()
+            .copied()
+            .zip(self.seconds.iter().copied())
     }
 }
