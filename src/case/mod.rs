@@ -762,6 +762,13 @@ impl Case {
                     "must lie in [0, 0.95] (units of dx; the lattice spacing dx must stay free)",
                 ));
             }
+            if sn.contact_range > 0.0 && !(0.0..sn.contact_range).contains(&sn.contact_core) {
+                return Err(invalid(
+                    "solid.numerics.contact_core",
+                    sn.contact_core,
+                    "must lie in [0, contact_range) (units of dx)",
+                ));
+            }
             if let Some(ab) = &sd.absorbing {
                 for (key, v) in [
                     ("solid.absorbing.bottom", ab.bottom),

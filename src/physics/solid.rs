@@ -102,42 +102,73 @@ pub fn interface_coefficient(p_sum: f64) -> f64 {
 /// between SPH bodies, Campbell, Vignjevic & Libersky 2000, CMAME 184, 49-65, in the
 /// potential form of Monaghan & Kajtar 2009, CPC 180, 1811). The pair potential is
 ///
-///   U_ab = mu_ab phi(r),   phi(r) = phi0 (r_c / r - 1)^2 for r < r_c, 0 beyond,
+///   U_ab = mu_ab phi(r),   phi(r) = phi0 ((r_c - r) / (r - r_0))^2 for r < r_c, 0 beyond,
 ///
 /// with the reduced mass mu_ab = m_a m_b / (m_a + m_b) (ring masses in the axisymmetric
 /// geometry). Then the relative motion of the pair obeys d^2 r/dt^2 = -phi'(r): a pair that
-/// closes at the normal speed u stops where phi(r) = u^2 / 2, whatever the masses, and the
-/// force -mu phi'(r) e_ab on a (its opposite on b) conserves momentum and, with U counted
-/// as state energy (the `contact` column of energy.csv), energy. phi and phi' vanish at r_c,
-/// so the force starts smoothly.
+/// closes at the normal speed u stops where phi(r) = u^2 / 2, whatever the masses, at
 ///
-/// Why it is needed: the pressure pair term is clipped at zero (interface_coefficient), and
-/// the solid particle enters it with the liquid pressure extrapolated to it, so next to a
-/// cavitating film the pair repels weakly or not at all. On the medium seed case
-/// (bubble_near_wall) a wall-jet particle at the -10 MPa clip, sliding at 414 m/s over the
-/// dented surface row that rebounds at 10 m/s, came within 0.494 dx of a surface particle at
-/// 1.044 us and stopped the run (issue 5's penetration criterion, 0.5 dx). With
-/// phi0 = 0.25 c0^2 that run went on to 1.092 us, where a lone liquid particle at 1.2 GPa in
-/// the dent under the jet (two liquid neighbours within 2 dx) came within 0.496 dx; with the
-/// default phi0 = c0^2 (c0 the liquid's sound speed) it runs to its end. The defaults
-/// r_c = 0.75 dx, phi0 = c0^2 give phi(0.55 dx) = 3.0e5 J/kg and phi(0.5 dx) = 5.6e5 J/kg:
-/// they stop a normal approach of 770 m/s before 0.55 dx and one of 1060 m/s before 0.5 dx
-/// (the medium jet reaches 1140 m/s; the pressure term takes most of it). A compressed
-/// liquid never gets that close (the pressure keeps pairs near dx: 0.88 dx at 1.5 GPa from
-/// Tait, closest approach 0.96 dx in the 100 m/s impact of tests/fsi.rs, where the contact
-/// never engages), so the contact acts only where the pressure term has let go. Its
-/// stiffness phi'' at 0.6 dx, 12 phi0/dx^2, gives a period of 1.2e-3 s/m times dx, 17
-/// acoustic steps of the steel (dt = 0.25 h/c_L, h = 1.6 dx, c_L = 5.66 km/s for A-2205);
-/// its force at 0.5 dx, 3 phi0/dx, allows a force-criterion dt 1.7 times the acoustic one.
+///   r* = (r_c + s r_0) / (1 + s),   s = u / sqrt(2 phi0),
+///
+/// and the force -mu phi'(r) e_ab on a (its opposite on b) conserves momentum and, with U
+/// counted as state energy (the `contact` column of energy.csv), energy. phi and phi' vanish
+/// at r_c, so the force starts smoothly.
+///
+/// The core r_0 (session 7). With r_0 = 0 (the form of session 6, phi0 (r_c/r - 1)^2) the
+/// closest approach falls towards 0 as u grows: r* < 0.5 dx, issue 5's penetration
+/// criterion, for u > 1060 m/s with the defaults, and the fine seed case stopped at its
+/// jet's impact on the axis (1.048 us, 0.498 dx, jet 1151 m/s). The potential diverges at
+/// r_0, so no approach speed gets past it; with the default r_0 = 0.3 dx a pair stays
+/// beyond 0.5 dx for u < 2650 m/s (1.8 times the sound speed of water, 2.3 times the fine
+/// jet), and the penetration check keeps its meaning (a pair inside 0.5 dx means the
+/// approach was faster than that, or the step skipped the/// barrier). Should a step nevertheless land inside r_0 + 1 % (r_c - r_0), phi continues
+/// linearly from there (finite, and the force criterion of the next dt sees the force).
+///
+/// Why a contact is needed: the pressure pair term is clipped at zero
+/// (interface_coefficient), and the solid particle enters it with the liquid pressure
+/// extrapolated to it, so next to a cavitating film the pair repels weakly or not at all.
+/// On the medium seed case (bubble_near_wall) a wall-jet particle at the -10 MPa clip,
+/// sliding at 414 m/s over the dented surface row that rebounds at 10 m/s, came within
+/// 0.494 dx of a surface particle at 1.044 us and stopped the run. A compressed liquid
+/// never gets within r_c (the pressure keeps pairs near dx: 0.88 dx at 1.5 GPa from Tait,
+/// closest approach 0.96 dx in the 100 m/s impact of tests/fsi.rs, where the contact never
+/// engages), so the contact acts only where the pressure term has let go. The defaults
+/// r_c = 0.75 dx, r_0 = 0.3 dx, phi0 = c0^2 (c0 the liquid's sound speed) stop a normal
+/// approach of 1060 m/s at 0.6 dx (r_0 = 0: 530 m/s) and one of 500 m/s at 0.66 dx
+/// (r_0 = 0: 0.61 dx). The stiffness phi'' at 0.6 dx, 83 phi0/dx^2, gives a period of
+/// 4.6e-4 s/m times dx, 6.5 acoustic steps of the steel (dt = 0.25 h/c_L, h = 1.6 dx,
+/// c_L = 5.66 km/s for A-2205); nearer the core the force criterion of dt takes over.
 ///
 /// Returns (phi, dphi/dr) in J/kg and J/(kg m).
 #[inline(always)]
-pub fn contact_potential(r: f64, r_c: f64, phi0: f64) -> (f64, f64) {
-    if r >= r_c {
+pub fn contact_potential(r: f64, c: &Contact) -> (f64, f64) {
+    if r >= c.range {
         return (0.0, 0.0);
     }
-    let s = r_c / r - 1.0;
-    (phi0 * s * s, -2.0 * phi0 * s * r_c / (r * r))
+    let span = c.range - c.core;
+    let r_lin = c.core + 0.01 * span;
+    let at = |r: f64| {
+        let d = r - c.core;
+        let g = (c.range - r) / d;
+        (c.phi0 * g * g, -2.0 * c.phi0 * g * span / (d * d))
+    };
+    if r > r_lin {
+        at(r)
+    } else {
+        let (phi, dphi) = at(r_lin);
+        (phi + dphi * (r - r_lin), dphi)
+    }
+}
+
+/// Parameters of the liquid-solid penalty contact (`contact_potential`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Contact {
+    /// Range r_c, m (0: no contact).
+    pub range: f64,
+    /// Core r_0 < r_c where the potential diverges, m.
+    pub core: f64,
+    /// Strength phi0, J/kg.
+    pub phi0: f64,
 }
 
 /// Reduced mass m_a m_b / (m_a + m_b) of a pair, kg.
@@ -147,13 +178,13 @@ pub fn reduced_mass(m_a: f64, m_b: f64) -> f64 {
 }
 
 /// The penalty contact of `contact_potential` on particle a of a liquid-solid pair at
-/// separation x_ab = x_a - x_b (|x_ab|^2 = r2 < r_c^2, masses m_a, m_b): the acceleration
+/// separation x_ab = x_a - x_b (|x_ab|^2 = r2 < r_c^2, masses m_a, m_b, contact c): the acceleration
 /// -(mu/m_a) phi'(r) x_ab/r of a (m/s^2; b's is the same expression seen from b) and the
 /// pair's potential mu phi(r) (J).
 #[inline(always)]
-pub fn contact_pair(x_ab: DVec2, r2: f64, m_a: f64, m_b: f64, r_c: f64, phi0: f64) -> (DVec2, f64) {
+pub fn contact_pair(x_ab: DVec2, r2: f64, m_a: f64, m_b: f64, c: &Contact) -> (DVec2, f64) {
     let r = r2.sqrt();
-    let (phi, dphi) = contact_potential(r, r_c, phi0);
+    let (phi, dphi) = contact_potential(r, c);
     let mu = reduced_mass(m_a, m_b);
     (x_ab * (-mu * dphi / (r * m_a)), mu * phi)
 }
@@ -257,47 +288,68 @@ pub fn artificial_stress_weight(w: f64, inv_w_dx: f64, n: i32) -> f64 {
 mod tests {
     use super::*;
 
-    /// phi and phi' vanish at r_c (smooth onset), phi' is the derivative of phi (central
-    /// difference, 1e-6 relative), and a pair of masses 1 and 7.8 closing head-on at u,
-    /// each accelerated by `contact_pair` seen from itself (as the two sides of the pair loop
-    /// do) and integrated by leapfrog (200 steps across the bounce), turns where
-    /// phi = u^2/2, r* = r_c / (1 + u / sqrt(2 phi0)), to 1e-3 relative, leaves with its
-    /// approach speed to 1e-3 (energy) and keeps zero total momentum to round-off.
+    /// phi and phi' vanish at r_c (smooth onset) and phi' is the derivative of phi (central
+    /// difference, 1e-6 relative), also on the linear continuation inside the core. A pair of
+    /// masses 1 and 7.8 closing head-on at u, each accelerated by `contact_pair` seen from
+    /// itself (as the two sides of the pair loop do) and integrated by leapfrog (4000 steps
+    /// across the bounce), turns where phi = u^2/2, r* = (r_c + s r_0)/(1 + s),
+    /// s = u/sqrt(2 phi0), to 1e-3 relative, leaves with its approach speed to 1e-3 (energy)
+    /// and keeps zero total momentum to round-off: without a core (r_0 = 0) and with the
+    /// default core 0.3 dx, at 500 m/s and at 2000 m/s (inside 0.5 dx without the core,
+    /// outside it with).
     #[test]
     fn contact_pair_turns_where_the_potential_equals_the_approach_energy() {
-        let (rc, phi0) = (0.75, 2.25e6 * 0.25);
-        assert_eq!(contact_potential(rc, rc, phi0), (0.0, 0.0));
-        let (phi, dphi) = contact_potential(rc * (1.0 - 1e-9), rc, phi0);
-        assert!(phi < 1e-9 * phi0 && dphi.abs() < 1e-6 * phi0);
-        for r in [0.3, 0.5, 0.6, 0.7] {
-            let e = 1e-6 * r;
-            let num = (contact_potential(r + e, rc, phi0).0 - contact_potential(r - e, rc, phi0).0)
-                / (2.0 * e);
-            let (_, d) = contact_potential(r, rc, phi0);
-            assert!((num / d - 1.0).abs() < 1e-6, "r {r}: {num} vs {d}");
+        for core in [0.0, 0.3] {
+            let c = Contact {
+                range: 0.75,
+                core,
+                phi0: 2.25e6,
+            };
+            let rc = c.range;
+            assert_eq!(contact_potential(rc, &c), (0.0, 0.0));
+            let (phi, dphi) = contact_potential(rc * (1.0 - 1e-9), &c);
+            assert!(phi < 1e-9 * c.phi0 && dphi.abs() < 1e-6 * c.phi0);
+            for r in [core + 0.002, 0.33, 0.5, 0.6, 0.7] {
+                let e = 1e-6 * r;
+                let num =
+                    (contact_potential(r + e, &c).0 - contact_potential(r - e, &c).0) / (2.0 * e);
+                let (_, d) = contact_potential(r, &c);
+                assert!((num / d - 1.0).abs() < 1e-6, "r {r}: {num} vs {d}");
+            }
+            for u in [500.0, 2000.0] {
+                let (r_min, v_out, momentum) = bounce(&c, u);
+                let s = u / (2.0 * c.phi0).sqrt();
+                let r_star = (rc + s * core) / (1.0 + s);
+                assert!((r_min / r_star - 1.0).abs() < 1e-3, "{r_min} vs {r_star}");
+                assert!((v_out / u - 1.0).abs() < 1e-3, "leaves at {v_out}");
+                assert!(momentum.abs() < 1e-9 * u);
+                if u == 2000.0 {
+                    assert_eq!(r_min > 0.5, core > 0.0, "core {core}: r_min {r_min}");
+                }
+            }
         }
+    }
+
+    /// Head-on leapfrog bounce of masses 1 and 7.8 (dx = 1 m units, speeds m/s, centre of
+    /// mass at rest) through `contact_pair`: (closest approach, exit speed, total momentum).
+    fn bounce(c: &Contact, u: f64) -> (f64, f64, f64) {
         let (ma, mb) = (1.0, 7.8);
-        let u = 500.0;
-        // positions on the x axis (dx = 1 m units, speeds m/s), centre of mass at rest
+        let rc = c.range;
         let (mut xa, mut xb) = (1.0, 0.0);
         let (mut va, mut vb) = (-u * mb / (ma + mb), u * ma / (ma + mb));
-        let dt = (rc / u) / 200.0;
+        let dt = (rc / u) / 2000.0;
         let accel = |xa: f64, xb: f64| -> (f64, f64) {
             let d = xa - xb;
             if d * d >= rc * rc {
                 return (0.0, 0.0);
             }
-            let aa = contact_pair(DVec2::new(d, 0.0), d * d, ma, mb, rc, phi0)
-                .0
-                .x;
-            let ab = contact_pair(DVec2::new(-d, 0.0), d * d, mb, ma, rc, phi0)
-                .0
-                .x;
+            let aa = contact_pair(DVec2::new(d, 0.0), d * d, ma, mb, c).0.x;
+            let ab = contact_pair(DVec2::new(-d, 0.0), d * d, mb, ma, c).0.x;
             (aa, ab)
         };
         let mut acc = accel(xa, xb);
         let mut r_min = f64::INFINITY;
-        for _ in 0..2000 {
+        for _ in 0..20000 {
             va += 0.5 * dt * acc.0;
             vb += 0.5 * dt * acc.1;
             xa += dt * va;
@@ -307,10 +359,7 @@ mod tests {
             vb += 0.5 * dt * acc.1;
             r_min = r_min.min(xa - xb);
         }
-        let r_star = rc / (1.0 + u / (2.0 * phi0).sqrt());
-        assert!((r_min / r_star - 1.0).abs() < 1e-3, "{r_min} vs {r_star}");
-        assert!(((va - vb) / u - 1.0).abs() < 1e-3, "leaves at {}", va - vb);
-        assert!((ma * va + mb * vb).abs() < 1e-9 * u);
+        (r_min, va - vb, ma * va + mb * vb)
     }
 
     #[test]

@@ -43,7 +43,7 @@ use crate::physics::eos::Tait;
 use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
 use crate::physics::solid::{
     artificial_stress, contact_pair, coupling_pressure, interface_coefficient, normal_approach,
-    stress_dot,
+    stress_dot, Contact,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -1586,18 +1586,20 @@ impl Simulation {
             .as_ref()
             .map_or(Coupling::Extrapolated, |sd| sd.numerics.coupling);
         // liquid-solid penalty contact (physics::solid::contact_potential): range, phi0
-        let (contact_rc, contact_phi0) = self.setup.solid.as_ref().map_or((0.0, 0.0), |sd| {
-            (
-                sd.numerics.contact_range * self.setup.dx,
-                sd.numerics.contact_strength * c0 * c0,
-            )
-        });
-        let contact_rc2 = contact_rc * contact_rc;
+        let contact = self
+            .setup
+            .solid
+            .as_ref()
+            .map_or(Contact::default(), |sd| Contact {
+                range: sd.numerics.contact_range * self.setup.dx,
+                core: sd.numerics.contact_core * self.setup.dx,
+                phi0: sd.numerics.contact_strength * c0 * c0,
+            });
+        let contact_rc2 = contact.range * contact.range;
         let solid_pairs = self.setup.solid.as_ref().map(|sd| SolidPairs {
             liquid_grad_scale: g_scale,
             mass: &self.parts.mass,
-            contact_rc,
-            contact_phi0,
+            contact,
             x,
             v,
             kind,
@@ -1720,8 +1722,7 @@ impl Simulation {
                         let vab = va - v[b];
                         let solid_b = kind[b].is_solid();
                         if solid_b && r2 < contact_rc2 {
-                            let (ac, u) =
-                                contact_pair(xab, r2, mass[a], mass[b], contact_rc, contact_phi0);
+                            let (ac, u) = contact_pair(xab, r2, mass[a], mass[b], &contact);
                             acc_contact += ac;
                             u_contact += u;
                         }

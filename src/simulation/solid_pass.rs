@@ -12,7 +12,7 @@ use crate::particles::Kind;
 use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
 use crate::physics::solid::{
     artificial_stress_weight, contact_pair, coupling_pressure, dashpot_acceleration,
-    interface_coefficient, normal_approach, stress_dot, velocity_gradient_pair,
+    interface_coefficient, normal_approach, stress_dot, velocity_gradient_pair, Contact,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -40,9 +40,8 @@ pub(super) struct SolidPairs<'a> {
     pub(super) liquid_grad_scale: f64,
     /// Particle masses (ring masses in the axisymmetric geometry), kg.
     pub(super) mass: &'a [f64],
-    /// Range (m) and phi0 (J/kg) of the liquid-solid penalty contact.
-    pub(super) contact_rc: f64,
-    pub(super) contact_phi0: f64,
+    /// The liquid-solid penalty contact (range and core in m, phi0 in J/kg).
+    pub(super) contact: Contact,
     pub(super) x: &'a [DVec2],
     pub(super) v: &'a [DVec2],
     pub(super) kind: &'a [Kind],
@@ -98,7 +97,7 @@ impl SolidPairs<'_> {
         let mut f_as = DVec2::ZERO;
         let mut layer_force = DVec2::ZERO;
         let mut acc_contact = DVec2::ZERO;
-        let rc2 = self.contact_rc * self.contact_rc;
+        let rc2 = self.contact.range * self.contact.range;
         let mut color = DVec2::ZERO;
         let mut l = [[0.0; 2]; 2];
         let mut m = [0.0; 3];
@@ -114,8 +113,7 @@ impl SolidPairs<'_> {
                 // penalty contact: the opposite of the liquid particle's contact force
                 if r2 < rc2 {
                     let (m_a, m_b) = (self.mass[a], self.mass[b]);
-                    acc_contact +=
-                        contact_pair(xab, r2, m_a, m_b, self.contact_rc, self.contact_phi0).0;
+                    acc_contact += contact_pair(xab, r2, m_a, m_b, &self.contact).0;
                 }
                 // solid-liquid pair (the same formula as seen from the liquid particle)
                 let (_, f) = self.ke.w_and_f(r2.sqrt());

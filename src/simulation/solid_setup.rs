@@ -52,8 +52,11 @@ pub struct SolidNumerics {
     /// it off): physics::solid::contact_potential.
     pub contact_range: f64,
     /// Strength phi0 of that contact in units of c0^2, c0 the liquid's sound speed (default
-    /// 1): a pair closing at speed u stops where phi0 (r_c/r - 1)^2 = u^2/2.
+    /// 1): a pair closing at speed u stops where phi0 ((r_c - r)/(r - r_0))^2 = u^2/2.
     pub contact_strength: f64,
+    /// Core r_0 of that contact in units of dx, where its potential diverges (default 0.3;
+    /// 0: the session-6 form phi0 (r_c/r - 1)^2); below `contact_range`.
+    pub contact_core: f64,
 }
 
 /// How a liquid-solid pair couples (case key `solid.numerics.coupling`).
@@ -93,6 +96,7 @@ impl Default for SolidNumerics {
             renormalised_gradient: true,
             contact_range: 0.75,
             contact_strength: 1.0,
+            contact_core: 0.3,
         }
     }
 }
