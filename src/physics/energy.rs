@@ -61,6 +61,33 @@ pub fn deviatoric_energy_density(s: &SymTensor, shear_modulus: f64) -> f64 {
 mod tests {
     use super::*;
 
+    /// The tension clamp books exactly the Tait internal energy the particle would have
+    /// gained below the clamp density: m [e(rho) - e(rho_c)] = its returned energy, to 1e-9
+    /// relative, for densities 0.1 % to 90 % below rho_c; above rho_c it changes nothing.
+    #[test]
+    fn tension_clamp_books_the_internal_energy_below_the_floor() {
+        use crate::physics::eos::tension_clamp;
+        let t = Tait::default();
+        let p_min = -10e6;
+        let rho_c = t.density(p_min);
+        assert!((t.pressure(rho_c) / p_min - 1.0).abs() < 1e-9);
+        assert_eq!(
+            tension_clamp(1.001 * rho_c, rho_c, p_min),
+            (1.001 * rho_c, 0.0)
+        );
+        for f in [0.999, 0.99, 0.5, 0.1] {
+            let rho = f * rho_c;
+            let (r, e) = tension_clamp(rho, rho_c, p_min);
+            assert_eq!(r, rho_c);
+            let want =
+                tait_specific_energy(&t, p_min, rho) - tait_specific_energy(&t, p_min, rho_c);
+            assert!(
+                e > 0.0 && (e / want - 1.0).abs() < 1e-9,
+                "{f}: {e} vs {want}"
+            );
+        }
+    }
+
     /// e(rho) is the integral of p/rho^2: check it by differentiation at several densities,
     /// across the p_min kink, to 1e-7 (central difference, step 1e-5 rho0).
     #[test]

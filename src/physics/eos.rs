@@ -110,6 +110,27 @@ impl Tait {
     }
 }
 
+/// Tension clamp of a liquid particle (`numerics.tension_clamp`): the density is kept at or
+/// above rho_c = rho(p_min), where the Tait pressure reaches the floor p_min. Below rho_c
+/// the liquid has cavitated: it cannot carry more tension than p_min, and the volume a
+/// stretched particle would gain is a void opening between the particles, not liquid. A
+/// particle kept at rho_c keeps its kernel volume (without the clamp a cavitating jet-tip
+/// particle of the medium bubble-near-wall case expanded twelvefold, to 8 % of rho0, and
+/// the run diverged, session 6), and keeps pulling on its neighbours with p_min.
+///
+/// Returns the clamped density and the specific energy (J/kg) the tension put into the
+/// opened void: p_min (1/rho_c - 1/rho) >= 0, the Tait internal energy the particle would
+/// have gained from rho_c down to rho (physics::energy::tait_specific_energy below the
+/// floor), booked as the `cavitation` term of the energy budget.
+#[inline]
+pub fn tension_clamp(rho: f64, rho_c: f64, p_min: f64) -> (f64, f64) {
+    if rho >= rho_c {
+        (rho, 0.0)
+    } else {
+        (rho_c, p_min * (1.0 / rho_c - 1.0 / rho))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -20,7 +20,10 @@
 //! - `damage`: minus the stored energy a failing particle gives up as its stress is ramped
 //!   to zero (its stored energy counts with the factor of its ramped stress,
 //!   DamageSpec::energy_factor; each step books the factor's change times the stored energy,
-//!   trapezoid over the step). The removal then takes only its kinetic energy.
+//!   trapezoid over the step). The removal then takes only its kinetic energy;
+//! - `cavitation`: with `numerics.tension_clamp`, the energy -p_min dV that the tension p_min
+//!   puts into the voids opening inside the liquid (the Tait internal energy a liquid
+//!   particle would have gained below the clamp density; physics::eos::tension_clamp).
 //!
 //! Power terms (the first four) are computed in the one pair loop at every evaluation and
 //! integrated with the trapezoid rule over each step, like the KDK kicks; the others are
@@ -35,7 +38,7 @@ use crate::physics::energy::{
 };
 
 /// Names of the ledger terms, in order.
-pub const LEDGER_TERMS: [&str; 9] = [
+pub const LEDGER_TERMS: [&str; 10] = [
     "viscous",
     "external",
     "diffusion",
@@ -45,10 +48,11 @@ pub const LEDGER_TERMS: [&str; 9] = [
     "shifting",
     "removed",
     "damage",
+    "cavitation",
 ];
 
 /// Per-particle increments of one step, in the order of `EnergyLedger::close_step`.
-const INCREMENTS: [usize; 4] = [4, 5, 6, 8];
+const INCREMENTS: [usize; 5] = [4, 5, 6, 8, 9];
 
 /// Integrated work and dissipation.
 #[derive(Clone, Copy, Debug, Default)]
@@ -56,7 +60,7 @@ pub struct EnergyLedger {
     /// Power sums of the last evaluation: viscous, external, diffusion, artificial stress, W.
     pub(super) last: [f64; 4],
     /// The terms of `LEDGER_TERMS`, J.
-    pub(super) work: [KahanSum; 9],
+    pub(super) work: [KahanSum; 10],
 }
 
 impl EnergyLedger {
@@ -67,8 +71,8 @@ impl EnergyLedger {
 
     /// Adds one step: trapezoid rule on the summed powers (those of the step's evaluation,
     /// `now`, and of the previous one), plus the step's summed increments (plastic,
-    /// constraint, shifting, damage).
-    pub(super) fn close_step(&mut self, dt: f64, now: [f64; 4], increments: [f64; 4]) {
+    /// constraint, shifting, damage, cavitation).
+    pub(super) fn close_step(&mut self, dt: f64, now: [f64; 4], increments: [f64; 5]) {
         for ((w, last), now) in self.work.iter_mut().zip(self.last).zip(now) {
             w.add(0.5 * dt * (last + now));
         }
@@ -86,7 +90,7 @@ impl EnergyLedger {
     }
 
     /// The ledger terms, J.
-    pub fn terms(&self) -> [f64; 9] {
+    pub fn terms(&self) -> [f64; 10] {
         self.work.map(|k| k.value())
     }
 }

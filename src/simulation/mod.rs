@@ -39,7 +39,7 @@ use crate::neighbours::CellGrid;
 use crate::particles::{compact, permute, HaloMap, Kind, Particles, PermuteScratch};
 use crate::physics::continuity::velocity_divergence_pair;
 use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_apply};
-use crate::physics::eos::Tait;
+use crate::physics::eos::{tension_clamp, Tait};
 use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
 use crate::physics::solid::{
     artificial_stress, contact_pair, coupling_pressure, interface_coefficient, normal_approach,
@@ -145,6 +145,17 @@ pub struct Numerics {
     /// from 1.47 % to 1.30 %), not enough for issue 7's 1 %, and the validations were run
     /// without it.
     pub shift_velocity_correction: bool,
+    /// Tension clamp (physics::eos::tension_clamp): a liquid particle's density is kept at
+    /// or above rho(p_min), so that a cavitating particle keeps its volume and the void opens
+    /// between the particles; the tension's work on the void is the `cavitation` term of
+    /// the energy budget. Default false: the defaults' shifting keeps the medium
+    /// bubble-near-wall case clear of such particles. With the energy-consistent pair
+    /// (corrected_divergence = false, shifting = 0; see `shifting`) the clamp closes the
+    /// coupled coarse budget to 0.59 % of the boundary work, and the medium case, which
+    /// without it diverged at 1.025 us, runs to 1.081 us, where a lone spray particle
+    /// converging on the axis at 714 m/s is compressed to 2 rho0 by the hoop term (density
+    /// band; session 7).
+    pub tension_clamp: bool,
     /// Pressure term form.
     pub momentum_form: MomentumForm,
     /// Apply the renormalised kernel gradient L_a grad W (Bonet & Lok 1999, CMAME 180, eq. 62)
@@ -169,6 +180,7 @@ impl Default for Numerics {
             shifting: 1.0,
             corrected_divergence: true,
             shift_velocity_correction: false,
+            tension_clamp: false,
             momentum_form: MomentumForm::Symmetric,
             kernel_correction: false,
             hoop: HoopForm::Flux,
@@ -403,13 +415,13 @@ pub struct Simulation {
     /// the chunk sums of the per-step increments (plastic, constraint, shifting, damage; J)
     /// and the integrated ledger.
     power_sum: [f64; 4],
-    power_chunks: Vec<[f64; 4]>,
+    power_chunks: Vec<[f64; 5]>,
     /// The force pass's chunk sums: the four powers and the contact potential (J).
     force_chunks: Vec<[f64; 5]>,
     /// Liquid-solid penalty contact potential sum_pairs mu phi(r) at the last evaluation
     /// (physics::solid::contact_potential), J: state energy of the budget.
     contact_energy: f64,
-    kick_chunks: Vec<(u64, [f64; 4])>,
+    kick_chunks: Vec<(u64, [f64; 5])>,
     energy: EnergyLedger,
     /// The cell grid indexes the current particles (false after a compaction until the next
     /// evaluation).
@@ -550,6 +562,7 @@ impl Simulation {
         let shift_scale = self.shift_scale();
         let cap = 0.1 * self.setup.dx;
         let shift_v = self.setup.numerics.shift_velocity_correction;
+        let rho_clamp = self.tension_clamp_density();
         let periodic = self.setup.periodic;
         let slip_plane = self.setup.slip_plane_x;
         // kick and drift
@@ -574,9 +587,9 @@ impl Simulation {
             .enumerate()
             .fold_chunks(
                 LEDGER_CHUNK,
-                || (0u64, [0.0; 4]),
+                || (0u64, [0.0; 5]),
                 |(refl, sum), (i, (((x, v), rho), st))| {
-                    let mut wk = [0.0; 4];
+                    let mut wk = [0.0; 5];
                     if frozen {
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                         return (refl, sum);
@@ -585,6 +598,11 @@ impl Simulation {
                         Kind::Fluid => {
                             *v += 0.5 * dt * acc[i];
                             *rho = continuity_update(*rho, drho[i], 0.5 * dt);
+                            if let Some(rc) = rho_clamp {
+                                let (r, e) = tension_clamp(*rho, rc, p_min);
+                                *rho = r;
+                                wk[4] += mass[i] * e;
+                            }
                         }
                         Kind::Solid | Kind::Indenter | Kind::Roller => {
                             if let (true, Some(sd)) = (failing[i] > 0, solid) {
@@ -623,6 +641,11 @@ impl Simulation {
                         let mid = *rho + 0.5 * d_rho;
                         wk[2] += mass[i] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
                         *rho += d_rho;
+                        if let Some(rc) = rho_clamp {
+                            let (r, e) = tension_clamp(*rho, rc, p_min);
+                            *rho = r;
+                            wk[4] += mass[i] * e;
+                        }
                     }
                     let reflected = geom.reflect_at_axis(&mut xn, v);
                     if let Some(xp) = slip_plane {
@@ -660,6 +683,9 @@ impl Simulation {
                 } else if kind[i].is_dynamic() {
                     *ve = v[i] + 0.5 * dt * acc[i];
                     *re = continuity_update(rho[i], drho[i], 0.5 * dt);
+                    if let (Kind::Fluid, Some(rc)) = (kind[i], rho_clamp) {
+                        *re = re.max(rc);
+                    }
                     if let (true, Some(sd)) = (kind[i].is_solid(), solid) {
                         sd.constrain(kind[i], self.parts.x[i], ve, t1);
                         // predicted trial stress, projected on the yield surface (the
@@ -693,14 +719,19 @@ impl Simulation {
             .enumerate()
             .fold_chunks(
                 LEDGER_CHUNK,
-                || [0.0; 4],
+                || [0.0; 5],
                 |sum, (i, (((((v, rho), st), ep), dmg), failing))| {
-                    let mut wk = [0.0; 4];
+                    let mut wk = [0.0; 5];
                     if frozen {
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
                     } else if kind[i].is_dynamic() {
                         *v += 0.5 * dt * acc[i];
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
+                        if let (Kind::Fluid, Some(rc)) = (kind[i], rho_clamp) {
+                            let (r, e) = tension_clamp(*rho, rc, p_min);
+                            *rho = r;
+                            wk[4] += mass2[i] * e;
+                        }
                         if let (true, Some(sd)) = (kind[i].is_solid(), solid) {
                             let before = v.length_squared();
                             sd.constrain(kind[i], x[i], v, t1);
@@ -910,6 +941,13 @@ impl Simulation {
             .map(|i| self.parts.v[i].length())
             .fold(0.0, f64::max);
         num.shifting * num.cfl * (vmax / self.setup.tait.c0) * (2.0 * self.h).powi(2)
+    }
+
+    /// Density rho(p_min) of the tension clamp (`Numerics::tension_clamp`), if it is on and
+    /// the floor lies above the Tait limit -B.
+    fn tension_clamp_density(&self) -> Option<f64> {
+        let (tait, p_min) = (self.setup.tait, self.setup.p_min);
+        (self.setup.numerics.tension_clamp && p_min > -tait.b()).then(|| tait.density(p_min))
     }
 
     /// Mean radial velocity of the wavemaker shell particles, m/s.
