@@ -228,6 +228,81 @@ fn impacting_water_does_not_penetrate_the_plate() {
     assert!(contact == 0.0, "contact potential {contact:e} J");
 }
 
+/// Spray on steel: lone liquid particles at the -10 MPa clip density (no liquid neighbour
+/// within 2h: 5 dx apart, laterally periodic), 1.5 dx above the top solid row, hit a steel
+/// plate head-on at `speed`. Returns the closest liquid-solid distance over the impact in dx
+/// (0 if the run stopped, e.g. on the penetration criterion).
+fn spray_impact(speed: f64, contact_range: f64, contact_core: f64) -> f64 {
+    let m = steel();
+    let width = 20.0 * DX;
+    let tait = Tait::default();
+    let rho0 = m.density;
+    let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
+    let rect = |y0: f64, y1: f64| Shape::Rectangle {
+        min: [0.0, y0],
+        max: [width, y1],
+    };
+    sb.fill_with_density(&rect(-30.0 * DX, 0.0), Kind::Solid, DVec2::ZERO, |_| rho0);
+    sb.fill_with_density(
+        &rect(-34.0 * DX, -30.0 * DX),
+        Kind::Roller,
+        DVec2::ZERO,
+        |_| rho0,
+    );
+    let mut parts = sb.parts;
+    let rho_c = tait.density(-10e6);
+    let area = DX * DX;
+    for k in 0..4 {
+        let x = DVec2::new((0.5 + 5.0 * k as f64) * DX, (1.0 + 0.05 * k as f64) * DX);
+        parts.push(
+            x,
+            DVec2::new(0.0, -speed),
+            rho_c,
+            rho_c * area,
+            Kind::Fluid,
+            area,
+        );
+    }
+    let mut s = setup(width, m);
+    let sn = &mut s.solid.as_mut().unwrap().numerics;
+    (sn.contact_range, sn.contact_core) = (contact_range, contact_core);
+    let mut sim = Simulation::new(s, parts).expect("start");
+    let mut gap = f64::INFINITY;
+    // the approach (1.5 dx) and the bounce
+    let t_end = 6.0 * DX / speed;
+    while sim.t < t_end {
+        if sim.step().is_err() {
+            return 0.0;
+        }
+        let n = sim.parts.n_owned;
+        for i in (0..n).filter(|&i| sim.parts.kind[i] == Kind::Fluid) {
+            for j in (0..n).filter(|&j| sim.parts.kind[j] == Kind::Solid) {
+                let mut d = sim.parts.x[i] - sim.parts.x[j];
+                d.x -= width * (d.x / width).round();
+                gap = gap.min(d.length());
+            }
+        }
+    }
+    gap / DX
+}
+
+/// The penalty contact (physics::solid::contact_potential) is the backstop when the
+/// pressure term is overwhelmed. Lone spray particles at the -10 MPa clip are stopped by the
+/// compression of their own density alone down to about 3000 m/s (closest approach
+/// 0.54 dx, measured); at 3500 m/s that fails and the run stops on the penetration
+/// criterion (0.5 dx). With the default contact (range 0.75 dx, core 0.3 dx) they stay
+/// beyond 0.5 dx (measured 0.549 dx); with the session-6 form without a core they do not.
+#[test]
+fn contact_keeps_hypervelocity_spray_off_the_solid() {
+    let without = spray_impact(3500.0, 0.0, 0.0);
+    let coreless = spray_impact(3500.0, 0.75, 0.0);
+    let with = spray_impact(3500.0, 0.75, 0.3);
+    println!("closest approach: {without:.3} dx without the contact, {coreless:.3} dx coreless, {with:.3} dx with the default");
+    assert!(without < 0.5, "without the contact: {without:.3} dx");
+    assert!(coreless < 0.5, "without the core: {coreless:.3} dx");
+    assert!(with >= 0.5, "with the contact: {with:.3} dx");
+}
+
 /// Free slip (issue 5): the solid slides tangentially under still water at 1 MPa (Adami wall
 /// on top, laterally periodic). The pair force is central with the solid's normal traction,
 /// so after 1000 steps the water's mean tangential velocity is < 1 % of the solid's.
