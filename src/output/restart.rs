@@ -20,7 +20,8 @@ const MAGIC: &[u8; 8] = b"CAVIRST\0";
 /// 3: the liquid-solid contact potential (the state energy of the last evaluation) and the
 /// `contact` column of the energy log.
 /// 4: the shifting data carry the velocity gradient (`shift_velocity_correction`).
-const VERSION: u32 = 4;
+/// 5: the energy ledger's `cavitation` term (`tension_clamp`).
+const VERSION: u32 = 5;
 
 /// What a checkpoint says about the run that wrote it.
 #[derive(Clone, Debug, PartialEq)]
