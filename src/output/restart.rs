@@ -19,7 +19,7 @@ use std::sync::OnceLock;
 const MAGIC: &[u8; 8] = b"CAVIRST\0";
 /// 3: the liquid-solid contact potential (the state energy of the last evaluation) and the
 /// `contact` column of the energy log.
-/// 4: the shifting data carry the velocity gradient (`shift_velocity_correction`).
+/// 4: the velocity gradient of `shift_velocity_correction` (empty when it is off).
 /// 5: the energy ledger's `cavitation` term (`tension_clamp`).
 const VERSION: u32 = 5;
 

@@ -139,7 +139,8 @@ pub struct Numerics {
     /// position, v += (dr . grad) v, the momentum counterpart of the density correction
     /// rho += dr . grad rho (the terms div(rho v (x) du) - v div(rho du) of their momentum
     /// equation for the shifting velocity du). grad v is the renormalised gradient over the
-    /// liquid neighbours of the previous evaluation. Its kinetic energy is booked with the
+    /// liquid neighbours of the previous evaluation, from a gather loop of its own that runs
+    /// only with this option (no memory or time when it is off). Its kinetic energy is booked with the
     /// shifting. Default false: on the coupled coarse bubble-near-wall case it lowers the
     /// energy error from 1.31 % to 1.23 % of the boundary work (with the plain divergence
     /// from 1.47 % to 1.30 %), not enough for issue 7's 1 %, and the validations were run
@@ -371,10 +372,13 @@ pub struct Simulation {
     /// the owned particles at the last evaluation (1/s).
     alpha: Vec<f64>,
     divv: Vec<f64>,
-    /// Shifting data of the last evaluation (owned): sum_b [1 + 0.2 (W/W(dx))^4] V_b grad W,
-    /// the smallest eigenvalue of the moment, and the renormalised velocity gradient
-    /// (dvx/dx, dvx/dy, dvy/dx, dvy/dy; 1/s) for `shift_velocity_correction`.
-    shift: Vec<(DVec2, f64, [f64; 4])>,
+    /// Shifting data of the last evaluation (owned): sum_b [1 + 0.2 (W/W(dx))^4] V_b grad W
+    /// and the smallest eigenvalue of the moment.
+    shift: Vec<(DVec2, f64)>,
+    /// Renormalised velocity gradient of the owned liquid particles at the last evaluation
+    /// (dvx/dx, dvx/dy, dvy/dx, dvy/dy; 1/s) for `shift_velocity_correction`; empty when
+    /// that option is off, so that it costs no memory then.
+    grad_v: Vec<[f64; 4]>,
     /// Solid: predicted deviatoric stress of the evaluation (owned + halo), Pa.
     stress_eval: Vec<SymTensor>,
     /// Solid: total stress -p I + S of the evaluation (owned + halo), Pa.
@@ -484,7 +488,8 @@ impl Simulation {
             xsph_dv: vec![DVec2::ZERO; n],
             alpha: vec![setup.numerics.alpha; n],
             divv: vec![0.0; n],
-            shift: vec![(DVec2::ZERO, 1.0, [0.0; 4]); n],
+            shift: vec![(DVec2::ZERO, 1.0); n],
+            grad_v: Vec::new(),
             pass1: vec![([1.0, 0.0, 1.0], DVec2::ZERO); n],
             parts,
             setup,
@@ -566,12 +571,13 @@ impl Simulation {
         let periodic = self.setup.periodic;
         let slip_plane = self.setup.slip_plane_x;
         // kick and drift
-        let (acc, drho, xsph, shift, grad) = (
+        let (acc, drho, xsph, shift, grad, grad_v) = (
             &self.acc,
             &self.drho,
             &self.xsph_dv,
             &self.shift,
             &self.grad_rho,
+            &self.grad_v,
         );
         let kind = &self.parts.kind;
         let (dstress, solid) = (&self.dstress, self.setup.solid.as_ref());
@@ -632,7 +638,7 @@ impl Simulation {
                         let d_rho = shift_density_correction(dr, grad[i], *rho);
                         if shift_v {
                             // kinetic energy of the velocity correction, booked with the shift
-                            let dv = shift_velocity_change(dr, shift[i].2);
+                            let dv = shift_velocity_change(dr, grad_v[i]);
                             wk[2] += mass[i] * v.dot(dv) + 0.5 * mass[i] * dv.length_squared();
                             *v += dv;
                         }
@@ -892,6 +898,7 @@ impl Simulation {
         compact(&mut self.grad_rho, keep);
         compact(&mut self.lmat, keep);
         compact(&mut self.shift, keep);
+        compact(&mut self.grad_v, keep);
         compact(&mut self.dstress, keep);
         compact(&mut self.layer_acc, keep);
         compact(&mut self.snormal, keep);
@@ -1194,6 +1201,9 @@ impl Simulation {
         permute(&mut self.grad_rho, &perm, sc);
         permute(&mut self.lmat, &perm, sc);
         permute(&mut self.shift, &perm, sc);
+        if !self.grad_v.is_empty() {
+            permute(&mut self.grad_v, &perm, sc);
+        }
         permute(&mut self.rho_eval, &perm, sc);
         permute(&mut self.drho, &perm, sc);
         permute(&mut self.p, &perm, sc);
@@ -1598,7 +1608,6 @@ impl Simulation {
         let r_floor = crate::geometry::AXIS_FLOOR_H * h;
         let eps_xsph = num.xsph;
         let shifting = num.shifting > 0.0;
-        let shift_v = shifting && num.shift_velocity_correction;
         let inv_w_dx = 1.0 / kernel.w(self.setup.dx, h);
         let ke = crate::kernel::KernelEval::new(kernel, h);
         let beta = num.beta;
@@ -1714,7 +1723,7 @@ impl Simulation {
                         *divv_a = out.div;
                         *ds_a = out.dstress;
                         *next_a = (out.lmat, DVec2::ZERO);
-                        *sh_a = (DVec2::ZERO, out.lambda, [0.0; 4]);
+                        *sh_a = (DVec2::ZERO, out.lambda);
                         return add_entries(pow_sum, pow_a);
                     }
                     if !kind[a].is_dynamic() {
@@ -1741,8 +1750,6 @@ impl Simulation {
                     let mut m = [0.0; 3];
                     let mut gr = DVec2::ZERO;
                     let mut gc = DVec2::ZERO;
-                    // sum_b V_b (v_b - v_a) (x) grad W over liquid neighbours (shift_v)
-                    let (mut gvx, mut gvy) = (DVec2::ZERO, DVec2::ZERO);
                     // penalty contact with solid neighbours: acceleration, potential (J)
                     let mut acc_contact = DVec2::ZERO;
                     let mut u_contact = 0.0;
@@ -1872,10 +1879,6 @@ impl Simulation {
                             gc += xab * (fv * (1.0 + 0.2 * q2 * q2));
                         }
                         if kind[b] == Kind::Fluid {
-                            if shift_v {
-                                gvx -= xab * (fv * vab.x);
-                                gvy -= xab * (fv * vab.y);
-                            }
                             if eps_xsph > 0.0 {
                                 smooth -= vab * (vb * wk);
                             }
@@ -1932,8 +1935,7 @@ impl Simulation {
                     let l = renormalisation_matrix(m);
                     *next_a = (l, sym_apply(l, gr));
                     // only particle a reads its own shifting data: updated in place
-                    let (lx, ly) = (sym_apply(l, gvx), sym_apply(l, gvy));
-                    *sh_a = (gc, smallest_eigenvalue(m), [lx.x, lx.y, ly.x, ly.y]);
+                    *sh_a = (gc, smallest_eigenvalue(m));
                     add_entries(pow_sum, pow_a)
                 },
             )
@@ -1963,13 +1965,59 @@ impl Simulation {
                     (*lm, *gr) = pass1[a];
                 }
             });
+        if shifting && num.shift_velocity_correction {
+            self.velocity_gradients();
+        }
     }
 
     /// Renormalised velocity gradient of owned particle `i` at the last evaluation
     /// (dvx/dx, dvx/dy, dvy/dx, dvy/dy; 1/s), computed for `shift_velocity_correction`
     /// (zero otherwise).
     pub fn shift_velocity_gradient(&self, i: usize) -> [f64; 4] {
-        self.shift[i].2
+        self.grad_v.get(i).copied().unwrap_or_default()
+    }
+
+    /// The renormalised velocity gradient of every owned liquid particle, L_a sum_b V_b
+    /// (v_b - v_a) (x) grad_a W_ab over its liquid neighbours (the velocities and the
+    /// renormalisation matrix of this evaluation), into `grad_v`: a gather loop of its own,
+    /// run only with `shift_velocity_correction` and shifting on.
+    fn velocity_gradients(&mut self) {
+        let n = self.parts.n_owned;
+        let (x, v, kind, area, lmat) = (
+            &self.parts.x,
+            &self.v_eval,
+            &self.parts.kind,
+            &self.area,
+            &self.lmat,
+        );
+        let (grid, s2) = (&self.grid, self.support().powi(2));
+        let ke = crate::kernel::KernelEval::new(self.setup.numerics.kernel, self.h);
+        self.grad_v.resize(n, [0.0; 4]);
+        self.grad_v[..n]
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(512)
+            .for_each(|(a, gv)| {
+                if kind[a] != Kind::Fluid {
+                    *gv = [0.0; 4];
+                    return;
+                }
+                let (xa, va) = (x[a], v[a]);
+                let (mut gx, mut gy) = (DVec2::ZERO, DVec2::ZERO);
+                grid.for_each_candidate(xa, |b| {
+                    let xab = xa - x[b];
+                    let r2 = xab.length_squared();
+                    if r2 >= s2 || b == a || kind[b] != Kind::Fluid {
+                        return;
+                    }
+                    let gw = xab * (ke.w_and_f(r2.sqrt()).1 * area[b]);
+                    let dv = v[b] - va;
+                    gx += gw * dv.x;
+                    gy += gw * dv.y;
+                });
+                let (lx, ly) = (sym_apply(lmat[a], gx), sym_apply(lmat[a], gy));
+                *gv = [lx.x, lx.y, ly.x, ly.y];
+            });
     }
 
     /// Total mass of the particles removed by damage (compensated sum, so that removed +

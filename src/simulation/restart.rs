@@ -124,6 +124,7 @@ impl Simulation {
         put_slice(&self.grad_rho[..n], b);
         put_slice(&self.lmat[..n], b);
         put_slice(&self.shift[..n], b);
+        put_slice(&self.grad_v, b);
         put_slice(&self.stress_eval[..n], b);
         put_slice(&self.dstress[..n], b);
         put_slice(&self.snormal[..n], b);
@@ -192,6 +193,10 @@ impl Simulation {
         buffer!(grad_rho);
         buffer!(lmat);
         buffer!(shift);
+        self.grad_v = d.get()?;
+        if !self.grad_v.is_empty() {
+            owned("grad_v", self.grad_v.len())?;
+        }
         buffer!(stress_eval);
         buffer!(dstress);
         buffer!(snormal);
