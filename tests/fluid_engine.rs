@@ -333,10 +333,9 @@ fn spherical_pulse_decays_as_one_over_r() {
     }
 }
 
-fn random_box(threads: usize) -> Simulation {
-    let tait = Tait::default();
-    let l = 20.0 * DX;
-    let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
+/// Planar liquid lattice at rest at 1 MPa filling the square [0, l]^2.
+fn square_lattice(l: f64) -> Particles {
+    let mut sb = SceneBuilder::new(Geometry::Planar, DX, Tait::default());
     sb.fill(
         &Shape::Rectangle {
             min: [0.0, 0.0],
@@ -346,7 +345,12 @@ fn random_box(threads: usize) -> Simulation {
         DVec2::ZERO,
         &InitialPressure::Uniform { pressure: 1e6 },
     );
-    let mut parts = sb.parts;
+    sb.parts
+}
+
+fn random_box(threads: usize) -> Simulation {
+    let l = 20.0 * DX;
+    let mut parts = square_lattice(l);
     let mut s = 12345u64;
     let mut rnd = || {
         s = s
@@ -470,19 +474,8 @@ fn area_adjoint_form_keeps_the_axis_lattice_at_rest() {
 /// transposed gradient, a wrong sign or a missing renormalisation errs by order 100 %.
 #[test]
 fn shift_velocity_gradient_matches_a_periodic_shear_field() {
-    let tait = Tait::default();
     let l = 40.0 * DX;
-    let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
-    sb.fill(
-        &Shape::Rectangle {
-            min: [0.0, 0.0],
-            max: [l, l],
-        },
-        Kind::Fluid,
-        DVec2::ZERO,
-        &InitialPressure::Uniform { pressure: 1e6 },
-    );
-    let mut parts = sb.parts;
+    let mut parts = square_lattice(l);
     let (u, k) = (10.0, 2.0 * std::f64::consts::PI / l);
     for i in 0..parts.n_owned {
         let x = parts.x[i];

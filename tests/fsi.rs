@@ -152,6 +152,22 @@ fn coarse_water_steel_coefficients() {
     assert!(ec.abs() <= 0.01, "c_L {ec}");
 }
 
+/// A laterally periodic steel plate of width `width`: 30 dx of solid with its top row at
+/// -0.5 dx, on 4 dx of roller layer.
+fn steel_plate(sb: &mut SceneBuilder, width: f64, rho0: f64) {
+    let rect = |y0: f64, y1: f64| Shape::Rectangle {
+        min: [0.0, y0],
+        max: [width, y1],
+    };
+    sb.fill_with_density(&rect(-30.0 * DX, 0.0), Kind::Solid, DVec2::ZERO, |_| rho0);
+    sb.fill_with_density(
+        &rect(-34.0 * DX, -30.0 * DX),
+        Kind::Roller,
+        DVec2::ZERO,
+        |_| rho0,
+    );
+}
+
 /// A 100 m/s water column hits a steel plate (coarse): no liquid particle ends below the
 /// surface through the top row of solid particles, nor closer than 0.5 dx to a solid particle,
 /// and the penalty contact (physics::solid::contact_potential) never engages: the impact is
@@ -173,13 +189,7 @@ fn impacting_water_does_not_penetrate_the_plate() {
         DVec2::new(0.0, -100.0),
         &InitialPressure::Uniform { pressure: 0.0 },
     );
-    sb.fill_with_density(&rect(-30.0 * DX, 0.0), Kind::Solid, DVec2::ZERO, |_| rho0);
-    sb.fill_with_density(
-        &rect(-34.0 * DX, -30.0 * DX),
-        Kind::Roller,
-        DVec2::ZERO,
-        |_| rho0,
-    );
+    steel_plate(&mut sb, width, rho0);
     let mut sim = Simulation::new(setup(width, m), sb.parts).expect("start");
     let mut worst_gap = f64::INFINITY;
     let mut worst_depth = f64::NEG_INFINITY;
@@ -238,17 +248,7 @@ fn spray_impact(speed: f64, contact_range: f64, contact_core: f64) -> f64 {
     let tait = Tait::default();
     let rho0 = m.density;
     let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
-    let rect = |y0: f64, y1: f64| Shape::Rectangle {
-        min: [0.0, y0],
-        max: [width, y1],
-    };
-    sb.fill_with_density(&rect(-30.0 * DX, 0.0), Kind::Solid, DVec2::ZERO, |_| rho0);
-    sb.fill_with_density(
-        &rect(-34.0 * DX, -30.0 * DX),
-        Kind::Roller,
-        DVec2::ZERO,
-        |_| rho0,
-    );
+    steel_plate(&mut sb, width, rho0);
     let mut parts = sb.parts;
     let rho_c = tait.density(-10e6);
     let area = DX * DX;
