@@ -140,8 +140,8 @@ pub struct Numerics {
     /// rho += dr . grad rho (the terms div(rho v (x) du) - v div(rho du) of their momentum
     /// equation for the shifting velocity du). grad v is the renormalised gradient over the
     /// liquid neighbours of the previous evaluation, from a gather loop of its own that runs
-    /// only with this option (no memory or time when it is off). Its kinetic energy is booked with the
-    /// shifting. Default false: on the coupled coarse bubble-near-wall case it lowers the
+    /// only with this option (no memory or time when it is off). Its kinetic energy is
+    /// booked with the shifting. Default false: on the coupled coarse bubble-near-wall case it lowers the
     /// energy error from 1.31 % to 1.23 % of the boundary work (with the plain divergence
     /// from 1.47 % to 1.30 %), not enough for issue 7's 1 %, and the validations were run
     /// without it.
@@ -416,7 +416,8 @@ pub struct Simulation {
     dt_cause: &'static str,
     /// Energy budget: the powers of the last evaluation (viscous, external, diffusion,
     /// artificial stress; W, summed in chunks of `LEDGER_CHUNK` particles, `power_chunks`),
-    /// the chunk sums of the per-step increments (plastic, constraint, shifting, damage; J)
+    /// the chunk sums of the per-step increments (plastic, constraint, shifting, damage,
+    /// cavitation; J)
     /// and the integrated ledger.
     power_sum: [f64; 4],
     power_chunks: Vec<[f64; 5]>,
