@@ -419,3 +419,70 @@ fn coupled_budget_closes_below_1_percent_with_the_energy_consistent_liquid_numer
     );
     coupled_budget(&text, "energy-consistent numerics", 0.01);
 }
+
+/// Tension clamp (`numerics.tension_clamp`, physics::eos::tension_clamp): a periodic water
+/// column pulled apart by v_y = -U sin(2 pi y / L), U = 30 m/s, reaches the -10 MPa floor
+/// (rho c U = 45 MPa) where it diverges; the clamp holds every liquid density at rho(p_min)
+/// or above and books the tension's work on the opened voids as the `cavitation` term.
+/// The voids take a quarter of the initial (kinetic) energy: the `cavitation` term is
+/// -0.26 E0 (measured). With the energy-consistent numerics the budget closes to 1e-4 of
+/// E0 (measured 3.4e-5), the bar of the liquid pulse: so the term is booked exactly, with
+/// its sign (with the opposite sign the error was 0.52 E0).
+#[test]
+fn tension_clamp_books_the_work_of_the_opening_voids() {
+    let tait = Tait::default();
+    let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
+    sb.fill(
+        &Shape::Rectangle {
+            min: [0.0, 0.0],
+            max: [WIDTH, LENGTH],
+        },
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: 0.0 },
+    );
+    let mut parts = sb.parts;
+    for i in 0..parts.n_owned {
+        let s = (2.0 * std::f64::consts::PI * parts.x[i].y / LENGTH).sin();
+        parts.v[i] = DVec2::new(0.0, -30.0 * s);
+    }
+    let setup = Setup {
+        periodic: [Some((0.0, WIDTH)), Some((0.0, LENGTH))],
+        numerics: Numerics {
+            corrected_divergence: false,
+            shifting: 0.0,
+            tension_clamp: true,
+            ..Numerics::default()
+        },
+        threads: 2,
+        ..Setup::new(Geometry::Planar, DX)
+    };
+    let mut sim = Simulation::new(setup, parts).unwrap();
+    let t_end = 60.0 * DX / tait.c0;
+    let mut log = EnergyLog::new(&sim, t_end / 100.0);
+    let rho_c = tait.density(sim.setup.p_min);
+    let mut rho_min = f64::INFINITY;
+    while sim.t < t_end {
+        sim.step().unwrap();
+        log.sample(&sim);
+        rho_min = rho_min.min(
+            sim.parts.rho[..sim.parts.n_owned]
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min),
+        );
+    }
+    log.record(&sim);
+    let e0 = log.initial_energy();
+    let (err, cav) = (log.max_error() / e0, log.last("cavitation") / e0);
+    println!("max |error| {err:.3e} E0, cavitation {cav:.3e} E0");
+    assert!(
+        rho_min >= rho_c,
+        "density {rho_min} below the clamp {rho_c}"
+    );
+    assert!(
+        cav < -1e-2,
+        "the voids must take a sizeable energy: {cav:.3e} E0"
+    );
+    assert!(err <= 1e-4, "energy error {err:.3e} of the initial energy");
+}

@@ -121,7 +121,8 @@ impl Tait {
 /// Returns the clamped density and the specific energy (J/kg) the tension put into the
 /// opened void: p_min (1/rho_c - 1/rho) >= 0, the Tait internal energy the particle would
 /// have gained from rho_c down to rho (physics::energy::tait_specific_energy below the
-/// floor), booked as the `cavitation` term of the energy budget.
+/// floor); the energy budget books minus it as its `cavitation` term (energy taken from the
+/// particles into the voids).
 #[inline]
 pub fn tension_clamp(rho: f64, rho_c: f64, p_min: f64) -> (f64, f64) {
     if rho >= rho_c {

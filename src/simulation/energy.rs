@@ -21,9 +21,10 @@
 //!   to zero (its stored energy counts with the factor of its ramped stress,
 //!   DamageSpec::energy_factor; each step books the factor's change times the stored energy,
 //!   trapezoid over the step). The removal then takes only its kinetic energy;
-//! - `cavitation`: with `numerics.tension_clamp`, the energy -p_min dV that the tension p_min
-//!   puts into the voids opening inside the liquid (the Tait internal energy a liquid
-//!   particle would have gained below the clamp density; physics::eos::tension_clamp).
+//! - `cavitation`: with `numerics.tension_clamp`, minus the energy -p_min dV that the
+//!   tension p_min puts into the voids opening inside the liquid (<= 0: the Tait internal
+//!   energy a liquid particle would have gained below the clamp density goes to the voids;
+//!   physics::eos::tension_clamp).
 //!
 //! Power terms (the first four) are computed in the one pair loop at every evaluation and
 //! integrated with the trapezoid rule over each step, like the KDK kicks; the others are

@@ -148,8 +148,8 @@ pub struct Numerics {
     pub shift_velocity_correction: bool,
     /// Tension clamp (physics::eos::tension_clamp): a liquid particle's density is kept at
     /// or above rho(p_min), so that a cavitating particle keeps its volume and the void opens
-    /// between the particles; the tension's work on the void is the `cavitation` term of
-    /// the energy budget. Default false: the defaults' shifting keeps the medium
+    /// between the particles; the energy the tension puts into the voids leaves the particles
+    /// as the `cavitation` term of the energy budget (<= 0). Default false: the defaults' shifting keeps the medium
     /// bubble-near-wall case clear of such particles. With the energy-consistent pair
     /// (corrected_divergence = false, shifting = 0; see `shifting`) the clamp closes the
     /// coupled coarse budget to 0.59 % of the boundary work, and the medium case, which
@@ -608,7 +608,7 @@ impl Simulation {
                             if let Some(rc) = rho_clamp {
                                 let (r, e) = tension_clamp(*rho, rc, p_min);
                                 *rho = r;
-                                wk[4] += mass[i] * e;
+                                wk[4] -= mass[i] * e;
                             }
                         }
                         Kind::Solid | Kind::Indenter | Kind::Roller => {
@@ -651,7 +651,7 @@ impl Simulation {
                         if let Some(rc) = rho_clamp {
                             let (r, e) = tension_clamp(*rho, rc, p_min);
                             *rho = r;
-                            wk[4] += mass[i] * e;
+                            wk[4] -= mass[i] * e;
                         }
                     }
                     let reflected = geom.reflect_at_axis(&mut xn, v);
@@ -737,7 +737,7 @@ impl Simulation {
                         if let (Kind::Fluid, Some(rc)) = (kind[i], rho_clamp) {
                             let (r, e) = tension_clamp(*rho, rc, p_min);
                             *rho = r;
-                            wk[4] += mass2[i] * e;
+                            wk[4] -= mass2[i] * e;
                         }
                         if let (true, Some(sd)) = (kind[i].is_solid(), solid) {
                             let before = v.length_squared();
