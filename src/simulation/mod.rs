@@ -152,7 +152,7 @@ pub struct Numerics {
     /// as the `cavitation` term of the energy budget (<= 0). Default false: the defaults' shifting keeps the medium
     /// bubble-near-wall case clear of such particles. With the energy-consistent pair
     /// (corrected_divergence = false, shifting = 0; see `shifting`) the clamp closes the
-    /// coupled coarse budget to 0.59 % of the boundary work, and the medium case, which
+    /// coupled coarse budget to 0.56 % of the boundary work, and the medium case, which
     /// without it diverged at 1.025 us, runs to 1.081 us, where a lone spray particle
     /// converging on the axis at 714 m/s is compressed to 2 rho0 by the hoop term (density
     /// band; session 7).
