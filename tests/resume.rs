@@ -217,8 +217,25 @@ fn sigkill_at_several_points_then_resume_is_bitwise_identical() {
 
 #[test]
 fn axisymmetric_wavemaker_bubble_resumes_bitwise() {
-    let dir = scratch("bubble");
-    let case = case_file(&dir, BUBBLE);
+    bubble_resumes_bitwise("bubble", BUBBLE);
+}
+
+/// The same with the optional liquid numerics of session 7: the ALE velocity correction of
+/// the shift (its velocity gradient is part of the checkpoint) and the tension clamp (the
+/// `cavitation` term of the ledger).
+#[test]
+fn axisymmetric_bubble_with_the_optional_numerics_resumes_bitwise() {
+    let text =
+        format!("{BUBBLE}[numerics]\nshift_velocity_correction = true\ntension_clamp = true\n");
+    bubble_resumes_bitwise("bubble_options", &text);
+}
+
+/// Runs the bubble case `text` to its end on 1 thread and on 2, drops all but the oldest
+/// kept checkpoint of the second, resumes it on 1 thread and compares the final states and
+/// radius series.
+fn bubble_resumes_bitwise(name: &str, text: &str) {
+    let dir = scratch(name);
+    let case = case_file(&dir, text);
     let full = dir.join("full");
     run_to_end(&case, &full, 1);
     let reference = checksum(&full);
