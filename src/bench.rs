@@ -70,6 +70,11 @@ pub fn run(
     }
     let seconds = start.elapsed().as_secs_f64();
     let fe = (sim.stats.force_evaluations - evals0) as f64 / steps as f64;
+    let profile: serde_json::Map<String, serde_json::Value> = sim
+        .clock
+        .stages()
+        .map(|(k, v)| (k.to_string(), v.into()))
+        .collect();
     let line = serde_json::json!({
         "case": name,
         "particles": n,
@@ -79,7 +84,7 @@ pub fn run(
         "force_evaluations_per_step": fe,
         "particle_updates_per_s": n as f64 * steps as f64 * fe / seconds,
         "peak_rss_bytes": peak_rss_bytes(),
-        "profile_seconds": sim.clock.stages().map(|(k, v)| (k.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
+        "profile_seconds": profile,
     });
     Ok(line.to_string())
 }

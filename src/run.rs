@@ -682,7 +682,7 @@ fn write_energy(dir: &Path, log: &EnergyLog) -> Result<(), RunError> {
         &[
             "energy budget, J (planar: per metre of depth; axisymmetric: per full ring)",
             "state: kinetic, tait_internal (int p/rho^2 drho), solid_volumetric, solid_deviatoric (S:S/4G), contact (liquid-solid penalty contact potential)",
-            "ledger (energy given to the particles): viscous (AV and damping, <= 0), external (walls, piston, wavemaker, gravity, released layer, surface pressure pulses), diffusion (density diffusion), artificial_stress, plastic (-plastic work), constraint (prescribed layer velocities), shifting, removed (-energy of removed particles), damage (-stored energy released by the stress ramp of failing particles)",
+            "ledger (energy given to the particles): viscous (AV and damping, <= 0), external (walls, piston, wavemaker, gravity, released layer, surface pressure pulses), diffusion (density diffusion), artificial_stress, plastic (-plastic work), constraint (prescribed layer velocities), shifting (density and, with shift_velocity_correction, velocity corrections of the shift), removed (-energy of removed particles), damage (-stored energy released by the stress ramp of failing particles), cavitation (-energy the tension puts into the voids, tension_clamp)",
             "balance = state - sum(ledger); error = balance - balance(t = 0)",
         ],
         &rows,

@@ -307,7 +307,8 @@ fn failing_particles_energy_closes_with_the_damage_term() {
     );
 }
 
-fn column(corrected_divergence: bool, cfl: f64) -> (f64, f64) {
+/// A column of water at rest at p = 0, WIDTH x LENGTH (periodic in the tests that use it).
+fn water_column() -> Particles {
     let mut sb = SceneBuilder::new(Geometry::Planar, DX, Tait::default());
     sb.fill(
         &Shape::Rectangle {
@@ -318,7 +319,11 @@ fn column(corrected_divergence: bool, cfl: f64) -> (f64, f64) {
         DVec2::ZERO,
         &InitialPressure::Uniform { pressure: 0.0 },
     );
-    let mut parts = sb.parts;
+    sb.parts
+}
+
+fn column(corrected_divergence: bool, cfl: f64) -> (f64, f64) {
+    let mut parts = water_column();
     add_pulse(&mut parts);
     let setup = Setup {
         periodic: [Some((0.0, WIDTH)), Some((0.0, LENGTH))],
@@ -431,17 +436,7 @@ fn coupled_budget_closes_below_1_percent_with_the_energy_consistent_liquid_numer
 #[test]
 fn tension_clamp_books_the_work_of_the_opening_voids() {
     let tait = Tait::default();
-    let mut sb = SceneBuilder::new(Geometry::Planar, DX, tait);
-    sb.fill(
-        &Shape::Rectangle {
-            min: [0.0, 0.0],
-            max: [WIDTH, LENGTH],
-        },
-        Kind::Fluid,
-        DVec2::ZERO,
-        &InitialPressure::Uniform { pressure: 0.0 },
-    );
-    let mut parts = sb.parts;
+    let mut parts = water_column();
     for i in 0..parts.n_owned {
         let s = (2.0 * std::f64::consts::PI * parts.x[i].y / LENGTH).sin();
         parts.v[i] = DVec2::new(0.0, -30.0 * s);

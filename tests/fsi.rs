@@ -240,8 +240,8 @@ fn impacting_water_does_not_penetrate_the_plate() {
 
 /// Spray on steel: lone liquid particles at the -10 MPa clip density (no liquid neighbour
 /// within 2h: 5 dx apart, laterally periodic), 1.5 dx above the top solid row, hit a steel
-/// plate head-on at `speed`. Returns the closest liquid-solid distance over the impact in dx
-/// (0 if the run stopped, e.g. on the penetration criterion).
+/// plate head-on at `speed`. Returns the closest liquid-solid distance over the impact in dx,
+/// 0 if the run stopped on the penetration criterion (any other stop fails the test).
 fn spray_impact(speed: f64, contact_range: f64, contact_core: f64) -> f64 {
     let m = steel();
     let width = 20.0 * DX;
@@ -271,7 +271,9 @@ fn spray_impact(speed: f64, contact_range: f64, contact_core: f64) -> f64 {
     // the approach (1.5 dx) and the bounce
     let t_end = 6.0 * DX / speed;
     while sim.t < t_end {
-        if sim.step().is_err() {
+        if let Err(e) = sim.step() {
+            let msg = e.to_string();
+            assert!(msg.contains("inside the solid"), "unexpected stop: {msg}");
             return 0.0;
         }
         let n = sim.parts.n_owned;

@@ -220,9 +220,10 @@ fn axisymmetric_wavemaker_bubble_resumes_bitwise() {
     bubble_resumes_bitwise("bubble", BUBBLE);
 }
 
-/// The same with the optional liquid numerics of session 7: the ALE velocity correction of
-/// the shift (its velocity gradient is part of the checkpoint) and the tension clamp (the
-/// `cavitation` term of the ledger).
+/// The same with the optional liquid numerics of session 7 on: the ALE velocity correction
+/// of the shift, whose velocity gradient is part of the checkpoint (left out, this test
+/// fails), and the tension clamp (its clamp density is derived from the case; this
+/// converging flow carries no tension, so its `cavitation` term stays 0).
 #[test]
 fn axisymmetric_bubble_with_the_optional_numerics_resumes_bitwise() {
     let text =

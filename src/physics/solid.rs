@@ -121,8 +121,9 @@ pub fn interface_coefficient(p_sum: f64) -> f64 {
 /// r_0, so no approach speed gets past it; with the default r_0 = 0.3 dx a pair stays
 /// beyond 0.5 dx for u < 2650 m/s (1.8 times the sound speed of water, 2.3 times the fine
 /// jet), and the penetration check keeps its meaning (a pair inside 0.5 dx means the
-/// approach was faster than that, or the step skipped the/// barrier). Should a step nevertheless land inside r_0 + 1 % (r_c - r_0), phi continues
-/// linearly from there (finite, and the force criterion of the next dt sees the force).
+/// approach was faster than that, or the step skipped the barrier). Should a step
+/// nevertheless land inside r_0 + 1 % (r_c - r_0), phi continues linearly from there
+/// (finite, and the force criterion of the next dt sees the force).
 ///
 /// Why a contact is needed: the pressure pair term is clipped at zero
 /// (interface_coefficient), and the solid particle enters it with the liquid pressure
@@ -178,8 +179,8 @@ pub fn reduced_mass(m_a: f64, m_b: f64) -> f64 {
 }
 
 /// The penalty contact of `contact_potential` on particle a of a liquid-solid pair at
-/// separation x_ab = x_a - x_b (|x_ab|^2 = r2 < r_c^2, masses m_a, m_b, contact c): the acceleration
-/// -(mu/m_a) phi'(r) x_ab/r of a (m/s^2; b's is the same expression seen from b) and the
+/// separation x_ab = x_a - x_b (|x_ab|^2 = r2 < r_c^2, masses m_a, m_b, contact c): the
+/// acceleration -(mu/m_a) phi'(r) x_ab/r of a (m/s^2; b's is the same expression seen from b) and the
 /// pair's potential mu phi(r) (J).
 #[inline(always)]
 pub fn contact_pair(x_ab: DVec2, r2: f64, m_a: f64, m_b: f64, c: &Contact) -> (DVec2, f64) {

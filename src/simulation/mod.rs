@@ -141,16 +141,16 @@ pub struct Numerics {
     /// equation for the shifting velocity du). grad v is the renormalised gradient over the
     /// liquid neighbours of the previous evaluation, from a gather loop of its own that runs
     /// only with this option (no memory or time when it is off). Its kinetic energy is
-    /// booked with the shifting. Default false: on the coupled coarse bubble-near-wall case it lowers the
-    /// energy error from 1.31 % to 1.23 % of the boundary work (with the plain divergence
-    /// from 1.47 % to 1.30 %), not enough for issue 7's 1 %, and the validations were run
-    /// without it.
+    /// booked with the shifting. Default false: on the coupled coarse bubble-near-wall case
+    /// it lowers the energy error from 1.31 % to 1.23 % of the boundary work (with the plain
+    /// divergence from 1.47 % to 1.30 %), not enough for issue 7's 1 %, and the validations
+    /// were run without it.
     pub shift_velocity_correction: bool,
     /// Tension clamp (physics::eos::tension_clamp): a liquid particle's density is kept at
     /// or above rho(p_min), so that a cavitating particle keeps its volume and the void opens
     /// between the particles; the energy the tension puts into the voids leaves the particles
-    /// as the `cavitation` term of the energy budget (<= 0). Default false: the defaults' shifting keeps the medium
-    /// bubble-near-wall case clear of such particles. With the energy-consistent pair
+    /// as the `cavitation` term of the energy budget (<= 0). Default false: the defaults'
+    /// shifting keeps the medium bubble-near-wall case clear of such particles. With the energy-consistent pair
     /// (corrected_divergence = false, shifting = 0; see `shifting`) the clamp closes the
     /// coupled coarse budget to 0.56 % of the boundary work, and the medium case, which
     /// without it diverged at 1.025 us, runs to 1.081 us, where a lone spray particle
@@ -417,8 +417,7 @@ pub struct Simulation {
     /// Energy budget: the powers of the last evaluation (viscous, external, diffusion,
     /// artificial stress; W, summed in chunks of `LEDGER_CHUNK` particles, `power_chunks`),
     /// the chunk sums of the per-step increments (plastic, constraint, shifting, damage,
-    /// cavitation; J)
-    /// and the integrated ledger.
+    /// cavitation; J) and the integrated ledger.
     power_sum: [f64; 4],
     power_chunks: Vec<[f64; 5]>,
     /// The force pass's chunk sums: the four powers and the contact potential (J).
@@ -605,11 +604,7 @@ impl Simulation {
                         Kind::Fluid => {
                             *v += 0.5 * dt * acc[i];
                             *rho = continuity_update(*rho, drho[i], 0.5 * dt);
-                            if let Some(rc) = rho_clamp {
-                                let (r, e) = tension_clamp(*rho, rc, p_min);
-                                *rho = r;
-                                wk[4] -= mass[i] * e;
-                            }
+                            wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[i]);
                         }
                         Kind::Solid | Kind::Indenter | Kind::Roller => {
                             if let (true, Some(sd)) = (failing[i] > 0, solid) {
@@ -648,11 +643,7 @@ impl Simulation {
                         let mid = *rho + 0.5 * d_rho;
                         wk[2] += mass[i] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
                         *rho += d_rho;
-                        if let Some(rc) = rho_clamp {
-                            let (r, e) = tension_clamp(*rho, rc, p_min);
-                            *rho = r;
-                            wk[4] -= mass[i] * e;
-                        }
+                        wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[i]);
                     }
                     let reflected = geom.reflect_at_axis(&mut xn, v);
                     if let Some(xp) = slip_plane {
@@ -734,10 +725,8 @@ impl Simulation {
                     } else if kind[i].is_dynamic() {
                         *v += 0.5 * dt * acc[i];
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
-                        if let (Kind::Fluid, Some(rc)) = (kind[i], rho_clamp) {
-                            let (r, e) = tension_clamp(*rho, rc, p_min);
-                            *rho = r;
-                            wk[4] -= mass2[i] * e;
+                        if kind[i] == Kind::Fluid {
+                            wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[i]);
                         }
                         if let (true, Some(sd)) = (kind[i].is_solid(), solid) {
                             let before = v.length_squared();
@@ -2123,6 +2112,19 @@ pub const SHIFT_DENSITY_CAP: f64 = 0.01;
 pub fn shift_density_correction(dr: DVec2, grad_rho: DVec2, rho: f64) -> f64 {
     let cap = SHIFT_DENSITY_CAP * rho;
     dr.dot(grad_rho).clamp(-cap, cap)
+}
+
+/// Applies the tension clamp (`Numerics::tension_clamp`, clamp density `rho_c`, None when it
+/// is off) to a liquid particle's density and returns the energy (J) the budget books for
+/// it: minus the energy the tension puts into the opened void (physics::eos::tension_clamp).
+#[inline]
+fn clamp_tension(rho: &mut f64, rho_c: Option<f64>, p_min: f64, mass: f64) -> f64 {
+    let Some(rc) = rho_c else {
+        return 0.0;
+    };
+    let (r, e) = tension_clamp(*rho, rc, p_min);
+    *rho = r;
+    -mass * e
 }
 
 /// Velocity change (dr . grad) v of a particle shifted by dr, with grad v = (dvx/dx,
