@@ -75,6 +75,9 @@ pub fn run(
         .stages()
         .map(|(k, v)| (k.to_string(), v.into()))
         .collect();
+    // resident memory: the process's peak, and the per-particle buffers' share of it
+    let peak = peak_rss_bytes();
+    let buffers: usize = sim.buffer_bytes().iter().map(|b| b.1).sum();
     let line = serde_json::json!({
         "case": name,
         "particles": n,
@@ -83,7 +86,9 @@ pub fn run(
         "seconds": seconds,
         "force_evaluations_per_step": fe,
         "particle_updates_per_s": n as f64 * steps as f64 * fe / seconds,
-        "peak_rss_bytes": peak_rss_bytes(),
+        "peak_rss_bytes": peak,
+        "peak_rss_bytes_per_particle": peak as f64 / n as f64,
+        "buffer_bytes_per_particle": buffers as f64 / n as f64,
         "profile_seconds": profile,
     });
     Ok(line.to_string())

@@ -24,8 +24,6 @@ pub struct CellGrid {
     start: Vec<u32>,
     /// Particle indices sorted by cell (stable: increasing index inside a cell).
     order: Vec<u32>,
-    /// Cell index of each particle of the last build.
-    cell_of: Vec<u32>,
 }
 
 impl CellGrid {
@@ -40,6 +38,11 @@ impl CellGrid {
         self.origin = lo - DVec2::splat(2.0 * cell);
         self.nx = (ext.x * self.inv_cell).ceil() as usize + 5;
         self.ny = (ext.y * self.inv_cell).ceil() as usize + 5;
+    }
+
+    /// Heap bytes held by the grid's buffers.
+    pub fn heap_bytes(&self) -> usize {
+        4 * (self.start.capacity() + self.order.capacity())
     }
 
     /// Number of cells.
@@ -68,16 +71,11 @@ impl CellGrid {
         let nc = self.n_cells();
         self.start.clear();
         self.start.resize(nc + 1, 0);
-        // cell indices in parallel (a pure map), the counting sort sequentially
-        let mut cell_of = std::mem::take(&mut self.cell_of);
-        let grid = &*self;
-        x.par_iter()
-            .with_min_len(4096)
-            .map(|&xi| grid.cell_index(xi) as u32)
-            .collect_into_vec(&mut cell_of);
-        self.cell_of = cell_of;
-        for &c in &self.cell_of {
-            self.start[c as usize + 1] += 1;
+        // the cell index is computed in both passes rather than stored: a few flops per
+        // particle against 4 bytes per particle of memory (0.2 % of a step)
+        for &xi in x {
+            let c = self.cell_index(xi);
+            self.start[c + 1] += 1;
         }
         for c in 0..nc {
             self.start[c + 1] += self.start[c];
@@ -87,8 +85,9 @@ impl CellGrid {
         // fill with a running cursor per cell, reusing `start` shifted by one
         let mut cursor: Vec<u32> = Vec::new();
         std::mem::swap(&mut cursor, &mut self.order);
-        for (i, &c) in self.cell_of.iter().enumerate() {
-            let slot = &mut self.start[c as usize];
+        for (i, &xi) in x.iter().enumerate() {
+            let c = self.cell_index(xi);
+            let slot = &mut self.start[c];
             cursor[*slot as usize] = i as u32;
             *slot += 1;
         }

@@ -7,6 +7,8 @@
 
 use crate::material::SymTensor;
 use glam::DVec2;
+use rayon::iter::IntoParallelRefMutIterator;
+use rayon::iter::{Either, IndexedParallelIterator, IntoParallelIterator, ParallelIterator};
 use serde::{Deserialize, Serialize};
 
 /// What a particle is. Boundary kinds take part in the pair sums of their neighbours but are
@@ -163,6 +165,11 @@ impl Particles {
             self.len(),
             "push owned particles before building a halo"
         );
+        assert_eq!(
+            self.stress.len(),
+            self.n_owned,
+            "push before drop_solid_state"
+        );
         self.id.push(self.len() as u32);
         self.x.push(x);
         self.v.push(v);
@@ -175,6 +182,38 @@ impl Particles {
         self.damage.push(0.0);
         self.failing.push(0);
         self.n_owned += 1;
+    }
+
+    /// Frees the solid state (stress, eps_p, damage, failing) of a scene without solid
+    /// particles: 50 bytes per particle that a liquid-only run never reads. Loops over these
+    /// fields see them through `par_opt_mut`; readers use `stress_at` and its siblings.
+    pub fn drop_solid_state(&mut self) {
+        debug_assert!(!self.kind.iter().any(|k| k.is_solid()));
+        self.stress = Vec::new();
+        self.eps_p = Vec::new();
+        self.damage = Vec::new();
+        self.failing = Vec::new();
+    }
+
+    /// Deviatoric stress of particle i (zero where the solid state was dropped).
+    #[inline]
+    pub fn stress_at(&self, i: usize) -> SymTensor {
+        self.stress.get(i).copied().unwrap_or_default()
+    }
+    /// Equivalent plastic strain of particle i (zero where the solid state was dropped).
+    #[inline]
+    pub fn eps_p_at(&self, i: usize) -> f64 {
+        self.eps_p.get(i).copied().unwrap_or(0.0)
+    }
+    /// Damage of particle i (zero where the solid state was dropped).
+    #[inline]
+    pub fn damage_at(&self, i: usize) -> f64 {
+        self.damage.get(i).copied().unwrap_or(0.0)
+    }
+    /// Steps since failure of particle i (zero where the solid state was dropped).
+    #[inline]
+    pub fn failing_at(&self, i: usize) -> u16 {
+        self.failing.get(i).copied().unwrap_or(0)
     }
 
     /// Drops every halo entry (keeps the capacity: no allocation in the step loop).
@@ -194,6 +233,27 @@ impl Particles {
         self.halo_src.clear();
     }
 
+    /// Makes room for `extra` halo entries in every field (`reserve_total`), so that the
+    /// halo does not double the capacity of the particle arrays.
+    pub fn reserve_halo(&mut self, extra: usize) {
+        let (total, slack) = (self.n_owned + extra, extra / 4 + 64);
+        reserve_total(&mut self.x, total, slack);
+        reserve_total(&mut self.v, total, slack);
+        reserve_total(&mut self.rho, total, slack);
+        reserve_total(&mut self.mass, total, slack);
+        reserve_total(&mut self.kind, total, slack);
+        reserve_total(&mut self.id, total, slack);
+        reserve_total(&mut self.area0, total, slack);
+        reserve_total(&mut self.halo_src, extra, slack);
+        if self.stress.is_empty() {
+            return; // the solid state was dropped
+        }
+        reserve_total(&mut self.stress, total, slack);
+        reserve_total(&mut self.eps_p, total, slack);
+        reserve_total(&mut self.damage, total, slack);
+        reserve_total(&mut self.failing, total, slack);
+    }
+
     /// Appends a halo copy of owned particle `src` under `map`.
     pub fn push_halo(&mut self, src: usize, map: HaloMap) {
         let x = map.position(self.x[src]);
@@ -205,11 +265,13 @@ impl Particles {
         self.kind.push(self.kind[src]);
         self.id.push(self.id[src]);
         self.area0.push(self.area0[src]);
-        let s = self.stress[src];
-        self.stress.push(if map.mirror { s.mirrored() } else { s });
-        self.eps_p.push(self.eps_p[src]);
-        self.damage.push(self.damage[src]);
-        self.failing.push(self.failing[src]);
+        if !self.stress.is_empty() {
+            let s = self.stress[src];
+            self.stress.push(if map.mirror { s.mirrored() } else { s });
+            self.eps_p.push(self.eps_p[src]);
+            self.damage.push(self.damage[src]);
+            self.failing.push(self.failing[src]);
+        }
         self.halo_src.push((src as u32, map));
     }
 
@@ -249,6 +311,15 @@ impl Particles {
     }
 }
 
+/// Makes room for `total` entries plus `slack`, growing by exactly that when the capacity is
+/// short (a `Vec` would double it: the halo changes by a few entries from step to step, and
+/// a doubled particle array is memory the run never uses).
+pub fn reserve_total<T>(v: &mut Vec<T>, total: usize, slack: usize) {
+    if v.capacity() < total {
+        v.reserve_exact(total + slack - v.len());
+    }
+}
+
 /// Keeps the entries i < keep.len() with keep[i] = true, in order, and drops everything after
 /// them (halo entries beyond keep.len() included).
 pub fn compact<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
@@ -262,6 +333,21 @@ pub fn compact<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
     v.truncate(k);
 }
 
+/// The first `n` entries of an optional per-particle buffer as an indexed parallel iterator
+/// for a `zip`: `Some(&mut v[i])`, or `n` times `None` when `v` is empty because the scene
+/// lacks the physics the buffer serves (the solid's buffers in a liquid-only case). A plain
+/// `zip` with an empty buffer would silently run no iteration at all.
+pub fn par_opt_mut<T: Send>(
+    v: &mut [T],
+    n: usize,
+) -> impl IndexedParallelIterator<Item = Option<&mut T>> + '_ {
+    if v.is_empty() {
+        Either::Right((0..n).into_par_iter().map(|_| None))
+    } else {
+        Either::Left(v[..n].par_iter_mut().map(Some))
+    }
+}
+
 /// Reusable buffer for in-place permutations (one flag per particle: no array is copied).
 #[derive(Default, Debug, Clone)]
 pub struct PermuteScratch {
@@ -271,7 +357,11 @@ pub struct PermuteScratch {
 /// Applies `perm` in place to the first perm.len() entries of `data` (new index i takes old
 /// index perm[i]) by following its cycles; `scratch` holds the visited flags, so nothing is
 /// allocated after the first call.
+/// An empty `data` (the buffer of a physics the scene lacks, see `par_opt_mut`) stays empty.
 pub fn permute<T: Copy>(data: &mut [T], perm: &[u32], scratch: &mut PermuteScratch) {
+    if data.is_empty() {
+        return;
+    }
     let n = perm.len();
     let visited = &mut scratch.visited;
     visited.clear();

@@ -511,6 +511,7 @@ fn run_inner(
         write_series(dir, bubble.as_ref(), &probes)?;
         write_energy(dir, &energy)?;
         write_removed(dir, &sim)?;
+        write_spray(dir, &sim)?;
         if let Some(w) = &wall {
             write_wall(dir, w)?;
         }
@@ -522,6 +523,12 @@ fn run_inner(
     }
     if let Some(c) = collapse {
         c.finish(&sim, &mut summary, out.as_deref());
+    }
+    if sim.setup.spray_removal > 0.0 {
+        let mass: f64 = sim.spray_removed.iter().map(|r| r.mass).sum();
+        summary.set("spray_removed_particles", sim.spray_removed.len() as f64);
+        summary.set("spray_removed_mass", mass);
+        summary.set("spray_removed_mass_fraction", mass / sim.liquid_mass0());
     }
     if sim.setup.solid.is_some() {
         summary.set("removed_particles", sim.removed.len() as f64);
@@ -788,6 +795,27 @@ fn write_removed(dir: &Path, sim: &Simulation) -> Result<(), RunError> {
         &p,
         &["id", "r", "z", "t", "mass", "eps_p"],
         &["solid particles removed by damage; SI units (m, s, kg: axisymmetric ring masses)"],
+        &rows,
+    )
+    .map_err(io_err(&p))
+}
+
+/// `spray.csv`: the liquid spray particles removed on leaving the density band
+/// (`run.spray_removal`): id, position, time, mass and rho / rho0 at removal.
+fn write_spray(dir: &Path, sim: &Simulation) -> Result<(), RunError> {
+    if sim.setup.spray_removal <= 0.0 {
+        return Ok(());
+    }
+    let p = dir.join("spray.csv");
+    let rows: Vec<Vec<f64>> = sim
+        .spray_removed
+        .iter()
+        .map(|r| vec![r.id as f64, r.x.x, r.x.y, r.time, r.mass, r.eps_p])
+        .collect();
+    write_csv(
+        &p,
+        &["id", "r", "z", "t", "mass", "rho_ratio"],
+        &["liquid spray particles removed on leaving the density band (run.spray_removal); SI units (m, s, kg: axisymmetric ring masses)"],
         &rows,
     )
     .map_err(io_err(&p))

@@ -196,9 +196,9 @@ impl SceneBuilder {
             self.parts
                 .push(x, v, from.rho[i], from.mass[i], from.kind[i], from.area0[i]);
             // a solid keeps its residual stress and plastic strain
-            *self.parts.stress.last_mut().expect("pushed") = from.stress[i];
-            *self.parts.eps_p.last_mut().expect("pushed") = from.eps_p[i];
-            *self.parts.damage.last_mut().expect("pushed") = from.damage[i];
+            *self.parts.stress.last_mut().expect("pushed") = from.stress_at(i);
+            *self.parts.eps_p.last_mut().expect("pushed") = from.eps_p_at(i);
+            *self.parts.damage.last_mut().expect("pushed") = from.damage_at(i);
             added += 1;
         }
         added

@@ -481,3 +481,116 @@ fn tension_clamp_books_the_work_of_the_opening_voids() {
     );
     assert!(err <= 1e-4, "energy error {err:.3e} of the initial energy");
 }
+
+/// Two droplets of spray (2 x 2 liquid particles each, a free surface all round), planar,
+/// collide head-on at 2 x 300 m/s beside a block of liquid at rest at p = 0, with the
+/// energy-consistent numerics. The collision's water hammer (about rho0 c0 300 m/s = 450
+/// MPa, rho = 1.13 rho0) takes them out of the density band narrowed to [0.5, 1.05] rho0.
+/// Returns the run's stop message (None when it ran to the end), the spray particles
+/// removed, and the budget relative to E0 (the droplets' kinetic energy): (max |error|,
+/// -removed).
+fn colliding_droplets(spray_removal: f64, cfl: f64) -> (Option<String>, usize, f64, f64) {
+    let geom = Geometry::Planar;
+    let tait = Tait::default();
+    let mut sb = SceneBuilder::new(geom, DX, tait);
+    sb.fill(
+        &Shape::Rectangle {
+            min: [20.0 * DX, 0.0],
+            max: [30.0 * DX, 10.0 * DX],
+        },
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: 0.0 },
+    );
+    let mut parts = sb.parts;
+    let first = parts.n_owned as u32;
+    for (side, x0) in [(1.0, 0.0), (-1.0, 4.0)] {
+        for (i, j) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            let x = DVec2::new((x0 + i as f64) * DX, (4.0 + j as f64) * DX);
+            let v = DVec2::new(side * 300.0, 0.0);
+            parts.push(x, v, tait.rho0, tait.rho0 * DX * DX, Kind::Fluid, DX * DX);
+        }
+    }
+    let setup = Setup {
+        numerics: Numerics {
+            corrected_divergence: false,
+            shifting: 0.0,
+            cfl,
+            ..Numerics::default()
+        },
+        density_band: (0.5, 1.05),
+        spray_removal,
+        ..Setup::new(geom, DX)
+    };
+    let mut sim = Simulation::new(setup, parts).unwrap();
+    let t_end = 4.0 * DX / 300.0;
+    let mut log = EnergyLog::new(&sim, t_end / 200.0);
+    let mut stop = None;
+    while sim.t < t_end {
+        if let Err(e) = sim.step() {
+            stop = Some(e.to_string());
+            break;
+        }
+        log.sample(&sim);
+    }
+    log.record(&sim);
+    let e0 = log.initial_energy();
+    let (err, removed) = (log.max_error() / e0, -log.last("removed") / e0);
+    println!(
+        "spray_removal {spray_removal:e}: stop {stop:?}, {} removed, max |error| {err:.3e} E0, \
+         removed {removed:.4} E0, viscous {:.4} E0, {} steps",
+        sim.spray_removed.len(),
+        log.last("viscous") / e0,
+        sim.step
+    );
+    for r in &sim.spray_removed {
+        assert!(r.id >= first, "only droplet particles are removed");
+        println!(
+            "removed {} at x = {:.3} dx, rho/rho0 = {:.4}",
+            r.id,
+            r.x.x / DX,
+            r.eps_p
+        );
+    }
+    (stop, sim.spray_removed.len(), err, removed)
+}
+
+/// Spray removal (`run.spray_removal`, Simulation::remove_spray). Without it the droplets
+/// of `colliding_droplets` stop the run on the density band. With it their particles are
+/// removed as they leave the band and the run goes on: the `removed` term books their
+/// energy (94 % of E0: the kinetic energy left, part of it turned into compression, less
+/// the 5-6 % the viscosity dissipates in the impact), and the rest of the budget error is
+/// the integrator's on the impact: measured 1.9e-3, 4.8e-4 and 1.4e-4 E0 at CFL 0.25,
+/// 0.125 and 0.0625 (second order; without the removal, up to the stop: 1.1e-3, 2.4e-4,
+/// 6.9e-5). So the test asks for a second-order fall (ratio > 3 per halving, which a
+/// missing or wrong term would not give) and 2e-4 E0 at the smallest step. With a cap
+/// below the droplets' share of the liquid mass (7 %), nothing is removed and the band
+/// stops the run again.
+#[test]
+fn spray_removal_takes_colliding_droplets_out_and_books_their_energy() {
+    let (stop, removed, _, _) = colliding_droplets(0.0, 0.25);
+    let stop = stop.expect("without spray removal the band stops the run");
+    assert!(stop.contains("density"), "unexpected stop: {stop}");
+    assert_eq!(removed, 0);
+    let mut errors = Vec::new();
+    for cfl in [0.25, 0.125, 0.0625] {
+        let (stop, removed, err, booked) = colliding_droplets(0.1, cfl);
+        assert!(
+            stop.is_none(),
+            "with spray removal the run goes on: {stop:?}"
+        );
+        assert_eq!(removed, 8, "both droplets are removed");
+        assert!(
+            booked > 0.9,
+            "the removed term books the droplets' energy: {booked:.3} E0"
+        );
+        errors.push(err);
+    }
+    assert!(
+        errors[0] > 3.0 * errors[1] && errors[1] > 3.0 * errors[2],
+        "{errors:?}"
+    );
+    assert!(errors[2] < 2e-4, "budget error {:.3e} E0", errors[2]);
+    let (stop, removed, _, _) = colliding_droplets(1e-2, 0.25);
+    assert!(stop.is_some_and(|s| s.contains("density")) && removed == 0);
+}

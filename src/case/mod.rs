@@ -180,6 +180,11 @@ pub struct RunSpec {
     /// a diagnosis (default [0.01, 2], see simulation::DEFAULT_DENSITY_BAND).
     #[serde(default = "default_density_band")]
     pub density_band: [f64; 2],
+    /// Spray removal: a liquid particle at a free surface that leaves the density band is
+    /// removed (its energy booked), up to this fraction of the initial liquid mass in all;
+    /// 0 turns it off (default 0, see simulation::Setup::spray_removal).
+    #[serde(default)]
+    pub spray_removal: f64,
 }
 
 fn default_density_band() -> [f64; 2] {
@@ -896,6 +901,13 @@ impl Case {
             });
         }
         nonneg("output.checkpoint_wall", self.output.checkpoint_wall)?;
+        if !(self.run.spray_removal >= 0.0 && self.run.spray_removal < 1.0) {
+            return Err(invalid(
+                "run.spray_removal",
+                self.run.spray_removal,
+                "must be a fraction of the liquid mass in [0, 1)",
+            ));
+        }
         if self.output.checkpoint_keep < 2 {
             return Err(CaseError::Invalid {
                 key: "output.checkpoint_keep".into(),
@@ -1101,6 +1113,7 @@ impl Case {
             domain: (lo - margin, hi + margin),
             threads,
             density_band: (self.run.density_band[0], self.run.density_band[1]),
+            spray_removal: self.run.spray_removal,
         };
         use crate::boundary::pulses::PulseTrain;
         let pulses = self

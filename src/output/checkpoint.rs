@@ -29,7 +29,7 @@ const RECORD: usize = ID_AT + 4;
 /// Appends particle i's record: x, y, v_x, v_y, rho, mass, area0, S_rr, S_zz, S_rz, S_tt,
 /// eps_p, damage (f64), steps since failure (u16), kind (u8), id (u32).
 fn encode_record(p: &Particles, i: usize, b: &mut Vec<u8>) {
-    let s = p.stress[i];
+    let s = p.stress_at(i);
     for v in [
         p.x[i].x,
         p.x[i].y,
@@ -42,12 +42,12 @@ fn encode_record(p: &Particles, i: usize, b: &mut Vec<u8>) {
         s.zz,
         s.rz,
         s.tt,
-        p.eps_p[i],
-        p.damage[i],
+        p.eps_p_at(i),
+        p.damage_at(i),
     ] {
         b.extend_from_slice(&v.to_le_bytes());
     }
-    b.extend_from_slice(&p.failing[i].to_le_bytes());
+    b.extend_from_slice(&p.failing_at(i).to_le_bytes());
     b.push(p.kind[i] as u8);
     b.extend_from_slice(&p.id[i].to_le_bytes());
 }

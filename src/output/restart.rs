@@ -21,7 +21,9 @@ const MAGIC: &[u8; 8] = b"CAVIRST\0";
 /// `contact` column of the energy log.
 /// 4: the velocity gradient of `shift_velocity_correction` (empty when it is off).
 /// 5: the energy ledger's `cavitation` term (`tension_clamp`).
-const VERSION: u32 = 5;
+/// 6: the solid's buffers and the XSPH velocity are empty in cases without them; the
+/// removed spray particles (`run.spray_removal`).
+const VERSION: u32 = 6;
 
 /// What a checkpoint says about the run that wrote it.
 #[derive(Clone, Debug, PartialEq)]

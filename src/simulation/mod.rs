@@ -36,7 +36,9 @@ use crate::geometry::Geometry;
 use crate::kernel::Kernel;
 use crate::material::{DamageModel, SymTensor};
 use crate::neighbours::CellGrid;
-use crate::particles::{compact, permute, HaloMap, Kind, Particles, PermuteScratch};
+use crate::particles::{
+    compact, par_opt_mut, permute, reserve_total, HaloMap, Kind, Particles, PermuteScratch,
+};
 use crate::physics::continuity::velocity_divergence_pair;
 use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_apply};
 use crate::physics::eos::{tension_clamp, Tait};
@@ -312,6 +314,11 @@ pub struct Setup {
     pub threads: usize,
     /// Sane band of rho / rho0 for dynamic particles (case key `run.density_band`).
     pub density_band: (f64, f64),
+    /// Spray removal (case key `run.spray_removal`): a liquid particle at a free surface
+    /// (moment eigenvalue below `FREE_SURFACE_LAMBDA`) that leaves the density band is
+    /// removed, up to this fraction of the initial liquid mass in all; 0 turns it off, and
+    /// then (or beyond the cap, or for a particle inside the liquid) the band stops the run.
+    pub spray_removal: f64,
 }
 
 impl Setup {
@@ -334,6 +341,7 @@ impl Setup {
             domain: (DVec2::splat(f64::NEG_INFINITY), DVec2::splat(f64::INFINITY)),
             threads: 1,
             density_band: DEFAULT_DENSITY_BAND,
+            spray_removal: 0.0,
         }
     }
 }
@@ -372,9 +380,12 @@ pub struct Simulation {
     /// the owned particles at the last evaluation (1/s).
     alpha: Vec<f64>,
     divv: Vec<f64>,
-    /// Shifting data of the last evaluation (owned): sum_b [1 + 0.2 (W/W(dx))^4] V_b grad W
-    /// and the smallest eigenvalue of the moment.
-    shift: Vec<(DVec2, f64)>,
+    /// Smallest eigenvalue of the kernel moment of the last evaluation (owned): the free-
+    /// surface indicator of the density diffusion and of the shifting.
+    lambda: Vec<f64>,
+    /// Shifting gradient of the last evaluation (owned): sum_b [1 + 0.2 (W/W(dx))^4] V_b
+    /// grad W; empty when the shifting is off.
+    shift_grad: Vec<DVec2>,
     /// Renormalised velocity gradient of the owned liquid particles at the last evaluation
     /// (dvx/dx, dvx/dy, dvy/dx, dvy/dy; 1/s) for `shift_velocity_correction`; empty when
     /// that option is off, so that it costs no memory then.
@@ -394,6 +405,12 @@ pub struct Simulation {
     p_ext: Vec<f64>,
     /// Solid: deviatoric stress rate of the owned particles at the last evaluation, Pa/s.
     pub dstress: Vec<SymTensor>,
+    /// The scene has solid particles: the solid's per-particle buffers (`stress_eval` to
+    /// `layer_next`) exist. In a liquid-only case they stay empty (no memory; loops see them
+    /// through `par_opt_mut`).
+    solid_buffers: bool,
+    /// Halo entries of the last evaluation (the capacity to reserve for the next one).
+    halo_hint: usize,
     /// The indenter layer has been removed after its release.
     layer_removed: bool,
     /// Specimen particles: acceleration due to the indenter layer at the last driving
@@ -402,6 +419,11 @@ pub struct Simulation {
     layer_next: Vec<DVec2>,
     /// Solid particles removed by damage, in order of removal.
     pub removed: Vec<RemovedParticle>,
+    /// Liquid spray particles removed on leaving the density band (`Setup::spray_removal`),
+    /// in order of removal (eps_p holds rho / rho0 at removal).
+    pub spray_removed: Vec<RemovedParticle>,
+    /// Initial liquid mass, kg (the spray removal's cap is a fraction of it).
+    liquid_mass0: f64,
     keep: Vec<bool>,
     /// Per-particle scratch of the passes (owned): the boundary pass's pressure and velocity
     /// of each boundary particle ([p, -, -], v), then the force pass's renormalisation matrix
@@ -462,33 +484,46 @@ impl Simulation {
             .build()
             .expect("thread pool");
         let n = parts.n_owned;
+        let solid_buffers = setup.solid.is_some() || parts.kind.iter().any(|k| k.is_solid());
+        let mut parts = parts;
+        if !solid_buffers {
+            parts.drop_solid_state();
+        }
+        let ns = if solid_buffers { n } else { 0 };
+        let nx = if setup.numerics.xsph != 0.0 { n } else { 0 };
         let mut sim = Simulation {
             h,
-            v_eval: parts.v.clone(),
-            rho_eval: parts.rho.clone(),
+            solid_buffers,
+            halo_hint: 0,
+            // the buffers the halo extends are made below, with room for it
+            v_eval: Vec::new(),
+            rho_eval: Vec::new(),
             acc: vec![DVec2::ZERO; n],
             drho: vec![0.0; n],
-            p: vec![0.0; n],
-            c: vec![setup.tait.c0; n],
-            area: vec![0.0; n],
-            lmat: vec![[1.0, 0.0, 1.0]; n],
-            grad_rho: vec![DVec2::ZERO; n],
-            stress_eval: parts.stress.clone(),
-            sigma: vec![SymTensor::default(); n],
-            astress: vec![SymTensor::default(); n],
-            snormal: vec![DVec2::ZERO; n],
-            snormal_next: vec![DVec2::ZERO; n],
-            p_ext: vec![0.0; n],
-            dstress: vec![SymTensor::default(); n],
+            p: Vec::new(),
+            c: Vec::new(),
+            area: Vec::new(),
+            lmat: Vec::new(),
+            grad_rho: Vec::new(),
+            stress_eval: Vec::new(),
+            sigma: Vec::new(),
+            astress: Vec::new(),
+            snormal: Vec::new(),
+            snormal_next: vec![DVec2::ZERO; ns],
+            p_ext: Vec::new(),
+            dstress: vec![SymTensor::default(); ns],
             layer_removed: false,
-            layer_acc: vec![DVec2::ZERO; n],
-            layer_next: vec![DVec2::ZERO; n],
+            layer_acc: vec![DVec2::ZERO; ns],
+            layer_next: vec![DVec2::ZERO; ns],
             removed: Vec::new(),
+            spray_removed: Vec::new(),
+            liquid_mass0: 0.0,
             keep: Vec::new(),
-            xsph_dv: vec![DVec2::ZERO; n],
-            alpha: vec![setup.numerics.alpha; n],
+            xsph_dv: vec![DVec2::ZERO; nx],
+            alpha: Vec::new(),
             divv: vec![0.0; n],
-            shift: vec![(DVec2::ZERO, 1.0); n],
+            lambda: vec![1.0; n],
+            shift_grad: vec![DVec2::ZERO; if setup.numerics.shifting > 0.0 { n } else { 0 }],
             grad_v: Vec::new(),
             pass1: vec![([1.0, 0.0, 1.0], DVec2::ZERO); n],
             parts,
@@ -514,6 +549,7 @@ impl Simulation {
             frozen: false,
             pulses: None,
         };
+        sim.allocate_halo_buffers(ns);
         // boundary particles start with the pressure of their initial density
         for i in 0..n {
             if sim.parts.kind[i].is_boundary() {
@@ -529,7 +565,99 @@ impl Simulation {
         sim.energy.start(sim.power_sum);
         sim.dt = sim.with_pool(|s| s.stable_dt());
         sim.dt_floor = 1e-4 * sim.dt;
+        sim.liquid_mass0 = (0..sim.parts.n_owned)
+            .filter(|&i| sim.parts.kind[i] == Kind::Fluid)
+            .map(|i| sim.parts.mass[i])
+            .sum();
         sim
+    }
+
+    /// Makes the buffers that the halo extends (owned + halo entries), with room for the
+    /// halo of the initial positions plus a quarter: growing them at the first evaluation
+    /// would reallocate each one and leave its old block behind, about 100 bytes per
+    /// particle of resident memory the run never uses. `ns` is n with solid buffers, else 0.
+    fn allocate_halo_buffers(&mut self, ns: usize) {
+        let n = self.parts.n_owned;
+        self.build_halo();
+        let halo = self.parts.len() - n;
+        self.parts.clear_halo();
+        self.halo_hint = halo;
+        let cap = n + halo + halo / 4 + 64;
+        fn filled<T: Clone>(len: usize, cap: usize, value: T) -> Vec<T> {
+            let mut v = Vec::with_capacity(cap);
+            v.resize(len, value);
+            v
+        }
+        fn copied<T: Copy>(src: &[T], cap: usize) -> Vec<T> {
+            let mut v = Vec::with_capacity(cap);
+            v.extend_from_slice(src);
+            v
+        }
+        let capn = |len: usize| if len > 0 { cap } else { 0 };
+        self.v_eval = copied(&self.parts.v[..n], cap);
+        self.rho_eval = copied(&self.parts.rho[..n], cap);
+        self.p = filled(n, cap, 0.0);
+        self.c = filled(n, cap, self.setup.tait.c0);
+        self.area = filled(n, cap, 0.0);
+        self.alpha = filled(n, cap, self.setup.numerics.alpha);
+        self.lmat = filled(n, cap, [1.0, 0.0, 1.0]);
+        self.grad_rho = filled(n, cap, DVec2::ZERO);
+        self.stress_eval = copied(&self.parts.stress[..ns], capn(ns));
+        self.sigma = filled(ns, capn(ns), SymTensor::default());
+        self.astress = filled(ns, capn(ns), SymTensor::default());
+        self.snormal = filled(ns, capn(ns), DVec2::ZERO);
+        self.p_ext = filled(ns, capn(ns), 0.0);
+    }
+
+    /// Heap bytes held by the per-particle buffers (capacity x element size), by name: the
+    /// benchmark's memory breakdown (`cavisph bench`, `buffer_bytes`).
+    pub fn buffer_bytes(&self) -> Vec<(&'static str, usize)> {
+        fn b<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        let q = &self.parts;
+        vec![
+            ("x", b(&q.x)),
+            ("v", b(&q.v)),
+            ("rho", b(&q.rho)),
+            ("mass", b(&q.mass)),
+            ("kind", b(&q.kind)),
+            ("id", b(&q.id)),
+            ("area0", b(&q.area0)),
+            ("stress", b(&q.stress)),
+            ("eps_p", b(&q.eps_p)),
+            ("damage", b(&q.damage)),
+            ("failing", b(&q.failing)),
+            ("halo_src", b(&q.halo_src)),
+            ("p", b(&self.p)),
+            ("rho_eval", b(&self.rho_eval)),
+            ("v_eval", b(&self.v_eval)),
+            ("c", b(&self.c)),
+            ("area", b(&self.area)),
+            ("lmat", b(&self.lmat)),
+            ("grad_rho", b(&self.grad_rho)),
+            ("acc", b(&self.acc)),
+            ("drho", b(&self.drho)),
+            ("xsph_dv", b(&self.xsph_dv)),
+            ("alpha", b(&self.alpha)),
+            ("divv", b(&self.divv)),
+            ("lambda", b(&self.lambda)),
+            ("shift_grad", b(&self.shift_grad)),
+            ("grad_v", b(&self.grad_v)),
+            ("stress_eval", b(&self.stress_eval)),
+            ("sigma", b(&self.sigma)),
+            ("astress", b(&self.astress)),
+            ("snormal", b(&self.snormal)),
+            ("snormal_next", b(&self.snormal_next)),
+            ("p_ext", b(&self.p_ext)),
+            ("dstress", b(&self.dstress)),
+            ("layer_acc", b(&self.layer_acc)),
+            ("layer_next", b(&self.layer_next)),
+            ("keep", b(&self.keep)),
+            ("pass1", b(&self.pass1)),
+            ("perm", b(&self.perm)),
+            ("grid", self.grid.heap_bytes()),
+        ]
     }
 
     fn with_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
@@ -571,11 +699,12 @@ impl Simulation {
         let periodic = self.setup.periodic;
         let slip_plane = self.setup.slip_plane_x;
         // kick and drift
-        let (acc, drho, xsph, shift, grad, grad_v) = (
+        let (acc, drho, xsph, lambda, shift_grad, grad, grad_v) = (
             &self.acc,
             &self.drho,
             &self.xsph_dv,
-            &self.shift,
+            &self.lambda,
+            &self.shift_grad,
             &self.grad_rho,
             &self.grad_v,
         );
@@ -589,7 +718,7 @@ impl Simulation {
             .par_iter_mut()
             .zip(self.parts.v[..n].par_iter_mut())
             .zip(self.parts.rho[..n].par_iter_mut())
-            .zip(self.parts.stress[..n].par_iter_mut())
+            .zip(par_opt_mut(&mut self.parts.stress, n))
             .enumerate()
             .fold_chunks(
                 LEDGER_CHUNK,
@@ -607,6 +736,7 @@ impl Simulation {
                             wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[i]);
                         }
                         Kind::Solid | Kind::Indenter | Kind::Roller => {
+                            let st = st.expect("a solid particle has its solid state");
                             if let (true, Some(sd)) = (failing[i] > 0, solid) {
                                 // the ramp's release, trapezoid in the stored energy: the half
                                 // at the start of the step (the other half after the kick)
@@ -627,9 +757,9 @@ impl Simulation {
                         Kind::Wall => *v = DVec2::ZERO,
                         Kind::Wavemaker => {}
                     }
-                    let mut xn = *x + dt * (*v + xsph[i]);
+                    let mut xn = *x + dt * (*v + xsph.get(i).copied().unwrap_or_default());
                     if shift_scale > 0.0 && kind[i] == Kind::Fluid {
-                        let dr = shifting_displacement(shift[i].0, shift[i].1, shift_scale, cap);
+                        let dr = shifting_displacement(shift_grad[i], lambda[i], shift_scale, cap);
                         xn += dr;
                         let d_rho = shift_density_correction(dr, grad[i], *rho);
                         if shift_v {
@@ -672,7 +802,7 @@ impl Simulation {
         self.v_eval[..n]
             .par_iter_mut()
             .zip(self.rho_eval[..n].par_iter_mut())
-            .zip(self.stress_eval[..n].par_iter_mut())
+            .zip(par_opt_mut(&mut self.stress_eval, n))
             .enumerate()
             .with_min_len(1024)
             .for_each(|(i, ((ve, re), se))| {
@@ -684,7 +814,7 @@ impl Simulation {
                     if let (Kind::Fluid, Some(rc)) = (kind[i], rho_clamp) {
                         *re = re.max(rc);
                     }
-                    if let (true, Some(sd)) = (kind[i].is_solid(), solid) {
+                    if let (true, Some(sd), Some(se)) = (kind[i].is_solid(), solid, se) {
                         sd.constrain(kind[i], self.parts.x[i], ve, t1);
                         // predicted trial stress, projected on the yield surface (the
                         // plastic strain is updated only at the end of the step)
@@ -710,10 +840,10 @@ impl Simulation {
         self.parts.v[..n]
             .par_iter_mut()
             .zip(self.parts.rho[..n].par_iter_mut())
-            .zip(self.parts.stress[..n].par_iter_mut())
-            .zip(self.parts.eps_p[..n].par_iter_mut())
-            .zip(self.parts.damage[..n].par_iter_mut())
-            .zip(self.parts.failing[..n].par_iter_mut())
+            .zip(par_opt_mut(&mut self.parts.stress, n))
+            .zip(par_opt_mut(&mut self.parts.eps_p, n))
+            .zip(par_opt_mut(&mut self.parts.damage, n))
+            .zip(par_opt_mut(&mut self.parts.failing, n))
             .enumerate()
             .fold_chunks(
                 LEDGER_CHUNK,
@@ -728,7 +858,9 @@ impl Simulation {
                         if kind[i] == Kind::Fluid {
                             wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[i]);
                         }
-                        if let (true, Some(sd)) = (kind[i].is_solid(), solid) {
+                        if let (true, Some(sd), Some(st), Some(ep), Some(dmg), Some(failing)) =
+                            (kind[i].is_solid(), solid, st, ep, dmg, failing)
+                        {
                             let before = v.length_squared();
                             sd.constrain(kind[i], x[i], v, t1);
                             wk[1] += 0.5 * mass2[i] * (v.length_squared() - before);
@@ -771,6 +903,7 @@ impl Simulation {
         self.energy.close_step(dt, self.power_sum, increments);
         self.remove_released_layer();
         self.remove_failed();
+        self.remove_spray();
         self.advance_pulses();
         self.evolve_alpha(dt);
         self.step += 1;
@@ -829,7 +962,9 @@ impl Simulation {
         let n = self.parts.n_owned;
         self.v_eval[..n].copy_from_slice(&self.parts.v[..n]);
         self.rho_eval[..n].copy_from_slice(&self.parts.rho[..n]);
-        self.stress_eval[..n].copy_from_slice(&self.parts.stress[..n]);
+        if self.solid_buffers {
+            self.stress_eval[..n].copy_from_slice(&self.parts.stress[..n]);
+        }
         self.evaluate();
         self.energy.start(self.power_sum);
     }
@@ -864,12 +999,81 @@ impl Simulation {
                 eps_p: self.parts.eps_p[i],
             });
         }
-        self.compact_owned(&keep);
+        self.drop_particles(&keep);
         self.keep = keep;
-        // the neighbour grid and the halo still index the particles as they were before the
-        // compaction: rebuild them (positions are those of the last evaluation) so that the
-        // observers sampling between steps (probes, wall sensor) see consistent indices; the
-        // next evaluation rebuilds them anyway, so the results do not change
+    }
+
+    /// Removes the liquid spray particles that have left the density band
+    /// (`Setup::spray_removal`; DualSPHysics's RhopOut limits do the same for every
+    /// particle, Dominguez et al. 2022, Comput. Part. Mech. 9, sec. 5). A particle qualifies
+    /// only at a free surface (its moment eigenvalue of the last evaluation below
+    /// `FREE_SURFACE_LAMBDA`): a droplet or a void-surface particle with a few neighbours,
+    /// whose density the continuity equation no longer resolves (a ring of spray converging
+    /// on the axis is compressed as 1/r with nothing to spread into). Its energy goes to the
+    /// ledger's `removed` term, and the rates of the others are evaluated again without it.
+    /// Particles inside the liquid, non-finite states, and removals beyond the
+    /// cap are left to `check_finite`, which stops the run with its diagnosis.
+    fn remove_spray(&mut self) {
+        if self.setup.spray_removal <= 0.0 {
+            return;
+        }
+        let n = self.parts.n_owned;
+        let (lo, hi) = self.setup.density_band;
+        let rho0 = self.setup.tait.rho0;
+        let p = &self.parts;
+        let spray = |i: usize| {
+            let ratio = p.rho[i] / rho0;
+            p.kind[i] == Kind::Fluid
+                && ratio.is_finite()
+                && p.x[i].is_finite()
+                && p.v[i].is_finite()
+                && !(lo..=hi).contains(&ratio)
+                && self.lambda[i] < FREE_SURFACE_LAMBDA
+        };
+        if !(0..n).any(spray) {
+            return;
+        }
+        let mut keep = std::mem::take(&mut self.keep);
+        keep.clear();
+        keep.extend((0..n).map(|i| !spray(i)));
+        let cap = self.setup.spray_removal * self.liquid_mass0;
+        let mut mass: f64 = self.spray_removed.iter().map(|r| r.mass).sum();
+        mass += (0..n).filter(|&i| !keep[i]).map(|i| p.mass[i]).sum::<f64>();
+        if mass > cap {
+            self.keep = keep;
+            return; // the band stops the run (check_finite)
+        }
+        for i in (0..n).filter(|&i| !keep[i]) {
+            let e = self.particle_energy(i).total();
+            self.energy.remove(e);
+            self.spray_removed.push(RemovedParticle {
+                id: self.parts.id[i],
+                x: self.parts.x[i],
+                time: self.t,
+                mass: self.parts.mass[i],
+                eps_p: self.parts.rho[i] / rho0,
+            });
+        }
+        self.drop_particles(&keep);
+        self.keep = keep;
+        // the others' rates without the removed ones (as after the indenter's release): else
+        // their pair forces would act for one more half step, on energy no term books
+        let n = self.parts.n_owned;
+        self.v_eval[..n].copy_from_slice(&self.parts.v[..n]);
+        self.rho_eval[..n].copy_from_slice(&self.parts.rho[..n]);
+        if self.solid_buffers {
+            self.stress_eval[..n].copy_from_slice(&self.parts.stress[..n]);
+        }
+        self.evaluate();
+        self.energy.start(self.power_sum);
+    }
+
+    /// Drops the owned particles with keep[i] = false between steps, and rebuilds the halo
+    /// and the neighbour grid at the positions of the last evaluation, so that the
+    /// observers sampling between steps (probes, wall sensor) see consistent indices; the
+    /// next evaluation rebuilds them anyway, so the results do not change.
+    fn drop_particles(&mut self, keep: &[bool]) {
+        self.compact_owned(keep);
         self.build_halo();
         self.grid.build(&self.parts.x);
         self.grid_current = true;
@@ -887,7 +1091,8 @@ impl Simulation {
         compact(&mut self.divv, keep);
         compact(&mut self.grad_rho, keep);
         compact(&mut self.lmat, keep);
-        compact(&mut self.shift, keep);
+        compact(&mut self.lambda, keep);
+        compact(&mut self.shift_grad, keep);
         compact(&mut self.grad_v, keep);
         compact(&mut self.dstress, keep);
         compact(&mut self.layer_acc, keep);
@@ -1031,7 +1236,7 @@ impl Simulation {
         };
         let bad_acc = |i: usize| !(self.acc[i].is_finite() && self.drho[i].is_finite());
         let bad_stress = |i: usize| {
-            let s = p.stress[i];
+            let s = p.stress_at(i);
             !(s.rr.is_finite() && s.zz.is_finite() && s.rz.is_finite() && s.tt.is_finite())
         };
         let outside = |i: usize| {
@@ -1087,7 +1292,7 @@ impl Simulation {
             return Err(self.diverged(i, "acceleration", self.acc[i].length()));
         }
         if let Some(i) = first(&bad_stress) {
-            return Err(self.diverged(i, "deviatoric stress", p.stress[i].von_mises()));
+            return Err(self.diverged(i, "deviatoric stress", p.stress_at(i).von_mises()));
         }
         if let Some(i) = first(&outside) {
             let x = p.x[i];
@@ -1190,7 +1395,8 @@ impl Simulation {
         permute(&mut self.divv, &perm, sc);
         permute(&mut self.grad_rho, &perm, sc);
         permute(&mut self.lmat, &perm, sc);
-        permute(&mut self.shift, &perm, sc);
+        permute(&mut self.lambda, &perm, sc);
+        permute(&mut self.shift_grad, &perm, sc);
         if !self.grad_v.is_empty() {
             permute(&mut self.grad_v, &perm, sc);
         }
@@ -1216,6 +1422,7 @@ impl Simulation {
         {
             return;
         }
+        self.parts.reserve_halo(self.halo_hint);
         for i in 0..n {
             let x = self.parts.x[i];
             let mirrors: &[bool] = if geom.needs_axis_ghost(x, s) {
@@ -1264,22 +1471,34 @@ impl Simulation {
     fn refresh_halo(&mut self) {
         let n = self.parts.n_owned;
         let total = self.parts.len();
+        self.halo_hint = total - n;
+        let slack = (total - n) / 4 + 64;
         for buf in [
             &mut self.rho_eval,
             &mut self.p,
             &mut self.c,
             &mut self.area,
             &mut self.alpha,
-            &mut self.p_ext,
         ] {
+            reserve_total(buf, total, slack);
             buf.resize(total, 0.0);
         }
+        reserve_total(&mut self.v_eval, total, slack);
         self.v_eval.resize(total, DVec2::ZERO);
-        self.snormal.resize(total, DVec2::ZERO);
-        for buf in [&mut self.stress_eval, &mut self.sigma, &mut self.astress] {
-            buf.resize(total, SymTensor::default());
+        let solid = self.solid_buffers;
+        if solid {
+            reserve_total(&mut self.p_ext, total, slack);
+            self.p_ext.resize(total, 0.0);
+            reserve_total(&mut self.snormal, total, slack);
+            self.snormal.resize(total, DVec2::ZERO);
+            for buf in [&mut self.stress_eval, &mut self.sigma, &mut self.astress] {
+                reserve_total(buf, total, slack);
+                buf.resize(total, SymTensor::default());
+            }
         }
+        reserve_total(&mut self.lmat, total, slack);
         self.lmat.resize(total, [1.0, 0.0, 1.0]);
+        reserve_total(&mut self.grad_rho, total, slack);
         self.grad_rho.resize(total, DVec2::ZERO);
         for k in n..total {
             let (src, map) = self.parts.halo_src[k - n];
@@ -1289,10 +1508,13 @@ impl Simulation {
             self.c[k] = self.c[src];
             self.area[k] = self.area[src];
             self.alpha[k] = self.alpha[src];
-            self.p_ext[k] = self.p_ext[src];
             self.v_eval[k] = map.vector(self.v_eval[src]);
             self.lmat[k] = map.sym_tensor(self.lmat[src]);
             self.grad_rho[k] = map.vector(self.grad_rho[src]);
+            if !solid {
+                continue;
+            }
+            self.p_ext[k] = self.p_ext[src];
             let mirror = |t: SymTensor| if map.mirror { t.mirrored() } else { t };
             self.stress_eval[k] = mirror(self.stress_eval[src]);
             self.sigma[k] = mirror(self.sigma[src]);
@@ -1342,8 +1564,10 @@ impl Simulation {
         let r_floor = crate::geometry::AXIS_FLOOR_H * self.h;
         self.c.resize(n, 0.0);
         self.area.resize(n, 0.0);
-        self.sigma.resize(n, SymTensor::default());
-        self.astress.resize(n, SymTensor::default());
+        if self.solid_buffers {
+            self.sigma.resize(n, SymTensor::default());
+            self.astress.resize(n, SymTensor::default());
+        }
         let parts = &self.parts;
         let rho = &self.rho_eval;
         let (solid, s_eval) = (self.setup.solid.as_ref(), &self.stress_eval);
@@ -1356,14 +1580,14 @@ impl Simulation {
             .par_iter_mut()
             .zip(self.c[..n].par_iter_mut())
             .zip(self.area[..n].par_iter_mut())
-            .zip(self.sigma[..n].par_iter_mut())
-            .zip(self.astress[..n].par_iter_mut())
+            .zip(par_opt_mut(&mut self.sigma, n))
+            .zip(par_opt_mut(&mut self.astress, n))
             .enumerate()
             .with_min_len(512)
             .map(|(i, ((((p, c), area), sig), ast))| {
                 let r = rho[i];
                 let kind = parts.kind[i];
-                if let (true, Some(sd)) = (kind.is_solid(), solid) {
+                if let (true, Some(sd), Some(sig), Some(ast)) = (kind.is_solid(), solid, sig, ast) {
                     let m = &sd.material;
                     *c = m.longitudinal_speed();
                     *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
@@ -1516,6 +1740,9 @@ impl Simulation {
     /// neighbours (it then enters no pair).
     fn extrapolate_solid_pressure(&mut self) {
         let n = self.parts.n_owned;
+        if !self.solid_buffers {
+            return;
+        }
         self.p_ext.resize(n, 0.0);
         let extrapolated = self
             .setup
@@ -1675,20 +1902,23 @@ impl Simulation {
             c_s: sd.material.shear_speed(),
             support: s2.sqrt(),
         });
-        self.dstress.resize(n, SymTensor::default());
-        self.layer_next.resize(n, DVec2::ZERO);
-        self.snormal_next.resize(n, DVec2::ZERO);
+        if self.solid_buffers {
+            self.dstress.resize(n, SymTensor::default());
+            self.layer_next.resize(n, DVec2::ZERO);
+            self.snormal_next.resize(n, DVec2::ZERO);
+        }
         let mass = &self.parts.mass;
         self.acc[..n]
             .par_iter_mut()
             .zip(self.drho[..n].par_iter_mut())
-            .zip(self.xsph_dv[..n].par_iter_mut())
+            .zip(par_opt_mut(&mut self.xsph_dv, n))
             .zip(self.pass1[..n].par_iter_mut())
             .zip(self.divv[..n].par_iter_mut())
-            .zip(self.dstress[..n].par_iter_mut())
-            .zip(self.layer_next[..n].par_iter_mut())
-            .zip(self.snormal_next[..n].par_iter_mut())
-            .zip(self.shift[..n].par_iter_mut())
+            .zip(par_opt_mut(&mut self.dstress, n))
+            .zip(par_opt_mut(&mut self.layer_next, n))
+            .zip(par_opt_mut(&mut self.snormal_next, n))
+            .zip(self.lambda[..n].par_iter_mut())
+            .zip(par_opt_mut(&mut self.shift_grad, n))
             .enumerate()
             .fold_chunks(
                 LEDGER_CHUNK,
@@ -1697,29 +1927,45 @@ impl Simulation {
                  (
                     a,
                     (
-                        (((((((acc_a, drho_a), xsph_a), next_a), divv_a), ds_a), layer_a), nrm_a),
-                        sh_a,
+                        (
+                            (
+                                ((((((acc_a, drho_a), xsph_a), next_a), divv_a), ds_a), layer_a),
+                                nrm_a,
+                            ),
+                            lambda_a,
+                        ),
+                        shift_a,
                     ),
                 )| {
                     if let (true, Some(sp)) = (kind[a].is_solid(), solid_pairs.as_ref()) {
                         let out = sp.rates(a);
                         let [p0, p1, p2, p3] = out.power.map(|w| w * mass[a]);
                         let pow_a = [p0, p1, p2, p3, 0.0];
+                        // the solid's buffers exist whenever a solid particle does
+                        let (nrm_a, layer_a, ds_a) =
+                            (nrm_a.unwrap(), layer_a.unwrap(), ds_a.unwrap());
                         *nrm_a = out.normal;
                         *layer_a = out.layer_acc;
                         *acc_a = out.acc;
                         *drho_a = out.drho;
-                        *xsph_a = DVec2::ZERO;
+                        if let Some(xs) = xsph_a {
+                            *xs = DVec2::ZERO;
+                        }
                         *divv_a = out.div;
                         *ds_a = out.dstress;
                         *next_a = (out.lmat, DVec2::ZERO);
-                        *sh_a = (DVec2::ZERO, out.lambda);
+                        *lambda_a = out.lambda;
+                        if let Some(sg) = shift_a {
+                            *sg = DVec2::ZERO;
+                        }
                         return add_entries(pow_sum, pow_a);
                     }
                     if !kind[a].is_dynamic() {
                         *acc_a = DVec2::ZERO;
                         *drho_a = 0.0;
-                        *xsph_a = DVec2::ZERO;
+                        if let Some(xs) = xsph_a {
+                            *xs = DVec2::ZERO;
+                        }
                         *divv_a = 0.0;
                         return pow_sum;
                     }
@@ -1890,10 +2136,12 @@ impl Simulation {
                         );
                     }
                     *acc_a = acc;
-                    *xsph_a = smooth * eps_xsph;
+                    if let Some(xs) = xsph_a {
+                        *xs = smooth * eps_xsph;
+                    }
                     // the one-sided sum at a free surface (lambda < 0.75) is inconsistent: there it
                     // acts like half a Laplacian on the steep near-wall field, so it is off
-                    let diff_on = if sh_a.1 >= FREE_SURFACE_LAMBDA {
+                    let diff_on = if *lambda_a >= FREE_SURFACE_LAMBDA {
                         1.0
                     } else {
                         0.0
@@ -1925,7 +2173,10 @@ impl Simulation {
                     let l = renormalisation_matrix(m);
                     *next_a = (l, sym_apply(l, gr));
                     // only particle a reads its own shifting data: updated in place
-                    *sh_a = (gc, smallest_eigenvalue(m));
+                    *lambda_a = smallest_eigenvalue(m);
+                    if let Some(sg) = shift_a {
+                        *sg = gc;
+                    }
                     add_entries(pow_sum, pow_a)
                 },
             )
@@ -1938,8 +2189,10 @@ impl Simulation {
             .solid
             .as_ref()
             .is_some_and(|sd| sd.phase(self.t) == IndentPhase::Driving);
-        self.snormal.truncate(n);
-        self.snormal.copy_from_slice(&self.snormal_next[..n]);
+        if self.solid_buffers {
+            self.snormal.truncate(n);
+            self.snormal.copy_from_slice(&self.snormal_next[..n]);
+        }
         if driving {
             self.layer_acc.clear();
             self.layer_acc.extend_from_slice(&self.layer_next[..n]);
@@ -2008,6 +2261,11 @@ impl Simulation {
                 let (lx, ly) = (sym_apply(lmat[a], gx), sym_apply(lmat[a], gy));
                 *gv = [lx.x, lx.y, ly.x, ly.y];
             });
+    }
+
+    /// Initial liquid mass, kg.
+    pub fn liquid_mass0(&self) -> f64 {
+        self.liquid_mass0
     }
 
     /// Total mass of the particles removed by damage (compensated sum, so that removed +

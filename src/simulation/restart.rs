@@ -12,6 +12,12 @@ use super::{RemovedParticle, Simulation, Stats};
 use crate::output::bytes::{put_slice, Dec, Persist};
 use crate::particles::{Kind, Particles};
 
+/// The first `n` entries of a buffer, or all of it when it is shorter (an optional buffer
+/// left empty: `Simulation::solid_buffers`).
+fn head<T>(v: &[T], n: usize) -> &[T] {
+    &v[..n.min(v.len())]
+}
+
 /// Owned particles (no halo): every per-particle field, in memory order.
 fn put_particles(p: &Particles, b: &mut Vec<u8>) {
     let n = p.n_owned;
@@ -23,10 +29,10 @@ fn put_particles(p: &Particles, b: &mut Vec<u8>) {
     kinds.put(b);
     put_slice(&p.id[..n], b);
     put_slice(&p.area0[..n], b);
-    put_slice(&p.stress[..n], b);
-    put_slice(&p.eps_p[..n], b);
-    put_slice(&p.damage[..n], b);
-    put_slice(&p.failing[..n], b);
+    put_slice(head(&p.stress, n), b);
+    put_slice(head(&p.eps_p, n), b);
+    put_slice(head(&p.damage, n), b);
+    put_slice(head(&p.failing, n), b);
 }
 
 fn get_particles(d: &mut Dec) -> Result<Particles, String> {
@@ -61,12 +67,16 @@ fn get_particles(d: &mut Dec) -> Result<Particles, String> {
         p.kind.len(),
         p.id.len(),
         p.area0.len(),
+    ];
+    // the solid state: all four fields, or none (a liquid-only scene)
+    let solid = [
         p.stress.len(),
         p.eps_p.len(),
         p.damage.len(),
         p.failing.len(),
     ];
-    if lens.iter().any(|&l| l != n) {
+    let solid_ok = solid.iter().all(|&l| l == n) || solid.iter().all(|&l| l == 0);
+    if lens.iter().any(|&l| l != n) || !solid_ok {
         return Err("particle fields of different lengths".into());
     }
     p.halo_src.clear();
@@ -112,23 +122,25 @@ impl Simulation {
         self.layer_removed.put(b);
         self.setup.wavemaker.map(|w| w.face_radius).put(b);
         self.removed.put(b);
+        self.spray_removed.put(b);
         put_slice(&self.v_eval[..n], b);
         put_slice(&self.rho_eval[..n], b);
         put_slice(&self.p[..n], b);
         put_slice(&self.c[..n], b);
         put_slice(&self.acc[..n], b);
         put_slice(&self.drho[..n], b);
-        put_slice(&self.xsph_dv[..n], b);
+        put_slice(head(&self.xsph_dv, n), b);
         put_slice(&self.alpha[..n], b);
         put_slice(&self.divv[..n], b);
         put_slice(&self.grad_rho[..n], b);
         put_slice(&self.lmat[..n], b);
-        put_slice(&self.shift[..n], b);
+        put_slice(&self.lambda[..n], b);
+        put_slice(head(&self.shift_grad, n), b);
         put_slice(&self.grad_v, b);
-        put_slice(&self.stress_eval[..n], b);
-        put_slice(&self.dstress[..n], b);
-        put_slice(&self.snormal[..n], b);
-        put_slice(&self.layer_acc[..n], b);
+        put_slice(head(&self.stress_eval, n), b);
+        put_slice(head(&self.dstress, n), b);
+        put_slice(head(&self.snormal, n), b);
+        put_slice(head(&self.layer_acc, n), b);
         self.energy.last.put(b);
         self.energy.work.to_vec().put(b);
         self.contact_energy.put(b);
@@ -144,6 +156,9 @@ impl Simulation {
     pub fn restore_state(&mut self, d: &mut Dec) -> Result<(), String> {
         let parts = get_particles(d)?;
         let n = parts.n_owned;
+        if n > 0 && parts.stress.is_empty() == self.solid_buffers {
+            return Err("solid state present in only one of case and checkpoint".into());
+        }
         self.parts = parts;
         self.t = d.get()?;
         self.step = d.get()?;
@@ -168,6 +183,7 @@ impl Simulation {
             _ => return Err("wavemaker present in only one of case and checkpoint".into()),
         }
         self.removed = d.get()?;
+        self.spray_removed = d.get()?;
         let owned = |name: &str, len: usize| {
             if len == n {
                 Ok(())
@@ -180,27 +196,41 @@ impl Simulation {
                 self.$field = d.get()?;
                 owned(stringify!($field), self.$field.len())?;
             }};
+            // a buffer that exists only with its physics (empty otherwise)
+            ($field:ident, $present:expr) => {{
+                self.$field = d.get()?;
+                if $present {
+                    owned(stringify!($field), self.$field.len())?;
+                } else if !self.$field.is_empty() {
+                    return Err(format!(
+                        "{}: saved for a case without it",
+                        stringify!($field)
+                    ));
+                }
+            }};
         }
+        let solid = self.solid_buffers;
         buffer!(v_eval);
         buffer!(rho_eval);
         buffer!(p);
         buffer!(c);
         buffer!(acc);
         buffer!(drho);
-        buffer!(xsph_dv);
+        buffer!(xsph_dv, self.setup.numerics.xsph != 0.0);
         buffer!(alpha);
         buffer!(divv);
         buffer!(grad_rho);
         buffer!(lmat);
-        buffer!(shift);
+        buffer!(lambda);
+        buffer!(shift_grad, self.setup.numerics.shifting > 0.0);
         self.grad_v = d.get()?;
         if !self.grad_v.is_empty() {
             owned("grad_v", self.grad_v.len())?;
         }
-        buffer!(stress_eval);
-        buffer!(dstress);
-        buffer!(snormal);
-        buffer!(layer_acc);
+        buffer!(stress_eval, solid);
+        buffer!(dstress, solid);
+        buffer!(snormal, solid);
+        buffer!(layer_acc, solid);
         self.energy.last = d.get()?;
         let work: Vec<crate::simulation::KahanSum> = d.get()?;
         self.energy.work = work
@@ -216,11 +246,13 @@ impl Simulation {
         self.grid_current = false;
         // per-evaluation outputs sized for the owned particles (rebuilt by the next step)
         self.area.resize(n, 0.0);
-        self.sigma.resize(n, Default::default());
-        self.astress.resize(n, Default::default());
         self.pass1.resize(n, ([1.0, 0.0, 1.0], Default::default()));
-        self.snormal_next.resize(n, Default::default());
-        self.layer_next.resize(n, Default::default());
+        if solid {
+            self.sigma.resize(n, Default::default());
+            self.astress.resize(n, Default::default());
+            self.snormal_next.resize(n, Default::default());
+            self.layer_next.resize(n, Default::default());
+        }
         Ok(())
     }
 }
