@@ -815,7 +815,7 @@ fn write_spray(dir: &Path, sim: &Simulation) -> Result<(), RunError> {
     write_csv(
         &p,
         &["id", "r", "z", "t", "mass", "rho_ratio"],
-        &["liquid spray particles removed on leaving the density band (run.spray_removal); SI units (m, s, kg: axisymmetric ring masses)"],
+        &["liquid spray particles removed on leaving the density band (run.spray_removal); SI units (m, s, kg: ring masses, per metre of depth in planar cases)"],
         &rows,
     )
     .map_err(io_err(&p))

@@ -493,3 +493,79 @@ checkpoint_every = 0.02e-6
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+const SPRAY: &str = r#"
+name = "resume_spray"
+geometry = "planar"
+[resolution]
+default = "coarse"
+dx = { coarse = 10e-6 }
+[numerics]
+corrected_divergence = false
+shifting = 0.0
+[run]
+end_time = 0.12e-6
+density_band = [0.5, 1.05]
+spray_removal = 0.1
+[[particles]]
+name = "block at rest"
+kind = "fluid"
+shape = { type = "rectangle", min = [0.2e-3, 0.0], max = [0.3e-3, 0.1e-3] }
+[[particles]]
+name = "droplet a"
+kind = "fluid"
+shape = { type = "rectangle", min = [0.0, 40e-6], max = [20e-6, 60e-6] }
+velocity = [300.0, 0.0]
+[[particles]]
+name = "droplet b"
+kind = "fluid"
+shape = { type = "rectangle", min = [40e-6, 40e-6], max = [60e-6, 60e-6] }
+velocity = [-300.0, 0.0]
+[output]
+checkpoint_every = 0.02e-6
+"#;
+
+/// Spray removal (`run.spray_removal`): the two droplets of tests/energy.rs collide at
+/// about 25 ns (step 11) and leave the density band; their particles are removed. A run
+/// resumed from a checkpoint after the removal (step 43 of 50) ends bitwise identical to an
+/// uninterrupted one, with the same `spray.csv`: the list of removed particles is part of
+/// the checkpoint (left out, the resumed spray.csv is empty).
+#[test]
+fn spray_removal_resumes_bitwise_with_its_removed_particles() {
+    let dir = scratch("spray");
+    let case = case_file(&dir, SPRAY);
+    let full = dir.join("full");
+    run_to_end(&case, &full, 1);
+    let reference = checksum(&full);
+    let spray = std::fs::read_to_string(full.join("spray.csv")).unwrap();
+    assert_eq!(
+        spray.lines().count(),
+        2 + 8,
+        "8 removed particles:\n{spray}"
+    );
+    let out = dir.join("part");
+    run_to_end(&case, &out, 2);
+    // lose the end of the run: drop the final checkpoint and the newest kept one (the
+    // final state too), so that the run resumes from the one before, after the removal
+    std::fs::remove_file(out.join("checkpoint.bin")).unwrap();
+    let mut files: Vec<_> = std::fs::read_dir(out.join("checkpoints"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    files.sort();
+    std::fs::remove_file(files.last().unwrap()).unwrap();
+    let from = resume_and_compare(&out, 1, &reference);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let steps = summary["metrics"]["steps"].as_f64().unwrap();
+    assert!(
+        from > 11 && (from as f64) < steps,
+        "resumed from step {from} of {steps}"
+    );
+    assert_eq!(
+        spray,
+        std::fs::read_to_string(out.join("spray.csv")).unwrap()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
