@@ -182,14 +182,22 @@ pub struct RunSpec {
     pub density_band: [f64; 2],
     /// Spray removal: a liquid particle at a free surface that leaves the density band is
     /// removed (its energy booked), up to this fraction of the initial liquid mass in all;
-    /// 0 turns it off (default 0, see simulation::Setup::spray_removal).
-    #[serde(default)]
+    /// 0 turns it off (default 1e-4, see simulation::Setup::spray_removal).
+    #[serde(default = "default_spray_removal")]
     pub spray_removal: f64,
 }
 
 fn default_density_band() -> [f64; 2] {
     let (lo, hi) = crate::simulation::DEFAULT_DENSITY_BAND;
     [lo, hi]
+}
+
+/// Default cap of the spray removal: 1e-4 of the liquid mass. The runs that needed it
+/// removed 1.6e-7 (the medium bubble near a wall with the energy-consistent numerics, one
+/// particle) and 1.3e-5 (the medium wavemaker bubble, six particles); a run that would
+/// remove more is not losing spray but diverging, and the band stops it.
+fn default_spray_removal() -> f64 {
+    1e-4
 }
 
 fn default_max_steps() -> u64 {

@@ -318,6 +318,7 @@ pub struct Setup {
     /// (moment eigenvalue below `FREE_SURFACE_LAMBDA`) that leaves the density band is
     /// removed, up to this fraction of the initial liquid mass in all; 0 turns it off, and
     /// then (or beyond the cap, or for a particle inside the liquid) the band stops the run.
+    /// Cases default to 1e-4 (`run.spray_removal`); setups built in code start at 0.
     pub spray_removal: f64,
 }
 
