@@ -785,19 +785,26 @@ fn write_removed(dir: &Path, sim: &Simulation) -> Result<(), RunError> {
     if sd.damage.model == crate::material::DamageModel::None {
         return Ok(());
     }
-    let p = dir.join("removed.csv");
-    let rows: Vec<Vec<f64>> = sim
-        .removed
+    removed_csv(
+        &dir.join("removed.csv"),
+        &sim.removed,
+        "eps_p",
+        "solid particles removed by damage; SI units (m, s, kg: axisymmetric ring masses)",
+    )
+}
+
+/// Writes removed particles as `id,r,z,t,mass,<last>`.
+fn removed_csv(
+    p: &Path,
+    list: &[crate::simulation::RemovedParticle],
+    last: &str,
+    comment: &str,
+) -> Result<(), RunError> {
+    let rows: Vec<Vec<f64>> = list
         .iter()
         .map(|r| vec![r.id as f64, r.x.x, r.x.y, r.time, r.mass, r.eps_p])
         .collect();
-    write_csv(
-        &p,
-        &["id", "r", "z", "t", "mass", "eps_p"],
-        &["solid particles removed by damage; SI units (m, s, kg: axisymmetric ring masses)"],
-        &rows,
-    )
-    .map_err(io_err(&p))
+    write_csv(p, &["id", "r", "z", "t", "mass", last], &[comment], &rows).map_err(io_err(p))
 }
 
 /// `spray.csv`: the liquid spray particles removed on leaving the density band
@@ -806,19 +813,12 @@ fn write_spray(dir: &Path, sim: &Simulation) -> Result<(), RunError> {
     if sim.setup.spray_removal <= 0.0 {
         return Ok(());
     }
-    let p = dir.join("spray.csv");
-    let rows: Vec<Vec<f64>> = sim
-        .spray_removed
-        .iter()
-        .map(|r| vec![r.id as f64, r.x.x, r.x.y, r.time, r.mass, r.eps_p])
-        .collect();
-    write_csv(
-        &p,
-        &["id", "r", "z", "t", "mass", "rho_ratio"],
-        &["liquid spray particles removed on leaving the density band (run.spray_removal); SI units (m, s, kg: ring masses, per metre of depth in planar cases)"],
-        &rows,
+    removed_csv(
+        &dir.join("spray.csv"),
+        &sim.spray_removed,
+        "rho_ratio",
+        "liquid spray particles removed on leaving the density band (run.spray_removal); SI units (m, s, kg: ring masses, per metre of depth in planar cases)",
     )
-    .map_err(io_err(&p))
 }
 
 /// Writes one VTU snapshot (position, velocity, density, pressure, kind, id; solids also

@@ -989,17 +989,8 @@ impl Simulation {
         let mut keep = std::mem::take(&mut self.keep);
         keep.clear();
         keep.extend(self.parts.failing[..n].iter().map(|&f| f <= ramp));
-        for i in (0..n).filter(|&i| !keep[i]) {
-            let e = self.particle_energy(i).total();
-            self.energy.remove(e);
-            self.removed.push(RemovedParticle {
-                id: self.parts.id[i],
-                x: self.parts.x[i],
-                time: self.t,
-                mass: self.parts.mass[i],
-                eps_p: self.parts.eps_p[i],
-            });
-        }
+        let out = self.book_removal(&keep, |p, i| p.eps_p[i]);
+        self.removed.extend(out);
         self.drop_particles(&keep);
         self.keep = keep;
     }
@@ -1044,17 +1035,8 @@ impl Simulation {
             self.keep = keep;
             return; // the band stops the run (check_finite)
         }
-        for i in (0..n).filter(|&i| !keep[i]) {
-            let e = self.particle_energy(i).total();
-            self.energy.remove(e);
-            self.spray_removed.push(RemovedParticle {
-                id: self.parts.id[i],
-                x: self.parts.x[i],
-                time: self.t,
-                mass: self.parts.mass[i],
-                eps_p: self.parts.rho[i] / rho0,
-            });
-        }
+        let out = self.book_removal(&keep, |p, i| p.rho[i] / rho0);
+        self.spray_removed.extend(out);
         self.drop_particles(&keep);
         self.keep = keep;
         // the others' rates without the removed ones (as after the indenter's release): else
@@ -1067,6 +1049,29 @@ impl Simulation {
         }
         self.evaluate();
         self.energy.start(self.power_sum);
+    }
+
+    /// Books the energy of the owned particles with keep[i] = false in the ledger's `removed`
+    /// term and returns their records; `last` gives the record's last field (eps_p of a
+    /// solid, rho / rho0 of spray).
+    fn book_removal(
+        &mut self,
+        keep: &[bool],
+        last: impl Fn(&Particles, usize) -> f64,
+    ) -> Vec<RemovedParticle> {
+        let mut out = Vec::new();
+        for i in (0..keep.len()).filter(|&i| !keep[i]) {
+            let e = self.particle_energy(i).total();
+            self.energy.remove(e);
+            out.push(RemovedParticle {
+                id: self.parts.id[i],
+                x: self.parts.x[i],
+                time: self.t,
+                mass: self.parts.mass[i],
+                eps_p: last(&self.parts, i),
+            });
+        }
+        out
     }
 
     /// Drops the owned particles with keep[i] = false between steps, and rebuilds the halo
