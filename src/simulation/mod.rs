@@ -960,14 +960,7 @@ impl Simulation {
         if !any {
             return;
         }
-        let n = self.parts.n_owned;
-        self.v_eval[..n].copy_from_slice(&self.parts.v[..n]);
-        self.rho_eval[..n].copy_from_slice(&self.parts.rho[..n]);
-        if self.solid_buffers {
-            self.stress_eval[..n].copy_from_slice(&self.parts.stress[..n]);
-        }
-        self.evaluate();
-        self.energy.start(self.power_sum);
+        self.reevaluate_at_the_current_state();
     }
 
     /// Removes failed solid particles whose stress ramp is complete (issue 4): their mass,
@@ -1041,6 +1034,12 @@ impl Simulation {
         self.keep = keep;
         // the others' rates without the removed ones (as after the indenter's release): else
         // their pair forces would act for one more half step, on energy no term books
+        self.reevaluate_at_the_current_state();
+    }
+
+    /// Evaluates the rates again at the current (integer-level) state, after particles were
+    /// taken out between steps, and restarts the ledger's power integration from them.
+    fn reevaluate_at_the_current_state(&mut self) {
         let n = self.parts.n_owned;
         self.v_eval[..n].copy_from_slice(&self.parts.v[..n]);
         self.rho_eval[..n].copy_from_slice(&self.parts.rho[..n]);
