@@ -186,7 +186,8 @@ impl Geometry {
     /// Hoop part of the 3-D velocity divergence of a liquid particle in the flux form (1/s):
     /// lambda F_a / r_a + (1 - lambda) (dv_r/dr)_a, with F_a = sum_b `hoop_flux_pair`,
     /// lambda = clamp(2 r_a / h - 1, 0, 1) (flux form beyond h, the axis limit
-    /// lim_{r->0} v_r / r = dv_r/dr within h/2, linear between); zero in planar geometry.
+    /// lim_{r->0} v_r / r = dv_r/dr within h/2, linear between) with `axis_band`, else
+    /// lambda = 1 (`HoopForm::FluxToAxis`); zero in planar geometry.
     ///
     /// Why (this project, issues 6 and 7): the energy the pair force -(1/rho_a) sum_b V_b
     /// (p_a + p_b) grad W does is sum_a m_a v_a . dv_a/dt = -sum_a 2 pi V_a p_a sum_b V_b
@@ -204,11 +205,23 @@ impl Geometry {
     /// dv_r/dr (the continuum limit of v_r/r on the axis) takes over. That band holds a
     /// mass fraction ~(h/R)^2 of a body of radius R on the axis.
     #[inline]
-    pub fn hoop_compression(self, ra: f64, flux: f64, dvr_dr: f64, h: f64, r_floor: f64) -> f64 {
+    pub fn hoop_compression(
+        self,
+        ra: f64,
+        flux: f64,
+        dvr_dr: f64,
+        h: f64,
+        r_floor: f64,
+        axis_band: bool,
+    ) -> f64 {
         match self {
             Geometry::Planar => 0.0,
             Geometry::Axisymmetric => {
-                let lambda = (2.0 * ra / h - 1.0).clamp(0.0, 1.0);
+                let lambda = if axis_band {
+                    (2.0 * ra / h - 1.0).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
                 lambda * flux / ra.max(r_floor) + (1.0 - lambda) * dvr_dr
             }
         }

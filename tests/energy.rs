@@ -27,7 +27,9 @@ use cavisph::observe::EnergyLog;
 use cavisph::particles::{Kind, Particles};
 use cavisph::physics::eos::Tait;
 use cavisph::scene::{InitialPressure, SceneBuilder, Shape};
-use cavisph::simulation::{DamageSpec, MomentumForm, Numerics, Setup, Simulation, SolidSetup};
+use cavisph::simulation::{
+    DamageSpec, HoopForm, MomentumForm, Numerics, Setup, Simulation, SolidSetup,
+};
 use glam::DVec2;
 
 const DX: f64 = 10e-6;
@@ -593,4 +595,84 @@ fn spray_removal_takes_colliding_droplets_out_and_books_their_energy() {
     assert!(errors[2] < 2e-4, "budget error {:.3e} E0", errors[2]);
     let (stop, removed, _, _) = colliding_droplets(1e-2, 0.25);
     assert!(stop.is_some_and(|s| s.contains("density")) && removed == 0);
+}
+
+/// One lone liquid ring particle (a droplet of spray, no neighbour but its axis mirror)
+/// flying at 1000 m/s onto the axis from r = 4.5 dx, beside a block of liquid at rest,
+/// axisymmetric, plain divergence without shifting, CFL 0.0625. Returns the budget error
+/// relative to E0 (the droplet's kinetic energy) and the droplet's largest rho / rho0.
+fn lone_droplet_on_the_axis(hoop: HoopForm) -> (f64, f64) {
+    let geom = Geometry::Axisymmetric;
+    let tait = Tait::default();
+    let mut sb = SceneBuilder::new(geom, DX, tait);
+    sb.fill(
+        &Shape::Rectangle {
+            min: [12.0 * DX, 0.0],
+            max: [22.0 * DX, 10.0 * DX],
+        },
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: 0.0 },
+    );
+    let mut parts = sb.parts;
+    let x = DVec2::new(4.5 * DX, 5.5 * DX);
+    let mass = geom.particle_mass(x, tait.rho0, DX * DX);
+    parts.push(
+        x,
+        DVec2::new(-1000.0, 0.0),
+        tait.rho0,
+        mass,
+        Kind::Fluid,
+        DX * DX,
+    );
+    let id = parts.id[parts.n_owned - 1];
+    let setup = Setup {
+        numerics: Numerics {
+            corrected_divergence: false,
+            shifting: 0.0,
+            cfl: 0.0625,
+            hoop,
+            ..Numerics::default()
+        },
+        ..Setup::new(geom, DX)
+    };
+    let mut sim = Simulation::new(setup, parts).unwrap();
+    let t_end = 8.0 * DX / 1000.0;
+    let mut log = EnergyLog::new(&sim, t_end / 400.0);
+    let mut rho_max: f64 = 0.0;
+    while sim.t < t_end {
+        sim.step().unwrap();
+        let i = (0..sim.parts.n_owned)
+            .find(|&i| sim.parts.id[i] == id)
+            .unwrap();
+        rho_max = rho_max.max(sim.parts.rho[i] / tait.rho0);
+        log.sample(&sim);
+    }
+    log.record(&sim);
+    let err = log.max_error() / log.initial_energy();
+    println!("{hoop:?}: max |error| {err:.4} E0, droplet rho_max {rho_max:.3} rho0");
+    (err, rho_max)
+}
+
+/// The common obstacle of the medium and fine bubble runs (session 7: a void-surface or
+/// spray particle with a few neighbours converging on the axis is compressed past
+/// 2 rho0), reduced to one particle. With the default hoop (`"flux"`, which hands over to
+/// dv_r/dr within h of the axis) the lone droplet compresses itself to 1.58 rho0 with
+/// nothing pushing back, and the budget gains 0.66 of E0 (measured; 0.70, 0.67 and 0.66 at
+/// CFL 0.125, 0.0625 and 0.031: a term, not the integrator). With the flux form down to the
+/// axis (`"flux_to_axis"`) it flies through ballistically, reflected at the axis, and the
+/// budget closes to 1e-3 of E0 (measured 9e-4). The test holds both: the band's defect
+/// above 0.3 E0 (so that a change that removes it is seen) and the flux form below 2e-3.
+#[test]
+fn lone_droplet_on_the_axis_keeps_its_energy_only_with_the_flux_form_to_the_axis() {
+    let (err_band, rho_band) = lone_droplet_on_the_axis(HoopForm::Flux);
+    let (err_flux, rho_flux) = lone_droplet_on_the_axis(HoopForm::FluxToAxis);
+    assert!(
+        err_band > 0.3 && rho_band > 1.3,
+        "{err_band:.3} E0, {rho_band:.3} rho0"
+    );
+    assert!(
+        err_flux < 2e-3 && rho_flux < 1.01,
+        "{err_flux:.2e} E0, {rho_flux:.3} rho0"
+    );
 }

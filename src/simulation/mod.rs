@@ -81,6 +81,12 @@ pub enum HoopForm {
     /// With `corrected_divergence = false` it is the exact adjoint of the area-weighted force.
     #[default]
     Flux,
+    /// The flux form down to the axis, without the dv_r/dr band (F_a / r_a with r_a
+    /// floored at `AXIS_FLOOR_H` h). With `corrected_divergence = false` it is the adjoint
+    /// of the area-weighted force at every radius: a lone droplet flying onto the axis keeps
+    /// its energy to 1e-3 (tests/energy.rs), where the band lets it compress itself to
+    /// 1.6 rho0 and creates two thirds of its kinetic energy.
+    FluxToAxis,
     /// The particle's own v_r / r (sessions 1-4): not the adjoint of any pressure force
     /// used here with the area-weighted form; kept for comparison.
     Particle,
@@ -1825,9 +1831,10 @@ impl Simulation {
         let g_scale = liquid_gradient_scale(num, self.setup.dx, h);
         // the flux-form hoop of the continuity equation (Geometry::hoop_compression)
         let flux_hoop = geom.is_axisymmetric()
-            && num.hoop == HoopForm::Flux
+            && matches!(num.hoop, HoopForm::Flux | HoopForm::FluxToAxis)
             && num.momentum_form == MomentumForm::Symmetric;
         let r_floor = crate::geometry::AXIS_FLOOR_H * h;
+        let axis_band = num.hoop == HoopForm::Flux;
         let eps_xsph = num.xsph;
         let shifting = num.shifting > 0.0;
         let inv_w_dx = 1.0 / kernel.w(self.setup.dx, h);
@@ -2154,8 +2161,8 @@ impl Simulation {
                     // 3-D velocity divergence: div_2D v + hoop = -(div - hoop)
                     let (hoop, hoop_ext) = if flux_hoop {
                         (
-                            geom.hoop_compression(xa.x, hflux, dvr, h, r_floor),
-                            geom.hoop_compression(xa.x, hflux_ext, dvr_ext, h, r_floor),
+                            geom.hoop_compression(xa.x, hflux, dvr, h, r_floor, axis_band),
+                            geom.hoop_compression(xa.x, hflux_ext, dvr_ext, h, r_floor, axis_band),
                         )
                     } else {
                         (m0 * geom.hoop_divergence(xa, va, r_floor), 0.0)
