@@ -85,7 +85,10 @@ pub enum HoopForm {
     /// floored at `AXIS_FLOOR_H` h). With `corrected_divergence = false` it is the adjoint
     /// of the area-weighted force at every radius: a lone droplet flying onto the axis keeps
     /// its energy to 1e-3 (tests/energy.rs), where the band lets it compress itself to
-    /// 1.6 rho0 and creates two thirds of its kinetic energy.
+    /// 1.6 rho0 and creates two thirds of its kinetic energy. Not for production: in the
+    /// medium bubble-near-wall case (energy-consistent numerics) a particle at rest 1.3 dx
+    /// from the axis was ejected at 25 km/s (F_a / r_a is noisy on a disordered set near
+    /// the axis, which is why `Flux` hands over to dv_r/dr there).
     FluxToAxis,
     /// The particle's own v_r / r (sessions 1-4): not the adjoint of any pressure force
     /// used here with the area-weighted form; kept for comparison.
