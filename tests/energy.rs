@@ -484,6 +484,45 @@ fn tension_clamp_books_the_work_of_the_opening_voids() {
     assert!(err <= 1e-4, "energy error {err:.3e} of the initial energy");
 }
 
+/// A 10 dx x 10 dx block of liquid at rest at p = 0, from r (or x) = `x0` dx, 0 <= z < 10 dx:
+/// the liquid beside the droplets of the spray tests.
+fn block_at_rest(geom: Geometry, x0: f64) -> Particles {
+    let mut sb = SceneBuilder::new(geom, DX, Tait::default());
+    sb.fill(
+        &Shape::Rectangle {
+            min: [x0 * DX, 0.0],
+            max: [(x0 + 10.0) * DX, 10.0 * DX],
+        },
+        Kind::Fluid,
+        DVec2::ZERO,
+        &InitialPressure::Uniform { pressure: 0.0 },
+    );
+    sb.parts
+}
+
+/// Steps `sim` to `t_end` (or to a stop, whose message is returned), logging the energy
+/// budget 200 times and calling `each` after every step; returns the stop and the largest
+/// budget error relative to the initial energy.
+fn run_budget(
+    sim: &mut Simulation,
+    t_end: f64,
+    mut each: impl FnMut(&Simulation),
+) -> (Option<String>, f64, EnergyLog) {
+    let mut log = EnergyLog::new(sim, t_end / 200.0);
+    let mut stop = None;
+    while sim.t < t_end {
+        if let Err(e) = sim.step() {
+            stop = Some(e.to_string());
+            break;
+        }
+        each(sim);
+        log.sample(sim);
+    }
+    log.record(sim);
+    let err = log.max_error() / log.initial_energy();
+    (stop, err, log)
+}
+
 /// Two droplets of spray (2 x 2 liquid particles each, a free surface all round), planar,
 /// collide head-on at 2 x 300 m/s beside a block of liquid at rest at p = 0, with the
 /// energy-consistent numerics. The collision's water hammer (about rho0 c0 300 m/s = 450
@@ -494,17 +533,7 @@ fn tension_clamp_books_the_work_of_the_opening_voids() {
 fn colliding_droplets(spray_removal: f64, cfl: f64) -> (Option<String>, usize, f64, f64) {
     let geom = Geometry::Planar;
     let tait = Tait::default();
-    let mut sb = SceneBuilder::new(geom, DX, tait);
-    sb.fill(
-        &Shape::Rectangle {
-            min: [20.0 * DX, 0.0],
-            max: [30.0 * DX, 10.0 * DX],
-        },
-        Kind::Fluid,
-        DVec2::ZERO,
-        &InitialPressure::Uniform { pressure: 0.0 },
-    );
-    let mut parts = sb.parts;
+    let mut parts = block_at_rest(geom, 20.0);
     let first = parts.n_owned as u32;
     for (side, x0) in [(1.0, 0.0), (-1.0, 4.0)] {
         for (i, j) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
@@ -525,19 +554,9 @@ fn colliding_droplets(spray_removal: f64, cfl: f64) -> (Option<String>, usize, f
         ..Setup::new(geom, DX)
     };
     let mut sim = Simulation::new(setup, parts).unwrap();
-    let t_end = 4.0 * DX / 300.0;
-    let mut log = EnergyLog::new(&sim, t_end / 200.0);
-    let mut stop = None;
-    while sim.t < t_end {
-        if let Err(e) = sim.step() {
-            stop = Some(e.to_string());
-            break;
-        }
-        log.sample(&sim);
-    }
-    log.record(&sim);
+    let (stop, err, log) = run_budget(&mut sim, 4.0 * DX / 300.0, |_| {});
     let e0 = log.initial_energy();
-    let (err, removed) = (log.max_error() / e0, -log.last("removed") / e0);
+    let removed = -log.last("removed") / e0;
     println!(
         "spray_removal {spray_removal:e}: stop {stop:?}, {} removed, max |error| {err:.3e} E0, \
          removed {removed:.4} E0, viscous {:.4} E0, {} steps",
@@ -594,37 +613,26 @@ fn spray_removal_takes_colliding_droplets_out_and_books_their_energy() {
     );
     assert!(errors[2] < 2e-4, "budget error {:.3e} E0", errors[2]);
     let (stop, removed, _, _) = colliding_droplets(1e-2, 0.25);
-    assert!(stop.is_some_and(|s| s.contains("density")) && removed == 0);
+    let stop = stop.expect("beyond the cap the band stops the run");
+    assert!(
+        stop.contains("spray removal declined") && removed == 0,
+        "{stop}"
+    );
 }
 
 /// One lone liquid ring particle (a droplet of spray, no neighbour but its axis mirror)
 /// flying at 1000 m/s onto the axis from r = 4.5 dx, beside a block of liquid at rest,
 /// axisymmetric, plain divergence without shifting, CFL 0.0625. Returns the budget error
-/// relative to E0 (the droplet's kinetic energy) and the droplet's largest rho / rho0.
-fn lone_droplet_on_the_axis(hoop: HoopForm) -> (f64, f64) {
+/// relative to E0 (the droplet's kinetic energy), the droplet's largest rho / rho0 and its
+/// smallest r / dx.
+fn lone_droplet_on_the_axis(hoop: HoopForm) -> (f64, f64, f64) {
     let geom = Geometry::Axisymmetric;
     let tait = Tait::default();
-    let mut sb = SceneBuilder::new(geom, DX, tait);
-    sb.fill(
-        &Shape::Rectangle {
-            min: [12.0 * DX, 0.0],
-            max: [22.0 * DX, 10.0 * DX],
-        },
-        Kind::Fluid,
-        DVec2::ZERO,
-        &InitialPressure::Uniform { pressure: 0.0 },
-    );
-    let mut parts = sb.parts;
+    let mut parts = block_at_rest(geom, 12.0);
     let x = DVec2::new(4.5 * DX, 5.5 * DX);
     let mass = geom.particle_mass(x, tait.rho0, DX * DX);
-    parts.push(
-        x,
-        DVec2::new(-1000.0, 0.0),
-        tait.rho0,
-        mass,
-        Kind::Fluid,
-        DX * DX,
-    );
+    let v = DVec2::new(-1000.0, 0.0);
+    parts.push(x, v, tait.rho0, mass, Kind::Fluid, DX * DX);
     let id = parts.id[parts.n_owned - 1];
     let setup = Setup {
         numerics: Numerics {
@@ -637,42 +645,42 @@ fn lone_droplet_on_the_axis(hoop: HoopForm) -> (f64, f64) {
         ..Setup::new(geom, DX)
     };
     let mut sim = Simulation::new(setup, parts).unwrap();
-    let t_end = 8.0 * DX / 1000.0;
-    let mut log = EnergyLog::new(&sim, t_end / 400.0);
-    let mut rho_max: f64 = 0.0;
-    while sim.t < t_end {
-        sim.step().unwrap();
-        let i = (0..sim.parts.n_owned)
-            .find(|&i| sim.parts.id[i] == id)
-            .unwrap();
-        rho_max = rho_max.max(sim.parts.rho[i] / tait.rho0);
-        log.sample(&sim);
-    }
-    log.record(&sim);
-    let err = log.max_error() / log.initial_energy();
-    println!("{hoop:?}: max |error| {err:.4} E0, droplet rho_max {rho_max:.3} rho0");
-    (err, rho_max)
+    let (mut rho_max, mut r_min) = (0.0_f64, f64::INFINITY);
+    let (stop, err, _) = run_budget(&mut sim, 8.0 * DX / 1000.0, |sim| {
+        let p = &sim.parts;
+        let i = (0..p.n_owned).find(|&i| p.id[i] == id).unwrap();
+        rho_max = rho_max.max(p.rho[i] / tait.rho0);
+        r_min = r_min.min(p.x[i].x / DX);
+    });
+    assert!(stop.is_none(), "{stop:?}");
+    println!(
+        "{hoop:?}: max |error| {err:.4} E0, droplet rho_max {rho_max:.3} rho0, r_min {r_min:.3} dx"
+    );
+    (err, rho_max, r_min)
 }
 
 /// The common obstacle of the medium and fine bubble runs (session 7: a void-surface or
 /// spray particle with a few neighbours converging on the axis is compressed past
-/// 2 rho0), reduced to one particle. With the default hoop (`"flux"`, which hands over to
-/// dv_r/dr within h of the axis) the lone droplet compresses itself to 1.58 rho0 with
-/// nothing pushing back, and the budget gains 0.66 of E0 (measured; 0.70, 0.67 and 0.66 at
-/// CFL 0.125, 0.0625 and 0.031: a term, not the integrator). With the flux form down to the
-/// axis (`"flux_to_axis"`) it flies through ballistically, reflected at the axis, and the
-/// budget closes to 1e-3 of E0 (measured 9e-4). The test holds both: the band's defect
-/// above 0.3 E0 (so that a change that removes it is seen) and the flux form below 2e-3.
+/// 2 rho0), reduced to one particle. With the flux form down to the axis
+/// (`"flux_to_axis"`) the droplet flies through ballistically, reflected at the axis, and
+/// the budget closes to 1e-3 of E0 (measured 9e-4): the test asks for 2e-3, and for the
+/// droplet to get within h/2 = 0.8 dx of the axis (measured 0.07 dx), deep into the band
+/// where the default hands over to dv_r/dr, so that the closure is not that of a droplet
+/// that never got there. The default (`"flux"`) is printed, not asserted, as it is the
+/// defect this measures: the droplet compresses itself to 1.58 rho0 with nothing pushing
+/// back and the budget gains 0.66 E0 (0.70, 0.67 and 0.66 at CFL 0.125, 0.0625 and 0.031:
+/// a term, not the integrator). `flux_to_axis` is no remedy (it is unstable in the bubble
+/// cases, `HoopForm::FluxToAxis`); a remedy must pass this test too.
 #[test]
-fn lone_droplet_on_the_axis_keeps_its_energy_only_with_the_flux_form_to_the_axis() {
-    let (err_band, rho_band) = lone_droplet_on_the_axis(HoopForm::Flux);
-    let (err_flux, rho_flux) = lone_droplet_on_the_axis(HoopForm::FluxToAxis);
+fn lone_droplet_on_the_axis_keeps_its_energy_with_the_flux_form_to_the_axis() {
+    let (err, rho_max, r_min) = lone_droplet_on_the_axis(HoopForm::FluxToAxis);
     assert!(
-        err_band > 0.3 && rho_band > 1.3,
-        "{err_band:.3} E0, {rho_band:.3} rho0"
+        err < 2e-3 && rho_max < 1.01,
+        "{err:.2e} E0, {rho_max:.3} rho0"
     );
     assert!(
-        err_flux < 2e-3 && rho_flux < 1.01,
-        "{err_flux:.2e} E0, {rho_flux:.3} rho0"
+        r_min < 0.8,
+        "the droplet got to {r_min:.3} dx from the axis only"
     );
+    lone_droplet_on_the_axis(HoopForm::Flux);
 }

@@ -124,6 +124,17 @@ fn resume(out: &Path, threads: usize) -> Output {
         .unwrap()
 }
 
+/// The run's kept restart checkpoints (`DIR/checkpoints/`), oldest first.
+fn checkpoint_files(out: &Path) -> Vec<PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(out.join("checkpoints"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    files.sort();
+    files
+}
+
 fn checksum(out: &Path) -> String {
     let o = Command::new(BIN)
         .args(["checksum", out.to_str().unwrap()])
@@ -244,13 +255,7 @@ fn bubble_resumes_bitwise(name: &str, text: &str) {
     run_to_end(&case, &out, 2);
     // lose the end of the run: keep only the oldest kept checkpoint
     std::fs::remove_file(out.join("checkpoint.bin")).unwrap();
-    let ckpts = out.join("checkpoints");
-    let mut files: Vec<_> = std::fs::read_dir(&ckpts)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .collect();
-    files.sort();
+    let files = checkpoint_files(&out);
     for f in &files[1..] {
         std::fs::remove_file(f).unwrap();
     }
@@ -299,12 +304,7 @@ fn corrupt_newest_checkpoints_are_detected_and_the_previous_one_used() {
     run_to_end(&case, &out, 2);
     let reference = checksum(&out);
     std::fs::remove_file(out.join("checkpoint.bin")).unwrap();
-    let mut files: Vec<_> = std::fs::read_dir(out.join("checkpoints"))
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .collect();
-    files.sort();
+    let files = checkpoint_files(&out);
     assert_eq!(files.len(), 3, "checkpoint_keep = 3");
     // newest: one bit flipped in the middle; second newest: truncated
     let mut b = std::fs::read(&files[2]).unwrap();
@@ -548,12 +548,7 @@ fn spray_removal_resumes_bitwise_with_its_removed_particles() {
     // lose the end of the run: drop the final checkpoint and the newest kept one (the
     // final state too), so that the run resumes from the one before, after the removal
     std::fs::remove_file(out.join("checkpoint.bin")).unwrap();
-    let mut files: Vec<_> = std::fs::read_dir(out.join("checkpoints"))
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .collect();
-    files.sort();
+    let files = checkpoint_files(&out);
     std::fs::remove_file(files.last().unwrap()).unwrap();
     let from = resume_and_compare(&out, 1, &reference);
     let summary: serde_json::Value =

@@ -1012,31 +1012,21 @@ impl Simulation {
             return;
         }
         let n = self.parts.n_owned;
-        let (lo, hi) = self.setup.density_band;
-        let rho0 = self.setup.tait.rho0;
-        let p = &self.parts;
-        let spray = |i: usize| {
-            let ratio = p.rho[i] / rho0;
-            p.kind[i] == Kind::Fluid
-                && ratio.is_finite()
-                && p.x[i].is_finite()
-                && p.v[i].is_finite()
-                && !(lo..=hi).contains(&ratio)
-                && self.lambda[i] < FREE_SURFACE_LAMBDA
-        };
-        if !(0..n).any(spray) {
+        if !(0..n).into_par_iter().any(|i| self.is_spray_out_of_band(i)) {
             return;
         }
         let mut keep = std::mem::take(&mut self.keep);
         keep.clear();
-        keep.extend((0..n).map(|i| !spray(i)));
-        let cap = self.setup.spray_removal * self.liquid_mass0;
-        let mut mass: f64 = self.spray_removed.iter().map(|r| r.mass).sum();
-        mass += (0..n).filter(|&i| !keep[i]).map(|i| p.mass[i]).sum::<f64>();
-        if mass > cap {
+        keep.extend((0..n).map(|i| !self.is_spray_out_of_band(i)));
+        let mass: f64 = (0..n)
+            .filter(|&i| !keep[i])
+            .map(|i| self.parts.mass[i])
+            .sum();
+        if self.spray_removed_mass() + mass > self.spray_cap() {
             self.keep = keep;
-            return; // the band stops the run (check_finite)
+            return; // the band stops the run (check_finite names the cap)
         }
+        let rho0 = self.setup.tait.rho0;
         let out = self.book_removal(&keep, |p, i| p.rho[i] / rho0);
         self.spray_removed.extend(out);
         self.drop_particles(&keep);
@@ -1044,6 +1034,31 @@ impl Simulation {
         // the others' rates without the removed ones (as after the indenter's release): else
         // their pair forces would act for one more half step, on energy no term books
         self.reevaluate_at_the_current_state();
+    }
+
+    /// Whether owned particle i is liquid spray out of the density band: a liquid particle
+    /// at a free surface (moment eigenvalue of the last evaluation below
+    /// `FREE_SURFACE_LAMBDA`) with a finite state and rho / rho0 outside the band.
+    fn is_spray_out_of_band(&self, i: usize) -> bool {
+        let p = &self.parts;
+        let (lo, hi) = self.setup.density_band;
+        let ratio = p.rho[i] / self.setup.tait.rho0;
+        p.kind[i] == Kind::Fluid
+            && ratio.is_finite()
+            && p.x[i].is_finite()
+            && p.v[i].is_finite()
+            && !(lo..=hi).contains(&ratio)
+            && self.lambda[i] < FREE_SURFACE_LAMBDA
+    }
+
+    /// Mass of the spray removed so far, kg.
+    fn spray_removed_mass(&self) -> f64 {
+        self.spray_removed.iter().map(|r| r.mass).sum()
+    }
+
+    /// The spray removal's cap: `Setup::spray_removal` of the initial liquid mass, kg.
+    fn spray_cap(&self) -> f64 {
+        self.setup.spray_removal * self.liquid_mass0
     }
 
     /// Evaluates the rates again at the current (integer-level) state, after particles were
@@ -1293,10 +1308,24 @@ impl Simulation {
             return Err(self.diverged(i, "density", p.rho[i]));
         }
         if let Some(i) = first(&bad_band) {
+            // why the spray removal did not take it
+            let liquid = p.kind[i] == Kind::Fluid;
+            let why = match (
+                self.setup.spray_removal > 0.0 && liquid,
+                self.is_spray_out_of_band(i),
+            ) {
+                (false, _) => String::new(),
+                (true, true) => format!(
+                    "; spray removal declined: its cap run.spray_removal = {} of the liquid \
+                     mass is reached",
+                    self.setup.spray_removal
+                ),
+                (true, false) => "; not spray: the particle is inside the liquid".into(),
+            };
             return Err(self.diverged(
                 i,
                 &format!(
-                    "density ratio rho/rho0 outside the sane band [{}, {}] (run.density_band)",
+                    "density ratio rho/rho0 outside the sane band [{}, {}] (run.density_band{why})",
                     band.0, band.1
                 ),
                 p.rho[i] / rho_ref(i),
