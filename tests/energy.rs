@@ -373,18 +373,39 @@ fn liquid_pulse_energy_closes_to_1e_minus_4() {
 }
 
 /// Issue 7, acceptance 5, coupled case: the seed's bubble near an A-2205 wall at coarse
-/// resolution (cases/bubble_near_wall.toml, 18,778 particles, to 1.2 us: arrival of the
-/// 50 MPa wave, collapse, jet impact and wall loading). energy_error_max is the largest
-/// |E - E0 - W_boundary| of energy.csv. The issue's bar is 1 % of the total boundary (piston)
-/// work, and it is NOT met: measured 1.31 % with the default flux-form hoop (unchanged to
-/// four digits by the change of the neighbour-sum order of the sort schedule). This test
-/// holds it below 1.5 %: a guard, not the issue's bar, that the particle form (8.3 %,
-/// `numerics.hoop = "particle"`, the sessions 1-4 default) or any regression of more than
-/// about a tenth fails.
+/// resolution as shipped (cases/bubble_near_wall.toml, 18,778 particles, to 1.2 us: arrival
+/// of the 50 MPa wave, collapse, jet impact and wall loading). energy_error_max is the
+/// largest |E - E0 - W_boundary| of energy.csv; the issue's bar is 1 % of the total boundary
+/// (piston) work. The case runs the liquid's energy-consistent numerics: the plain divergence
+/// (`numerics.corrected_divergence = false`, grad W normalised by the lattice moment) with
+/// the flux-form hoop is the exact adjoint of the area-weighted pressure force, there is no
+/// particle shifting (a non-Hamiltonian motion), and the tension clamp books the work of the
+/// opening voids. Measured 0.56 %. It shows that the ledger books every term of the coupled
+/// case: liquid, solid, interface, penalty contact, absorbing faces, cavitation.
 #[test]
-fn coupled_bubble_near_wall_energy_error_stays_below_1p5_percent_of_the_boundary_work() {
+fn coupled_bubble_near_wall_energy_closes_below_1_percent_of_the_boundary_work() {
     let text = include_str!("../cases/bubble_near_wall.toml");
-    coupled_budget(text, "defaults", 0.015);
+    assert!(
+        text.contains(EC_NUMERICS),
+        "the case's numerics block changed"
+    );
+    coupled_budget(text, "the case as shipped", 0.01);
+}
+
+/// The case's numerics block (the energy-consistent liquid numerics).
+const EC_NUMERICS: &str =
+    "[numerics]\ncorrected_divergence = false\nshifting = 0.0\ntension_clamp = true\n";
+
+/// The same coupled case with the engine's default liquid numerics (renormalised divergence,
+/// particle shifting): measured 1.31 %, which the issue's 1 % does not admit; the
+/// renormalised divergence is not the adjoint of the force and the shift is not booked
+/// exactly. A guard at 1.5 %, not the issue's bar: the particle-form hoop (8.3 %,
+/// `numerics.hoop = "particle"`, the sessions 1-4 default) or any regression of the defaults
+/// of more than about a tenth fails it.
+#[test]
+fn coupled_budget_with_the_default_liquid_numerics_stays_below_1p5_percent() {
+    let text = include_str!("../cases/bubble_near_wall.toml").replace(EC_NUMERICS, "");
+    coupled_budget(&text, "default liquid numerics", 0.015);
 }
 
 /// Runs the coupled coarse case `text` and asserts energy_error_max <= `bar` times the
@@ -406,25 +427,6 @@ fn coupled_budget(text: &str, label: &str, bar: f64) {
         "energy error {:.2} %",
         100.0 * err / work
     );
-}
-
-/// The same coupled case with the energy-consistent liquid numerics: the plain divergence
-/// (`numerics.corrected_divergence = false`, grad W normalised by the lattice moment) with
-/// the flux-form hoop is the exact adjoint of the area-weighted pressure force, and without
-/// particle shifting (`numerics.shifting = 0`, a non-Hamiltonian motion) nothing outside the
-/// ledger moves energy. Then the budget must close to the issue's 1 % of the boundary work.
-/// Measured 0.55 %. It shows that the ledger books every term of the coupled case, liquid,
-/// solid, interface, penalty contact and absorbing faces; the defaults' 1.31 % is the
-/// non-adjointness of the renormalised divergence and the shift's splitting error, not a
-/// missing term. These numerics are not the default: the medium case diverges with them
-/// (docs/notes/2026-12-14-session-6.md).
-#[test]
-fn coupled_budget_closes_below_1_percent_with_the_energy_consistent_liquid_numerics() {
-    let text = include_str!("../cases/bubble_near_wall.toml").replace(
-        "[solid]",
-        "[numerics]\ncorrected_divergence = false\nshifting = 0.0\n\n[solid]",
-    );
-    coupled_budget(&text, "energy-consistent numerics", 0.01);
 }
 
 /// Tension clamp (`numerics.tension_clamp`, physics::eos::tension_clamp): a periodic water

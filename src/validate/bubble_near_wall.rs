@@ -183,6 +183,8 @@ snapshot_every = {snap:e}
         snap = 0.1 * t_r,
     );
     let mut case = Case::from_toml(&text, "validate bubble-near-wall --variant rayleigh")?;
+    // the liquid numerics of the seed case, so that both variants measure the same scheme
+    case.numerics = Case::from_toml(SEED_CASE, "cases/bubble_near_wall.toml")?.numerics;
     if let Some(w) = wall {
         let dx = case.dx(Some(resolution))?.1;
         apply_wall(&mut case, w, dx);
