@@ -88,7 +88,12 @@ pub enum HoopForm {
     /// 1.6 rho0 and creates two thirds of its kinetic energy. Not for production: in the
     /// medium bubble-near-wall case (energy-consistent numerics) a particle at rest 1.3 dx
     /// from the axis was ejected at 25 km/s (F_a / r_a is noisy on a disordered set near
-    /// the axis, which is why `Flux` hands over to dv_r/dr there).
+    /// the axis, which is why `Flux` hands over to dv_r/dr there). Session 9: the ejection
+    /// follows a particle at r = 0.011 dx in tension; resumed at half the CFL the event
+    /// still comes at 1.095 us, so it is not the time step. A repulsive layer keeping every
+    /// particle beyond 0.2 dx of the axis (a conservative penalty potential, tried, not
+    /// kept) closed the lone droplet's budget, but the medium case then stopped at 0.948 us
+    /// on a particle 1.2 dx from the axis at 2.02 rho0 (density band).
     FluxToAxis,
     /// The particle's own v_r / r (sessions 1-4): not the adjoint of any pressure force
     /// used here with the area-weighted form; kept for comparison.
@@ -136,7 +141,10 @@ pub struct Numerics {
     /// shift a jet-tip particle of the medium bubble-near-wall case expands to 8 % of rho0 at
     /// the -10 MPa clip, its area grows twelvefold and the run diverges at 1.025 us; with the
     /// particle area floored at the p_min density it stops at 1.092 us (penetration), with
-    /// the contact four times stiffer at 0.945 us (density band). So the defaults stay.
+    /// the contact four times stiffer at 0.945 us (density band). With the tension clamp
+    /// and spray removal as well (sessions 8-9) that case runs to its end at medium and fine
+    /// and closes its budget to 0.30 and 0.16 %: cases/bubble_near_wall.toml ships with
+    /// these numerics. The engine's defaults stay for the other cases (validated with them).
     pub shifting: f64,
     /// Velocity divergence of the continuity equation with the renormalised gradient
     /// L_a grad W (first-order consistent also at free surfaces, where the plain SPH sum
@@ -166,7 +174,8 @@ pub struct Numerics {
     /// coupled coarse budget to 0.56 % of the boundary work, and the medium case, which
     /// without it diverged at 1.025 us, runs to 1.081 us, where a lone spray particle
     /// converging on the axis at 714 m/s is compressed to 2 rho0 by the hoop term (density
-    /// band; session 7).
+    /// band; session 7); with spray removal (`run.spray_removal`) it runs to its end, also
+    /// at fine (session 9).
     pub tension_clamp: bool,
     /// Pressure term form.
     pub momentum_form: MomentumForm,
