@@ -8,6 +8,7 @@ use std::time::Instant;
 const BUBBLE: &str = include_str!("../cases/bubble_collapse.toml");
 const DAM_BREAK: &str = include_str!("../cases/dam_break.toml");
 const INDENTATION: &str = include_str!("../cases/indentation.toml");
+const BUBBLE_NEAR_WALL: &str = include_str!("../cases/bubble_near_wall.toml");
 
 /// Peak resident set size of this process, bytes (VmHWM of /proc/self/status; 0 if unknown).
 pub fn peak_rss_bytes() -> u64 {
@@ -27,6 +28,10 @@ pub fn bench_case(name: &str) -> anyhow::Result<Case> {
         "bubble" => Case::from_toml(BUBBLE, "cases/bubble_collapse.toml (built in)")?,
         "dam-break" => Case::from_toml(DAM_BREAK, "cases/dam_break.toml (built in)")?,
         "indentation" => Case::from_toml(INDENTATION, "cases/indentation.toml (built in)")?,
+        // the full coupled case: the seed's bubble near an A-2205 wall, as shipped
+        "bubble-near-wall" => {
+            Case::from_toml(BUBBLE_NEAR_WALL, "cases/bubble_near_wall.toml (built in)")?
+        }
         "coupled" => crate::validate::wave_transmission::wave_case(
             &crate::validate::wave_transmission::WaveOptions {
                 solid: "steel".into(),
@@ -38,7 +43,7 @@ pub fn bench_case(name: &str) -> anyhow::Result<Case> {
             },
         )?,
         other => anyhow::bail!(
-            "invalid value for `--case` = \"{other}\": use bubble, dam-break, indentation or coupled"
+            "invalid value for `--case` = \"{other}\": use bubble, dam-break, indentation, coupled or bubble-near-wall"
         ),
     };
     Ok(case)
