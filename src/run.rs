@@ -520,6 +520,13 @@ fn run_inner(
         summary.set("max_wall_pressure", w.peak.0);
         summary.set("t_max_wall_pressure", w.peak.1);
         summary.set("r_max_wall_pressure", w.peak.2);
+        // the peak off the axis, r >= R0/3 of the first bubble (WallSensor::peak_beyond)
+        if let Some(b) = case.bubble.first() {
+            let (p, t, r) = w.peak_beyond(b.radius / 3.0);
+            summary.set("max_wall_pressure_off_axis", p);
+            summary.set("t_max_wall_pressure_off_axis", t);
+            summary.set("r_max_wall_pressure_off_axis", r);
+        }
     }
     if let Some(c) = collapse {
         c.finish(&sim, &mut summary, out.as_deref());

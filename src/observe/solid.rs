@@ -259,6 +259,23 @@ impl WallSensor {
         self.history.push((sim.t, row));
     }
 
+    /// Largest p_wall seen at sensor radii r >= `r_min` and its (t, r), from the history
+    /// (NaN when no sensor point lies there). The off-axis peak of the bubble cases: the
+    /// innermost sensor point under a jet on the axis reads one or two particles, whose
+    /// peak grows with the resolution (seed case: 1.4 / 2.2 / 7.5 GPa at coarse / medium /
+    /// fine), while at r >= R0/3 it converges to 15 % (session 9).
+    pub fn peak_beyond(&self, r_min: f64) -> (f64, f64, f64) {
+        let mut best = (f64::NAN, f64::NAN, f64::NAN);
+        for (t, row) in &self.history {
+            for (&r, &p) in self.r.iter().zip(row) {
+                if r >= r_min && (best.0.is_nan() || p > best.0) {
+                    best = (p, *t, r);
+                }
+            }
+        }
+        best
+    }
+
     /// Pressure of the top row of wall particles at the sensor radii (linear in r).
     fn rigid_row(&self, sim: &Simulation) -> Vec<f64> {
         let p = &sim.parts;
@@ -379,4 +396,27 @@ pub fn axis_stress(sim: &Simulation) -> AxisStress {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::WallSensor;
+
+    /// The off-axis peak ignores the sensor points inside r_min, keeps its time and radius,
+    /// and is NaN when no point lies beyond r_min.
+    #[test]
+    fn off_axis_peak_skips_the_axis_points() {
+        let w = WallSensor {
+            r: vec![0.0, 1.0, 2.0],
+            z: 0.0,
+            history: vec![(0.1, vec![9.0, 1.0, 2.0]), (0.2, vec![5.0, 3.0, 0.5])],
+            peak: (9.0, 0.1, 0.0),
+            every: 0.1,
+            next: 0.3,
+            rigid: false,
+        };
+        assert_eq!(w.peak_beyond(0.5), (3.0, 0.2, 1.0));
+        assert_eq!(w.peak_beyond(0.0), (9.0, 0.1, 0.0));
+        assert!(w.peak_beyond(2.5).0.is_nan());
+    }
 }

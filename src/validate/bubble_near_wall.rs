@@ -5,7 +5,8 @@
 //! - `--variant shock`: the seed's case (cases/bubble_near_wall.toml: a 50 MPa plane wave
 //!   from a piston); at each resolution of `--resolution` (a comma list makes a resolution
 //!   study) the run's collapse metrics (observe::collapse) and the relative change of
-//!   max_jet_velocity and max_wall_pressure between successive resolutions. Passes when
+//!   max_jet_velocity, max_wall_pressure and max_wall_pressure_off_axis (r >= R0/3) between
+//!   successive resolutions. Passes when
 //!   every run ends and its jet points at the wall (the upper axis surface of the void
 //!   travels more than 3 times as far as the lower one).
 //! - `--variant rayleigh`: the liquid starts at rest at a uniform 50 MPa, the solid
@@ -260,15 +261,16 @@ pub fn run(opts: &WallOptions) -> Result<bool, RunError> {
         format!("{:?}", opts.wall).to_lowercase()
     ));
     let mut passed = true;
-    let mut prev: Option<(f64, f64)> = None;
+    let mut prev: Option<(f64, f64, f64)> = None;
     for res in &names {
         match opts.variant {
             Variant::Shock => {
                 let case = shock_case(opts.wall, res)?;
                 let s = run_one(&case, res, &opts.out.join(res), opts.threads)?;
-                let (vj, pw) = (
+                let (vj, pw, po) = (
                     metric(&s, "max_jet_velocity"),
                     metric(&s, "max_wall_pressure"),
+                    metric(&s, "max_wall_pressure_off_axis"),
                 );
                 let (dt, db) = (
                     metric(&s, "axis_top_travel"),
@@ -287,6 +289,7 @@ pub fn run(opts: &WallOptions) -> Result<bool, RunError> {
                     "collapse_time_rp_local",
                     "max_jet_velocity",
                     "max_wall_pressure",
+                    "max_wall_pressure_off_axis",
                     "max_eps_p",
                     "pitted_radius",
                     "mass_loss",
@@ -296,11 +299,15 @@ pub fn run(opts: &WallOptions) -> Result<bool, RunError> {
                     report.set(format!("{res}.{key}"), metric(&s, key));
                 }
                 report.set_value(format!("{res}.jet_points_at_wall"), jet_ok);
-                if let Some((v0, p0)) = prev {
+                if let Some((v0, p0, o0)) = prev {
                     report.set(format!("{res}.jet_velocity_change"), vj / v0 - 1.0);
                     report.set(format!("{res}.wall_pressure_change"), pw / p0 - 1.0);
+                    report.set(
+                        format!("{res}.wall_pressure_off_axis_change"),
+                        po / o0 - 1.0,
+                    );
                 }
-                prev = Some((vj, pw));
+                prev = Some((vj, pw, po));
             }
             Variant::Rayleigh => {
                 let dir = opts.out.join(res);
