@@ -289,6 +289,19 @@ fn acoustic_pulse(numerics: Numerics) {
 /// hide the geometric decay).
 #[test]
 fn spherical_pulse_decays_as_one_over_r() {
+    let plain = spherical_pulse_ratios(0.0);
+    // the weak-shock switch (Numerics::alpha_mach) must leave an acoustic pulse alone:
+    // its compression Mach number is about 6e-6, far below S0 = 0.005 (measured: the
+    // ratios change by 3e-4)
+    let switched = spherical_pulse_ratios(0.005);
+    for (a, b) in plain.iter().zip(&switched) {
+        assert!((a - b).abs() < 1e-3, "alpha_mach 0.005: {b} against {a}");
+    }
+}
+
+/// p r at 110 dx over p r at 60 dx of the spherical pulse, along r and at 45 degrees,
+/// asserted within 5 % of 1.
+fn spherical_pulse_ratios(alpha_mach: f64) -> [f64; 2] {
     let tait = Tait::default();
     let rd = 190.0 * DX;
     let mut sb = SceneBuilder::new(Geometry::Axisymmetric, DX, tait);
@@ -310,7 +323,9 @@ fn spherical_pulse_decays_as_one_over_r() {
         parts.mass[i] = Geometry::Axisymmetric.particle_mass(parts.x[i], parts.rho[i], DX * DX);
         parts.v[i] = parts.x[i].normalize() * (p / (tait.rho0 * tait.c0));
     }
-    let mut sim = Simulation::new(setup(Geometry::Axisymmetric, [None, None], 2), parts).unwrap();
+    let mut base = setup(Geometry::Axisymmetric, [None, None], 2);
+    base.numerics.alpha_mach = alpha_mach;
+    let mut sim = Simulation::new(base, parts).unwrap();
     let dirs = [DVec2::new(1.0, 0.0), DVec2::new(1.0, 1.0).normalize()];
     let radii = [60.0 * DX, 110.0 * DX];
     let mut peaks = [[0.0f64; 2]; 2];
@@ -324,13 +339,46 @@ fn spherical_pulse_decays_as_one_over_r() {
             }
         }
     }
+    let mut ratios = [0.0; 2];
     for (d, pk) in peaks.iter().enumerate() {
         let ratio = (pk[1] * radii[1]) / (pk[0] * radii[0]);
+        println!("alpha_mach {alpha_mach}, direction {d}: p r at 110 dx / at 60 dx = {ratio:.4}");
         assert!(
             (ratio - 1.0).abs() < 0.05,
             "direction {d}: p r at 110 dx / at 60 dx = {ratio}"
         );
+        ratios[d] = ratio;
     }
+    ratios
+}
+
+/// The weak-shock switch (`numerics.alpha_mach`) on the seed's Fig. 1 wavemaker case at
+/// coarse resolution: the 60 MPa wave steepens into a weak shock on its way in, and with
+/// the Morris-Monaghan switch alone it rings behind the front (an undular bore: +40 % at
+/// the 1.5 R0 probe against the 1-D reference, issue 2). With alpha_mach = 0.005 every
+/// probe peak must lie within the issue's 10 % of the 1-D reference, and t_02 within its
+/// coarse 6 % (measured: +5.9 %, +0.06 %, +1.3 %; t_02 +0.1 %).
+#[test]
+fn weak_shock_switch_brings_the_coarse_wavemaker_probes_within_10_percent() {
+    use cavisph::case::Case;
+    use cavisph::run::RunOptions;
+    use cavisph::validate::run_with_reference;
+    let text = include_str!("../cases/bubble_collapse.toml").replacen(
+        "[[bubble]]",
+        "[numerics]\nalpha_mach = 0.005\n\n[[bubble]]",
+        1,
+    );
+    let case = Case::from_toml(&text, "cases/bubble_collapse.toml").unwrap();
+    let res = run_with_reference(&case, &RunOptions::default()).expect("runs");
+    let m = |k: &str| res.summary.metrics[k].as_f64().unwrap();
+    for k in 0..3 {
+        let e = m(&format!("probe{k}_peak_error"));
+        println!("probe {k}: peak error {:+.2} %", 100.0 * e);
+        assert!(e.abs() <= 0.10, "probe {k}: peak error {e}");
+    }
+    let e = m("t_02_error");
+    println!("t_02 error {:+.2} %", 100.0 * e);
+    assert!(e.abs() <= 0.06, "t_02 error {e}");
 }
 
 /// Planar liquid lattice at rest at 1 MPa filling the square [0, l]^2.

@@ -524,6 +524,7 @@ impl Case {
         nonneg("numerics.beta", n.beta)?;
         nonneg("numerics.delta", n.delta)?;
         nonneg("numerics.alpha_max", n.alpha_max)?;
+        nonneg("numerics.alpha_mach", n.alpha_mach)?;
         nonneg("numerics.xsph", n.xsph)?;
         nonneg("numerics.shifting", n.shifting)?;
         finite_vec("gravity", &self.gravity)?;

@@ -119,6 +119,18 @@ pub struct Numerics {
     /// alpha evolves as d alpha/dt = -(alpha - alpha_min)/tau + max(-div v, 0)(alpha_max -
     /// alpha), tau = h/(0.1 c), alpha_min = `alpha`, pairs use the mean. 0 turns it off.
     pub alpha_max: f64,
+    /// Weak-shock switch (0: off, the Morris & Monaghan source above). With alpha_mach =
+    /// S0 > 0 each liquid particle's alpha rises at once to
+    /// alpha + (alpha_max - alpha) S / (S + S0), S = h max(-div v, 0) / c, the Mach number
+    /// of its compression over one smoothing length, and decays from there with the tau
+    /// above (this project, session 9). Why: the Morris-Monaghan source integrated over a
+    /// front's passage (about h/c) gives only Delta u / c, 0.03-0.13 for the 60 MPa wave of
+    /// the wavemaker case, so alpha stays near its floor behind that weak shock, which rings
+    /// as an undular bore (+45 % at the 1.5 R0 probe). S is 0.03-0.13 in that front and about
+    /// 6e-6 in the 0.1 MPa acoustic pulse of the 1/r test: with S0 = 0.005 the pulse keeps
+    /// its decay to 1e-4 and the medium probes come within 3.4 % (tests/fluid_engine.rs,
+    /// docs/notes/2026-12-18-session-9.md). Default 0: the validated cases ran without it.
+    pub alpha_mach: f64,
     /// delta-SPH density diffusion coefficient (default 0.1; 0 turns it off).
     pub delta: f64,
     /// XSPH velocity smoothing epsilon for the particle drift (Monaghan 1989, J. Comput.
@@ -196,6 +208,7 @@ impl Default for Numerics {
             alpha: 0.1,
             beta: 0.0,
             alpha_max: 1.0,
+            alpha_mach: 0.0,
             delta: 0.1,
             xsph: 0.0,
             shifting: 1.0,
@@ -1155,12 +1168,23 @@ impl Simulation {
         }
         let n = self.parts.n_owned;
         let (h, divv, c, kind) = (self.h, &self.divv, &self.c, &self.parts.kind);
+        let s0 = num.alpha_mach;
         self.alpha[..n]
             .par_iter_mut()
             .enumerate()
             .with_min_len(1024)
             .for_each(|(i, al)| {
-                if kind[i] == Kind::Fluid {
+                if kind[i] == Kind::Fluid && s0 > 0.0 {
+                    let tau = h / (0.1 * c[i]);
+                    let decayed = num.alpha + (*al - num.alpha) / (1.0 + dt / tau);
+                    let target = weak_shock_alpha(
+                        h * (-divv[i]).max(0.0) / c[i],
+                        s0,
+                        num.alpha,
+                        num.alpha_max,
+                    );
+                    *al = target.max(decayed).clamp(num.alpha, num.alpha_max);
+                } else if kind[i] == Kind::Fluid {
                     let tau = h / (0.1 * c[i]);
                     let src = (-divv[i]).max(0.0) * (num.alpha_max - *al);
                     let a = num.alpha + (*al - num.alpha + dt * src) / (1.0 + dt / tau);
@@ -2522,4 +2546,12 @@ pub fn bounds(x: &[DVec2]) -> (DVec2, DVec2) {
         (DVec2::splat(f64::MAX), DVec2::splat(f64::MIN)),
         |(lo, hi), &p| (lo.min(p), hi.max(p)),
     )
+}
+
+/// Viscosity coefficient of the weak-shock switch (`Numerics::alpha_mach`):
+/// alpha_min + (alpha_max - alpha_min) S / (S + S0) for the compression Mach number
+/// S = h max(-div v, 0) / c (this project, session 9).
+#[inline]
+fn weak_shock_alpha(s: f64, s0: f64, alpha_min: f64, alpha_max: f64) -> f64 {
+    alpha_min + (alpha_max - alpha_min) * s / (s + s0)
 }
