@@ -385,10 +385,6 @@ fn liquid_pulse_energy_closes_to_1e_minus_4() {
 #[test]
 fn coupled_bubble_near_wall_energy_closes_below_1_percent_of_the_boundary_work() {
     let text = include_str!("../cases/bubble_near_wall.toml");
-    assert!(
-        text.contains(EC_NUMERICS),
-        "the case's numerics block changed"
-    );
     coupled_budget(text, "the case as shipped", 0.01);
 }
 
@@ -404,7 +400,13 @@ const EC_NUMERICS: &str =
 /// of more than about a tenth fails it.
 #[test]
 fn coupled_budget_with_the_default_liquid_numerics_stays_below_1p5_percent() {
-    let text = include_str!("../cases/bubble_near_wall.toml").replace(EC_NUMERICS, "");
+    let shipped = include_str!("../cases/bubble_near_wall.toml");
+    // else the replacement below would silently leave the case's own numerics in place
+    assert!(
+        shipped.contains(EC_NUMERICS),
+        "the case's numerics block changed"
+    );
+    let text = shipped.replace(EC_NUMERICS, "");
     coupled_budget(&text, "default liquid numerics", 0.015);
 }
 

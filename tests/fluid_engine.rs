@@ -292,7 +292,7 @@ fn spherical_pulse_decays_as_one_over_r() {
     let plain = spherical_pulse_ratios(0.0);
     // the weak-shock switch (Numerics::alpha_mach) must leave an acoustic pulse alone:
     // its compression Mach number is about 6e-6, far below S0 = 0.005 (measured: the
-    // ratios change by 3e-4)
+    // ratios change by 1e-4)
     let switched = spherical_pulse_ratios(0.005);
     for (a, b) in plain.iter().zip(&switched) {
         assert!((a - b).abs() < 1e-3, "alpha_mach 0.005: {b} against {a}");

@@ -173,7 +173,8 @@ pub fn solid_energy(sim: &Simulation) -> SolidEnergy {
 /// `every` seconds; `peak` keeps the largest value seen at any time and radius.
 /// Without solid particles (a rigid wall of fixed `wall` particles under the liquid) it reads
 /// the pressure of the top row of those wall particles (the Adami et al. 2012 wall pressure,
-/// extrapolated from the liquid), linearly interpolated along r.
+/// extrapolated from the liquid), linearly interpolated along r; only where that row spans
+/// at least half the liquid's width (a floor, not the bottom of a curved wall).
 #[derive(Clone, Debug)]
 pub struct WallSensor {
     /// Radii (or x) of the sensor points, m.
@@ -220,6 +221,21 @@ impl WallSensor {
         };
         if !solid_top.is_finite() || !lo.is_finite() {
             return None;
+        }
+        // a rigid floor must span the liquid: at least half its width in that row (else the
+        // row is the bottom of a curved wall, e.g. the annulus around the bubble cases)
+        if rigid {
+            let dx = sim.setup.dx;
+            let row = (0..p.n_owned)
+                .filter(|&i| {
+                    p.kind[i] == Kind::Wall
+                        && (p.x[i].y - solid_top).abs() < 0.25 * dx
+                        && (lo..=hi).contains(&p.x[i].x)
+                })
+                .count();
+            if (row as f64) * dx < 0.5 * (hi - lo) {
+                return None;
+            }
         }
         let lo = if sim.setup.geometry.is_axisymmetric() {
             0.0

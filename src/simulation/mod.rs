@@ -1174,22 +1174,22 @@ impl Simulation {
             .enumerate()
             .with_min_len(1024)
             .for_each(|(i, al)| {
-                if kind[i] == Kind::Fluid && s0 > 0.0 {
-                    let tau = h / (0.1 * c[i]);
-                    let decayed = num.alpha + (*al - num.alpha) / (1.0 + dt / tau);
-                    let target = weak_shock_alpha(
-                        h * (-divv[i]).max(0.0) / c[i],
-                        s0,
-                        num.alpha,
-                        num.alpha_max,
-                    );
-                    *al = target.max(decayed).clamp(num.alpha, num.alpha_max);
-                } else if kind[i] == Kind::Fluid {
-                    let tau = h / (0.1 * c[i]);
-                    let src = (-divv[i]).max(0.0) * (num.alpha_max - *al);
-                    let a = num.alpha + (*al - num.alpha + dt * src) / (1.0 + dt / tau);
-                    *al = a.clamp(num.alpha, num.alpha_max);
+                if kind[i] != Kind::Fluid {
+                    return;
                 }
+                let tau = h / (0.1 * c[i]);
+                let decay = 1.0 + dt / tau;
+                let compression = (-divv[i]).max(0.0);
+                let a = if s0 > 0.0 {
+                    // the weak-shock switch: at once to its target, decaying from there
+                    let target =
+                        weak_shock_alpha(h * compression / c[i], s0, num.alpha, num.alpha_max);
+                    target.max(num.alpha + (*al - num.alpha) / decay)
+                } else {
+                    let src = compression * (num.alpha_max - *al);
+                    num.alpha + (*al - num.alpha + dt * src) / decay
+                };
+                *al = a.clamp(num.alpha, num.alpha_max);
             });
     }
 
