@@ -352,23 +352,19 @@ fn spherical_pulse_ratios(alpha_mach: f64) -> [f64; 2] {
     ratios
 }
 
-/// The weak-shock switch (`numerics.alpha_mach`) on the seed's Fig. 1 wavemaker case at
-/// coarse resolution: the 60 MPa wave steepens into a weak shock on its way in, and with
-/// the Morris-Monaghan switch alone it rings behind the front (an undular bore: +40 % at
-/// the 1.5 R0 probe against the 1-D reference, issue 2). With alpha_mach = 0.005 every
-/// probe peak must lie within the issue's 10 % of the 1-D reference, and t_02 within its
-/// coarse 6 % (measured: +5.9 %, +0.06 %, +1.3 %; t_02 +0.1 %).
+/// The seed's Fig. 1 wavemaker case as shipped (cases/bubble_collapse.toml, with its
+/// `[numerics]` block: no particle shifting, the weak-shock switch alpha_mach = 0.005) at
+/// coarse resolution: every probe peak within the issue's 10 % of the 1-D reference and
+/// t_02 within its coarse 6 % (measured: +6.2 %, -0.2 %, -0.8 %; t_02 -3.0 %). Without the
+/// switch the 60 MPa front rings (an undular bore: +40 % at the 1.5 R0 probe), so this test
+/// fails when the switch is off.
 #[test]
-fn weak_shock_switch_brings_the_coarse_wavemaker_probes_within_10_percent() {
+fn coarse_wavemaker_case_meets_the_probe_and_t02_bars() {
     use cavisph::case::Case;
     use cavisph::run::RunOptions;
     use cavisph::validate::run_with_reference;
-    let text = include_str!("../cases/bubble_collapse.toml").replacen(
-        "[[bubble]]",
-        "[numerics]\nalpha_mach = 0.005\n\n[[bubble]]",
-        1,
-    );
-    let case = Case::from_toml(&text, "cases/bubble_collapse.toml").unwrap();
+    let text = include_str!("../cases/bubble_collapse.toml");
+    let case = Case::from_toml(text, "cases/bubble_collapse.toml").unwrap();
     let res = run_with_reference(&case, &RunOptions::default()).expect("runs");
     let m = |k: &str| res.summary.metrics[k].as_f64().unwrap();
     for k in 0..3 {
@@ -379,6 +375,49 @@ fn weak_shock_switch_brings_the_coarse_wavemaker_probes_within_10_percent() {
     let e = m("t_02_error");
     println!("t_02 error {:+.2} %", 100.0 * e);
     assert!(e.abs() <= 0.06, "t_02 error {e}");
+}
+
+/// R_eq must not depend on the control sphere that measures it: V_void = V_enclosed -
+/// sum m/rho is the void only where the particle volumes m/rho fill the space the liquid
+/// occupies. The coarse wavemaker case as shipped is run until R_eq = 0.3 R0 with two
+/// observers, the run's own (2.5 R0, taper R0) and a tighter one (1.5 R0, taper 0.5 R0);
+/// they must agree within 0.02 R0 (the noise margin of `BubbleObserver::rebounded`) at every
+/// step. Measured: 0.0037 R0 at most. With particle shifting on (`shifting = 1`, the
+/// engine's default) they part by 0.103 R0 and this test fails: the shift moves particles
+/// without the volume change of that motion.
+#[test]
+fn wavemaker_void_volume_does_not_depend_on_the_control_sphere() {
+    use cavisph::case::Case;
+    use cavisph::observe::BubbleObserver;
+    let text = include_str!("../cases/bubble_collapse.toml");
+    let case = Case::from_toml(text, "cases/bubble_collapse.toml").unwrap();
+    let built = case.build(Some("coarse"), 2).unwrap();
+    let mut sim = Simulation::new(built.setup, built.particles).unwrap();
+    let (r0, c) = (case.bubble[0].radius, DVec2::from(case.bubble[0].center));
+    let mut wide = BubbleObserver::new(&sim, r0, c);
+    let mut tight = BubbleObserver::with_control(&sim, r0, c, (1.5 * r0, 0.5 * r0));
+    let mut worst: f64 = 0.0;
+    loop {
+        sim.step().unwrap();
+        let (a, b) = (wide.sample(&sim), tight.sample(&sim));
+        worst = worst.max((a - b).abs() / r0);
+        if a.max(b) <= 0.3 * r0 {
+            break;
+        }
+        assert!(
+            sim.t < 0.6e-6,
+            "R_eq stays above 0.3 R0 (now {} R0)",
+            a / r0
+        );
+    }
+    println!(
+        "largest |R_eq(2.5 R0) - R_eq(1.5 R0)| down to 0.3 R0: {worst:.4} R0 (t = {:e} s)",
+        sim.t
+    );
+    assert!(
+        worst < 0.02,
+        "R_eq differs by {worst} R0 between the control spheres"
+    );
 }
 
 /// Planar liquid lattice at rest at 1 MPa filling the square [0, l]^2.

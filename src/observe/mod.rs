@@ -49,14 +49,26 @@ pub fn control_weight(d: f64, a: f64, w: f64) -> f64 {
 }
 
 impl BubbleObserver {
-    /// Starts observing a bubble of radius r0 centred at `center`.
+    /// Starts observing a bubble of radius r0 centred at `center`, with the default control
+    /// sphere (2.5 R0, taper R0).
     pub fn new(sim: &Simulation, r0: f64, center: DVec2) -> Self {
+        Self::with_control(sim, r0, center, (2.5 * r0, r0))
+    }
+
+    /// The same with the control sphere `control` (full-weight radius, taper width; m), which
+    /// must enclose the bubble at t = 0: two control spheres give the same R_eq only where the
+    /// particle volumes m/rho track the space the liquid fills between them.
+    pub fn with_control(sim: &Simulation, r0: f64, center: DVec2, control: (f64, f64)) -> Self {
+        assert!(
+            control.0 >= r0 && control.1 >= 0.0,
+            "the control sphere must enclose the bubble"
+        );
         let mut o = BubbleObserver {
             r0,
             center,
             history: Vec::new(),
             r_min: (f64::MAX, 0.0),
-            control: (2.5 * r0, r0),
+            control,
             s0: 0.0,
         };
         o.s0 = o.weighted_liquid_volume(sim);
