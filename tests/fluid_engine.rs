@@ -353,10 +353,9 @@ fn spherical_pulse_ratios(alpha_mach: f64) -> [f64; 2] {
 }
 
 /// The seed's Fig. 1 wavemaker case as shipped (cases/bubble_collapse.toml, with its
-/// `[numerics]` block: no particle shifting, the plain divergence, the weak-shock switch
-/// alpha_mach = 0.005) at coarse resolution: every probe peak within the 10 % of the
-/// 1-D reference and t_02 within its coarse 6 % (measured: +6.0 %, +0.3 %, -0.3 %; t_02
-/// +0.8 %). Without the
+/// `[numerics]` block: no particle shifting, the weak-shock switch alpha_mach = 0.005) at
+/// coarse resolution: every probe peak within the 10 % of the 1-D reference and
+/// t_02 within its coarse 6 % (measured: +6.2 %, -0.2 %, -0.8 %; t_02 -3.0 %). Without the
 /// switch the 60 MPa front rings (an undular bore: +40 % at the 1.5 R0 probe), so this test
 /// fails when the switch is off.
 #[test]
@@ -383,8 +382,8 @@ fn coarse_wavemaker_case_meets_the_probe_and_t02_bars() {
 /// occupies. The coarse wavemaker case as shipped is run until R_eq = 0.3 R0 with two
 /// observers, the run's own (2.5 R0, taper R0) and a tighter one (1.5 R0, taper 0.5 R0);
 /// they must agree within 0.02 R0 (the noise margin of `BubbleObserver::rebounded`) at every
-/// step. Measured: 0.0027 R0 at most. With particle shifting on (`shifting = 1`, the
-/// engine's default) they part by 0.31 R0 and this test fails: the shift moves particles
+/// step. Measured: 0.0037 R0 at most. With particle shifting on (`shifting = 1`, the
+/// engine's default) they part by 0.103 R0 and this test fails: the shift moves particles
 /// without the volume change of that motion.
 #[test]
 fn wavemaker_void_volume_does_not_depend_on_the_control_sphere() {

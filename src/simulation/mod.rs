@@ -156,10 +156,11 @@ pub struct Numerics {
     /// the contact four times stiffer at 0.945 us (density band). With the tension clamp
     /// and spray removal as well (sessions 8-9) that case runs to its end at medium and fine
     /// and closes its budget to 0.30 and 0.16 %: cases/bubble_near_wall.toml ships with
-    /// these numerics. So do the bubble cases (cases/bubble_clean.toml,
-    /// cases/bubble_collapse.toml, with `alpha_mach`, session 10): the shift moves particles
-    /// without the volume change of that motion, so the particle volumes m/rho stop tracking
-    /// the space the liquid fills and R_eq depended on its control sphere by 0.31 R0
+    /// these numerics. The bubble cases (cases/bubble_clean.toml,
+    /// cases/bubble_collapse.toml, session 10) run without shifting too (with the
+    /// renormalised divergence and `alpha_mach`): the shift moves particles without the
+    /// volume change of that motion, so the particle volumes m/rho stop tracking the space
+    /// the liquid fills and R_eq depended on its control sphere by 0.10 R0
     /// (tests/fluid_engine.rs). The engine's defaults stay for the other cases.
     pub shifting: f64,
     /// Velocity divergence of the continuity equation with the renormalised gradient
