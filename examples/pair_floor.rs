@@ -1,0 +1,172 @@
+//! The cost floor of a gather pair loop on this machine, for the speed item of issue 2.
+//!
+//! `cargo run --release --example pair_floor` times, on one thread, three loops over the
+//! dam-break benchmark's density of neighbours (a jittered 200 x 141 lattice, Wendland C2,
+//! h = 1.3 dx, cavisph's own cell grid and kernel):
+//! - (a) visit every candidate, test the distance, sum W over the neighbours;
+//! - (b) the same without a branch (the kernel clamped to zero outside its support);
+//! - (c) a minimal weakly-compressible body: symmetric pressure, Monaghan viscosity,
+//!   continuity and a Molteni–Colagrossi density diffusion (the terms of a DualSPHysics
+//!   step, none of cavisph's renormalisation, axis or energy terms).
+//!
+//! No full time step of a gather scheme can be faster than (a): it is the neighbour visit
+//! and one kernel evaluation per pair, nothing else. Compare its particles per second with
+//! `cavisph bench --case dam-break --threads 1` run back to back.
+use cavisph::kernel::{Kernel, KernelEval};
+use cavisph::neighbours::CellGrid;
+use glam::DVec2;
+use std::time::Instant;
+
+const REPS: usize = 40;
+
+struct Lattice {
+    x: Vec<DVec2>,
+    v: Vec<DVec2>,
+    rho: Vec<f64>,
+    p: Vec<f64>,
+    area: f64,
+    h: f64,
+    grid: CellGrid,
+}
+
+/// Deterministic numbers in [-0.5, 0.5) (a linear congruential generator).
+fn jitter(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+}
+
+fn lattice() -> Lattice {
+    let dx = 0.01;
+    let h = 1.3 * dx;
+    let (nx, ny) = (200, 141);
+    let mut seed = 1u64;
+    let mut x = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            let dxi = 0.1 * jitter(&mut seed);
+            let dyi = 0.1 * jitter(&mut seed);
+            x.push(DVec2::new(
+                (i as f64 + 0.5 + dxi) * dx,
+                (j as f64 + 0.5 + dyi) * dx,
+            ));
+        }
+    }
+    let n = x.len();
+    let v = (0..n)
+        .map(|_| DVec2::new(jitter(&mut seed), jitter(&mut seed)))
+        .collect();
+    let rho: Vec<f64> = (0..n).map(|_| 1000.0 + jitter(&mut seed)).collect();
+    let p = rho
+        .iter()
+        .map(|r| 1e4 * ((r / 1000.0f64).powi(7) - 1.0))
+        .collect();
+    let mut grid = CellGrid::default();
+    let lo = DVec2::splat(-0.05);
+    let hi = DVec2::new(nx as f64 * dx + 0.05, ny as f64 * dx + 0.05);
+    grid.set_bounds(lo, hi, 2.0 * h);
+    grid.build(&x);
+    Lattice {
+        x,
+        v,
+        rho,
+        p,
+        area: dx * dx,
+        h,
+        grid,
+    }
+}
+
+/// Runs `f` REPS times and prints ns per particle and particles per second.
+fn time(label: &str, n: usize, mut f: impl FnMut() -> f64) {
+    let t = Instant::now();
+    let mut check = 0.0;
+    for _ in 0..REPS {
+        check += f();
+    }
+    let el = t.elapsed().as_secs_f64() / REPS as f64;
+    println!(
+        "{label}: {:.1} ns/particle, {:.2} M particles/s (checksum {check:.6e})",
+        el / n as f64 * 1e9,
+        n as f64 / el / 1e6
+    );
+}
+
+fn main() {
+    let l = lattice();
+    let (x, n, h) = (&l.x, l.x.len(), l.h);
+    let s2 = (2.0 * h) * (2.0 * h);
+    let ke = KernelEval::new(Kernel::WendlandC2, h);
+    let (mut cand, mut nb) = (0usize, 0usize);
+    for a in 0..n {
+        l.grid.for_each_candidate(x[a], |b| {
+            cand += 1;
+            nb += usize::from(b != a && (x[a] - x[b]).length_squared() < s2);
+        });
+    }
+    println!(
+        "particles {n}, candidates per particle {:.1}, neighbours per particle {:.1}",
+        cand as f64 / n as f64,
+        nb as f64 / n as f64
+    );
+    time("(a) sum W", n, || {
+        let mut total = 0.0;
+        for &xa in x {
+            let mut sum = 0.0;
+            l.grid.for_each_candidate(xa, |b| {
+                let r2 = (xa - x[b]).length_squared();
+                if r2 < s2 && r2 > 0.0 {
+                    sum += ke.w_and_f(r2.sqrt()).0;
+                }
+            });
+            total += sum;
+        }
+        total
+    });
+    let inv_h = 1.0 / h;
+    let w0 = ke.w_and_f(0.0).0;
+    time("(b) sum W, branch-free", n, || {
+        let mut total = 0.0;
+        for &xa in x {
+            let mut sum = 0.0;
+            l.grid.for_each_candidate(xa, |b| {
+                let q = (xa - x[b]).length() * inv_h;
+                let s = (1.0 - 0.5 * q).max(0.0);
+                let s2 = s * s;
+                sum += s2 * s2 * (1.0 + 2.0 * q);
+            });
+            total += sum * w0 - w0;
+        }
+        total
+    });
+    let (c0, alpha, delta) = (62.64, 0.01, 0.1);
+    let eta2 = 0.01 * h * h;
+    time("(c) minimal WCSPH body", n, || {
+        let mut total = 0.0;
+        for a in 0..n {
+            let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
+            let (mut f, mut div, mut diff) = (DVec2::ZERO, 0.0, 0.0);
+            l.grid.for_each_candidate(xa, |b| {
+                let xab = xa - x[b];
+                let r2 = xab.length_squared();
+                if r2 >= s2 || b == a {
+                    return;
+                }
+                let gw = xab * ke.w_and_f(r2.sqrt()).1;
+                let vab = va - l.v[b];
+                let vx = vab.dot(xab);
+                let q = if vx < 0.0 {
+                    -alpha * c0 * h * vx / (r2 + eta2) * 0.5 * (ra + l.rho[b])
+                } else {
+                    0.0
+                };
+                f += gw * (l.area * (pa + l.p[b] + q));
+                div += l.area * vab.dot(gw);
+                diff += l.area * 2.0 * (l.rho[b] - ra) * xab.dot(gw) / (r2 + eta2);
+            });
+            total += (-f / ra).x + ra * div + delta * h * c0 * diff;
+        }
+        total
+    });
+}
