@@ -29,9 +29,10 @@ impl Summary {
         }
     }
 
-    /// Set a numeric metric; NaN and infinities are stored as `null`.
+    /// Set a numeric metric; NaN and infinities are stored as `null`, and -0 as 0 (an
+    /// empty f64 sum is -0.0, which would read "-0.0" in the file).
     pub fn set(&mut self, key: impl Into<String>, value: f64) -> &mut Self {
-        let v = serde_json::Number::from_f64(value).map_or(Value::Null, Value::Number);
+        let v = serde_json::Number::from_f64(value + 0.0).map_or(Value::Null, Value::Number);
         self.set_value(key, v)
     }
 
@@ -71,7 +72,8 @@ mod tests {
         let mut s = Summary::new("dam_break");
         s.set("z_err", 0.25)
             .set("a_nan", f64::NAN)
-            .set("inf", f64::INFINITY);
+            .set("inf", f64::INFINITY)
+            .set("empty_sum", std::iter::empty::<f64>().sum());
         s.set_value("steps", 100)
             .set_value("mode", "planar")
             .note("ok");
@@ -79,6 +81,7 @@ mod tests {
         s.write(&p).unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
         assert!(text.contains("\"passed\": null"));
+        assert!(text.contains("\"empty_sum\": 0.0"), "{text}");
         let keys: Vec<_> = [
             "\"a_nan\": null",
             "\"inf\": null",
