@@ -7,7 +7,10 @@
 //! - (b) the same without a branch (the kernel clamped to zero outside its support);
 //! - (c) a minimal weakly-compressible body: symmetric pressure, Monaghan viscosity,
 //!   continuity and a Molteni–Colagrossi density diffusion (the terms of a DualSPHysics
-//!   step, none of cavisph's renormalisation, axis or energy terms).
+//!   step, none of cavisph's renormalisation, axis or energy terms);
+//! - (d) the body of (c) in two phases: the neighbours into a stack buffer, then the pair
+//!   terms four at a time over plain arrays, so that the compiler vectorises them (build
+//!   with `RUSTFLAGS="-C target-cpu=native"` for AVX2).
 //!
 //! No full time step of a gather scheme can be faster than (a): it is the neighbour visit
 //! and one kernel evaluation per pair, nothing else. Compare its particles per second with
@@ -142,6 +145,8 @@ fn main() {
     });
     let (c0, alpha, delta) = (62.64, 0.01, 0.1);
     let eta2 = 0.01 * h * h;
+    // F(r) = fnorm (1 - q/2)^3 for Wendland C2: its value at r = 0
+    let fnorm = ke.w_and_f(0.0).1;
     time("(c) minimal WCSPH body", n, || {
         let mut total = 0.0;
         for a in 0..n {
@@ -165,6 +170,66 @@ fn main() {
                 div += l.area * vab.dot(gw);
                 diff += l.area * 2.0 * (l.rho[b] - ra) * xab.dot(gw) / (r2 + eta2);
             });
+            total += (-f / ra).x + ra * div + delta * h * c0 * diff;
+        }
+        total
+    });
+    // (d) the same body in two phases: the neighbours' indices and distances into a stack
+    // buffer, then the pair terms four at a time over plain arrays (auto-vectorised)
+    time("(d) minimal WCSPH body, batched by 4", n, || {
+        let mut total = 0.0;
+        let mut idx = [0usize; 128];
+        for a in 0..n {
+            let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
+            let mut k = 0;
+            l.grid.for_each_candidate(xa, |b| {
+                let r2 = (xa - x[b]).length_squared();
+                idx[k] = b;
+                k += usize::from(r2 < s2 && b != a);
+            });
+            let (mut fx, mut fy, mut div, mut diff) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+            let mut j = 0;
+            while j < k {
+                let mut rx = [0.0; 4];
+                let mut ry = [0.0; 4];
+                let mut ux = [0.0; 4];
+                let mut uy = [0.0; 4];
+                let mut rb = [ra; 4];
+                let mut pb = [-pa; 4];
+                let mut on = [0.0; 4];
+                for lane in 0..4 {
+                    if j + lane < k {
+                        let b = idx[j + lane];
+                        let xab = xa - x[b];
+                        let vab = va - l.v[b];
+                        rx[lane] = xab.x;
+                        ry[lane] = xab.y;
+                        ux[lane] = vab.x;
+                        uy[lane] = vab.y;
+                        rb[lane] = l.rho[b];
+                        pb[lane] = l.p[b];
+                        on[lane] = 1.0;
+                    }
+                }
+                for lane in 0..4 {
+                    let r2 = rx[lane] * rx[lane] + ry[lane] * ry[lane];
+                    let q = r2.sqrt() * inv_h;
+                    let s = (1.0 - 0.5 * q).max(0.0);
+                    let fk = fnorm * s * s * s * on[lane];
+                    let vx = ux[lane] * rx[lane] + uy[lane] * ry[lane];
+                    let visc =
+                        (-alpha * c0 * h * vx.min(0.0) / (r2 + eta2)) * 0.5 * (ra + rb[lane]);
+                    let coef = l.area * (pa + pb[lane] + visc) * fk;
+                    fx[lane] += coef * rx[lane];
+                    fy[lane] += coef * ry[lane];
+                    div[lane] += l.area * vx * fk;
+                    diff[lane] += l.area * 2.0 * (rb[lane] - ra) * r2 * fk / (r2 + eta2);
+                }
+                j += 4;
+            }
+            let f = DVec2::new(fx.iter().sum(), fy.iter().sum());
+            let div: f64 = div.iter().sum();
+            let diff: f64 = diff.iter().sum();
             total += (-f / ra).x + ra * div + delta * h * c0 * diff;
         }
         total
