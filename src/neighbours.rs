@@ -5,9 +5,8 @@
 //! 3 x 3 cells of side 2h: a third fewer candidates for the same neighbours). The grid has a
 //! two-cell margin, and the five cells of a row are consecutive in the cell order, so one row
 //! is one contiguous range of `order`.
-//! Building is a stable counting sort (cell indices computed in parallel, the sort itself
-//! sequential: deterministic); queries are read-only and are called from parallel gather
-//! loops.
+//! Building is a sequential stable counting sort (deterministic; 2-4 % of a step); queries
+//! are read-only and are called from parallel gather loops.
 
 use glam::DVec2;
 use rayon::prelude::*;
