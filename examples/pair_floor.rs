@@ -10,7 +10,9 @@
 //!   step, none of cavisph's renormalisation, axis or energy terms);
 //! - (d) the body of (c) in two phases: the neighbours into a stack buffer, then the pair
 //!   terms four at a time over plain arrays, so that the compiler vectorises them (build
-//!   with `RUSTFLAGS="-C target-cpu=native"` for AVX2).
+//!   with `RUSTFLAGS="-C target-cpu=native"` for AVX2);
+//! - (e) loop (a) run by rayon on a pool of 1 and of 2 threads: the machine's own parallel
+//!   efficiency for a loop with no serial part, to read the bench's 2-thread figure against.
 //!
 //! No full time step of a gather scheme can be faster than (a): it is the neighbour visit
 //! and one kernel evaluation per pair, nothing else. Compare its particles per second with
@@ -18,6 +20,7 @@
 use cavisph::kernel::{Kernel, KernelEval};
 use cavisph::neighbours::CellGrid;
 use glam::DVec2;
+use rayon::prelude::*;
 use std::time::Instant;
 
 const REPS: usize = 40;
@@ -234,4 +237,37 @@ fn main() {
         }
         total
     });
+    // (e) loop (a) in parallel, on pools of 1 and 2 threads
+    let sum_w = |xa: DVec2| {
+        let mut sum = 0.0;
+        l.grid.for_each_candidate(xa, |b| {
+            let r2 = (xa - x[b]).length_squared();
+            if r2 < s2 && r2 > 0.0 {
+                sum += ke.w_and_f(r2.sqrt()).0;
+            }
+        });
+        sum
+    };
+    let mut rates = Vec::new();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        let t = Instant::now();
+        let mut check = 0.0;
+        for _ in 0..REPS {
+            check += pool.install(|| x.par_iter().map(|&xa| sum_w(xa)).sum::<f64>());
+        }
+        let rate = (n * REPS) as f64 / t.elapsed().as_secs_f64();
+        println!(
+            "(e) sum W, rayon, {threads} thread(s): {:.2} M particles/s (checksum {check:.6e})",
+            rate / 1e6
+        );
+        rates.push(rate);
+    }
+    println!(
+        "(e) parallel efficiency on 2 threads: {:.0} %",
+        100.0 * rates[1] / (2.0 * rates[0])
+    );
 }
