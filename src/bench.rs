@@ -42,9 +42,15 @@ pub fn bench_case(name: &str) -> anyhow::Result<Case> {
                 geometry: crate::geometry::Geometry::Planar,
             },
         )?,
-        other => anyhow::bail!(
-            "invalid value for `--case` = \"{other}\": use bubble, dam-break, indentation, coupled or bubble-near-wall"
-        ),
+        // a bad name is bad input (exit code 2), like a bad case key
+        other => {
+            return Err(crate::case::CaseError::Invalid {
+                key: "--case".into(),
+                value: format!("\"{other}\""),
+                reason: "use bubble, dam-break, indentation, coupled or bubble-near-wall".into(),
+            }
+            .into())
+        }
     };
     Ok(case)
 }
@@ -57,7 +63,12 @@ pub fn run(
     steps: u64,
 ) -> anyhow::Result<String> {
     if steps == 0 {
-        anyhow::bail!("invalid value for `--steps` = 0: must be >= 1");
+        return Err(crate::case::CaseError::Invalid {
+            key: "--steps".into(),
+            value: "0".into(),
+            reason: "must be >= 1".into(),
+        }
+        .into());
     }
     let case = bench_case(name)?;
     let threads = crate::run::thread_count(threads);

@@ -41,7 +41,7 @@ enum Command {
         #[arg(long)]
         resolution: Option<String>,
         /// End time override, s.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         end_time: Option<f64>,
         /// Continue the run in this directory from its newest intact checkpoint (case,
         /// resolution and end time come from the checkpoint).
@@ -83,10 +83,10 @@ enum Validation {
         #[arg(long, default_value = "coarse")]
         resolution: String,
         /// Bubble radius R0, m.
-        #[arg(long, default_value_t = 0.095e-3)]
+        #[arg(long, allow_hyphen_values = true, default_value_t = 0.095e-3)]
         radius: f64,
         /// Driving pressure p_inf, Pa.
-        #[arg(long, default_value_t = 60e6)]
+        #[arg(long, allow_hyphen_values = true, default_value_t = 60e6)]
         pressure: f64,
         /// Output directory.
         #[arg(long, default_value = "out/validate-rayleigh-plesset")]
@@ -104,13 +104,13 @@ enum Validation {
         #[arg(long, default_value = "coarse")]
         resolution: String,
         /// Indent radius a, m (velocity 1 % of its peak there).
-        #[arg(long, default_value_t = 0.4e-3)]
+        #[arg(long, allow_hyphen_values = true, default_value_t = 0.4e-3)]
         radius: f64,
         /// Indent depth d, m.
-        #[arg(long, default_value_t = 6e-6)]
+        #[arg(long, allow_hyphen_values = true, default_value_t = 6e-6)]
         depth: f64,
         /// Loading time in units of 20 H/c_L (2 halves the indenter speed).
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, allow_hyphen_values = true, default_value_t = 1.0)]
         load_factor: f64,
         /// Output directory.
         #[arg(long, default_value = "out/validate-indentation")]
@@ -125,7 +125,7 @@ enum Validation {
         #[arg(long, default_value = "steel")]
         solid: String,
         /// Incident amplitude, Pa.
-        #[arg(long, default_value_t = 1e6)]
+        #[arg(long, allow_hyphen_values = true, default_value_t = 1e6)]
         amplitude: f64,
         /// coarse (dx = 10 um) or medium (5 um).
         #[arg(long, default_value = "coarse")]
@@ -168,7 +168,7 @@ enum Validation {
         #[arg(long, default_value_t = 4)]
         cycles: u32,
         /// Stroke duration in units of H/c_L (the same for every radius: the same V).
-        #[arg(long, default_value_t = 5.0)]
+        #[arg(long, allow_hyphen_values = true, default_value_t = 5.0)]
         stroke: f64,
         /// Damage criterion: fracture_strain (the seed's) or johnson_cook.
         #[arg(long, default_value = "fracture_strain")]

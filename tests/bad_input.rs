@@ -86,6 +86,45 @@ fn bubble_outside_the_liquid_is_rejected() {
 }
 
 #[test]
+fn bad_command_line_values_are_input_errors() {
+    let out = tmpdir("cli-values").join("out");
+    let out = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 4] = [
+        (&["bench", "--case", "nope"], "--case"),
+        (&["bench", "--steps", "0"], "--steps"),
+        // a negative number after its flag reaches the range check
+        (
+            &[
+                "validate",
+                "rayleigh-plesset",
+                "--radius",
+                "-1",
+                "--out",
+                out,
+            ],
+            "--radius",
+        ),
+        (&["run", "--end-time", "-1e-9", "--out", out], "--end-time"),
+    ];
+    for (args, key) in cases {
+        let o = Command::new(env!("CARGO_BIN_EXE_cavisph"))
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(key) && err.lines().count() == 1 && o.stdout.is_empty(),
+            "{args:?}: {err}"
+        );
+        assert!(
+            !Path::new(out).exists(),
+            "{args:?}: output directory was created"
+        );
+    }
+}
+
+#[test]
 fn missing_file_is_named() {
     let o = Command::new(env!("CARGO_BIN_EXE_cavisph"))
         .args(["run", "/nonexistent/case.toml"])
@@ -97,6 +136,8 @@ fn missing_file_is_named() {
         err.contains("/nonexistent/case.toml") && err.lines().count() == 1,
         "{err}"
     );
+    // the operating system's reason, once
+    assert_eq!(err.matches("os error 2").count(), 1, "{err}");
 }
 
 #[test]

@@ -23,12 +23,13 @@ use std::path::Path;
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
     /// The file could not be read.
-    #[error("cannot read case file {path}: {source}")]
+    #[error("cannot read case file {path}: {cause}")]
     Io {
         /// File.
         path: String,
-        /// Cause.
-        source: std::io::Error,
+        /// Cause (in the message, not chained as a source: the one-line report would
+        /// print it twice).
+        cause: std::io::Error,
     },
     /// TOML syntax, unknown key or wrong type (the message carries line and column).
     #[error("{path}: {message}")]
@@ -469,7 +470,7 @@ impl Case {
     pub fn load(path: &Path) -> Result<Case, CaseError> {
         let text = std::fs::read_to_string(path).map_err(|e| CaseError::Io {
             path: path.display().to_string(),
-            source: e,
+            cause: e,
         })?;
         Case::from_toml(&text, &path.display().to_string())
     }

@@ -18,12 +18,12 @@ pub const BUILTIN_LIBRARY: &str = include_str!("../../materials/library.toml");
 #[derive(Debug, thiserror::Error)]
 pub enum MaterialError {
     /// The file could not be read.
-    #[error("cannot read material file {path}: {source}")]
+    #[error("cannot read material file {path}: {cause}")]
     Io {
         /// File.
         path: String,
-        /// Cause.
-        source: std::io::Error,
+        /// Cause (in the message, not chained as a source: it would print twice).
+        cause: std::io::Error,
     },
     /// TOML syntax, unknown key or wrong type (the parser's message, with line and column).
     #[error("{source_name}: {message}")]
@@ -299,7 +299,7 @@ impl MaterialLibrary {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| MaterialError::Io {
             path: path.display().to_string(),
-            source: e,
+            cause: e,
         })?;
         Self::from_toml_str(&text, &path.display().to_string())
     }

@@ -235,12 +235,12 @@ pub enum FemError {
         message: String,
     },
     /// File-system error.
-    #[error("{context}: {source}")]
+    #[error("{context}: {cause}")]
     Io {
         /// What was being done.
         context: String,
-        /// Cause.
-        source: std::io::Error,
+        /// Cause (in the message, not chained as a source: it would print twice).
+        cause: std::io::Error,
     },
 }
 
@@ -576,7 +576,7 @@ type StepBlocks = HashMap<String, Vec<Vec<f64>>>;
 fn parse_frd(path: &Path, nodes: usize) -> Result<HashMap<usize, StepBlocks>, FemError> {
     let text = std::fs::read_to_string(path).map_err(|e| FemError::Io {
         context: format!("reading {}", path.display()),
-        source: e,
+        cause: e,
     })?;
     let err = |line: usize, m: &str| FemError::Parse {
         path: path.display().to_string(),
@@ -679,7 +679,7 @@ fn tail_lines(text: &str, n: usize) -> String {
 pub fn run_indentation(deck: &IndentDeck, workdir: &Path) -> Result<FemSolution, FemError> {
     deck.validate()?;
     let ccx = find_ccx().ok_or(FemError::CcxMissing)?;
-    let io = |context: String| move |e| FemError::Io { context, source: e };
+    let io = |context: String| move |e| FemError::Io { context, cause: e };
     std::fs::create_dir_all(workdir).map_err(io(format!("creating {}", workdir.display())))?;
     let mesh = Arc::new(FemMesh::for_deck(deck));
     let inp = workdir.join("deck.inp");
