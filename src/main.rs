@@ -35,7 +35,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, value_parser = parse_threads)]
         threads: usize,
         /// Resolution name defined by the case (default: the case's default).
         #[arg(long)]
@@ -67,7 +67,7 @@ enum Command {
         #[arg(long)]
         resolution: Option<String>,
         /// Worker threads (default 1).
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = parse_threads)]
         threads: usize,
         /// Timed steps.
         #[arg(long, default_value_t = 100)]
@@ -92,7 +92,7 @@ enum Validation {
         #[arg(long, default_value = "out/validate-rayleigh-plesset")]
         out: PathBuf,
         /// Worker threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, value_parser = parse_threads)]
         threads: usize,
     },
     /// Gaussian indentation of an A-2205 block (seed Fig. 3-4) against CalculiX FEM.
@@ -116,7 +116,7 @@ enum Validation {
         #[arg(long, default_value = "out/validate-indentation")]
         out: PathBuf,
         /// Worker threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, value_parser = parse_threads)]
         threads: usize,
     },
     /// Plane wave from water into a solid half-space against impedance theory (planar).
@@ -137,7 +137,7 @@ enum Validation {
         #[arg(long, default_value = "out/validate-wave-transmission")]
         out: PathBuf,
         /// Worker threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, value_parser = parse_threads)]
         threads: usize,
     },
     /// Bubble collapse near an A-2205 wall (issue 6): the seed's shock case or the rayleigh
@@ -156,7 +156,7 @@ enum Validation {
         #[arg(long, default_value = "out/validate-bubble-near-wall")]
         out: PathBuf,
         /// Worker threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, value_parser = parse_threads)]
         threads: usize,
     },
     /// Cyclic indentation with damage (seed Fig. 5-6): mass loss for a = 0.1 ... 0.4 mm.
@@ -177,9 +177,24 @@ enum Validation {
         #[arg(long, default_value = "out/validate-mass-loss")]
         out: PathBuf,
         /// Worker threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, value_parser = parse_threads)]
         threads: usize,
     },
+}
+
+/// Most worker threads a run may ask for (more is a typo, not a machine: each thread
+/// is a rayon worker with its own stack).
+const MAX_THREADS: usize = 1024;
+
+/// `--threads`: 0 (all cores) up to `MAX_THREADS`.
+fn parse_threads(s: &str) -> Result<usize, String> {
+    let n: usize = s
+        .parse()
+        .map_err(|_| "must be a whole number >= 0 (0: all cores)".to_string())?;
+    if n > MAX_THREADS {
+        return Err(format!("must be at most {MAX_THREADS} (0: all cores)"));
+    }
+    Ok(n)
 }
 
 /// The option among `options` named `value`, or a one-line error naming the flag (exit 2).
@@ -196,6 +211,26 @@ fn choice<T: Copy>(key: &str, value: &str, options: &[(&str, T)]) -> Result<T, C
                 options.iter().map(|o| o.0).collect::<Vec<_>>().join(", ")
             ),
         })
+}
+
+/// Help and version go to stdout as clap writes them (exit 0); a bad command line is one
+/// line naming the flag and the value (clap's first line; exit 2).
+fn command_line_error(e: &clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp
+        | ErrorKind::DisplayVersion
+        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let _ = e.print();
+            ExitCode::from(if e.use_stderr() { 2 } else { 0 })
+        }
+        _ => {
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("error: bad command line");
+            eprintln!("{first} (cavisph --help lists the commands and flags)");
+            ExitCode::from(2)
+        }
+    }
 }
 
 fn exit_code(e: &anyhow::Error) -> u8 {
@@ -215,7 +250,10 @@ fn exit_code(e: &anyhow::Error) -> u8 {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return command_line_error(&e),
+    };
     match dispatch(cli) {
         Ok(code) => ExitCode::from(code),
         Err(e) => {

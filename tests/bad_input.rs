@@ -89,7 +89,7 @@ fn bubble_outside_the_liquid_is_rejected() {
 fn bad_command_line_values_are_input_errors() {
     let out = tmpdir("cli-values").join("out");
     let out = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 7] = [
         (&["bench", "--case", "nope"], "--case"),
         (&["bench", "--steps", "0"], "--steps"),
         // a negative number after its flag reaches the range check
@@ -105,6 +105,10 @@ fn bad_command_line_values_are_input_errors() {
             "--radius",
         ),
         (&["run", "--end-time", "-1e-9", "--out", out], "--end-time"),
+        // clap's own errors, one line too
+        (&["run", "--end-time", "soon", "--out", out], "--end-time"),
+        (&["run", "--threads", "100000", "--out", out], "--threads"),
+        (&["frobnicate"], "frobnicate"),
     ];
     for (args, key) in cases {
         let o = Command::new(env!("CARGO_BIN_EXE_cavisph"))
