@@ -405,6 +405,7 @@ fn run_inner(
     let particles = sim.parts.n_owned;
     let keep = case.output.checkpoint_keep as usize;
     let mut progress = Progress::new(opts.progress, end, case.output.status_every);
+    progress.stops_early = case.run.stop == crate::case::StopRule::FirstRebound;
     let start = Instant::now();
     let mut last_checkpoint = Instant::now();
     while failure.is_none() && sim.t < end && sim.step < case.run.max_steps {
@@ -903,6 +904,9 @@ struct Progress {
     start: Instant,
     last: Instant,
     last_step: u64,
+    /// The run stops at a physical event (the first rebound) before `end`: the ETA is an
+    /// upper estimate and says so.
+    stops_early: bool,
 }
 
 impl Progress {
@@ -925,6 +929,7 @@ impl Progress {
             start: now,
             last: now,
             last_step: 0,
+            stops_early: false,
         }
     }
 
@@ -933,13 +938,23 @@ impl Progress {
         let frac = (sim.t / self.end).clamp(1e-9, 1.0);
         let eta = el * (1.0 - frac) / frac;
         let rate = sim.step as f64 / el.max(1e-9);
+        // steps per second to three figures for slow runs too (1.6, not 2)
+        let decimals = if rate < 10.0 { 1 } else { 0 };
+        let until = if self.stops_early {
+            format!(
+                "(to t = {:.3e} s; it stops at the first rebound, likely sooner)",
+                self.end
+            )
+        } else {
+            format!("(to t = {:.3e} s)", self.end)
+        };
         let r = bubble
             .and_then(|b| b.history.last())
             .map(|&(_, r)| format!(", R/R0 {:.3}", r / bubble.map_or(1.0, |b| b.r0)))
             .unwrap_or_default();
         format!(
-            "t = {:.4e} s, step {}, dt {:.3e} s, {:.0} steps/s, ETA {:.0} s{}",
-            sim.t, sim.step, sim.dt, rate, eta, r
+            "t = {:.4e} s, step {}, dt {:.3e} s, {:.*} steps/s, ETA {:.0} s {}{}",
+            sim.t, sim.step, sim.dt, decimals, rate, eta, until, r
         )
     }
 
