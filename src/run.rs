@@ -662,8 +662,9 @@ fn write_series(
         let png = dir.join("probes.png");
         let series: Vec<Series> = (0..probes.points.len())
             .map(|k| {
+                let x = probes.points[k] * 1e6;
                 Series::new(
-                    format!("p{k}"),
+                    format!("p{k} at ({:.1}, {:.1}) um", x.x, x.y),
                     probes
                         .history
                         .iter()

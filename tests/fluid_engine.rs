@@ -365,7 +365,26 @@ fn coarse_wavemaker_case_meets_the_probe_and_t02_bars() {
     use cavisph::validate::run_with_reference;
     let text = include_str!("../cases/bubble_collapse.toml");
     let case = Case::from_toml(text, "cases/bubble_collapse.toml").unwrap();
-    let res = run_with_reference(&case, &RunOptions::default()).expect("runs");
+    let out = std::env::temp_dir().join(format!("cavisph-fe-wavemaker-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let opts = RunOptions {
+        out: Some(out.clone()),
+        ..RunOptions::default()
+    };
+    let res = run_with_reference(&case, &opts).expect("runs");
+    // the comparison with the 1-D solution is written, with its plots
+    for f in [
+        "summary.json",
+        "radius.csv",
+        "probes.csv",
+        "probes_reference_1d.csv",
+        "radius_vs_reference.png",
+        "probes_vs_reference.png",
+    ] {
+        let len = std::fs::metadata(out.join(f)).map_or(0, |m| m.len());
+        assert!(len > 0, "{f} missing or empty in {}", out.display());
+    }
+    let _ = std::fs::remove_dir_all(&out);
     let m = |k: &str| res.summary.metrics[k].as_f64().unwrap();
     for k in 0..3 {
         let e = m(&format!("probe{k}_peak_error"));

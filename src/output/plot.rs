@@ -194,9 +194,15 @@ pub fn line_plot(
             let seg = move |(x, y): (i32, i32)| PathElement::new(vec![(x, y), (x + 24, y)], st);
             match s.style {
                 Style::Line => chart.draw_series(LineSeries::new(pts, st))?.legend(seg),
+                // the legend's sample is dashed too, so SPH and a reference of one colour
+                // can be told apart
                 Style::Dashed => chart
                     .draw_series(DashedLineSeries::new(pts, 10, 6, st))?
-                    .legend(seg),
+                    .legend(move |(x, y)| {
+                        EmptyElement::at((x, y))
+                            + PathElement::new(vec![(0, 0), (9, 0)], st)
+                            + PathElement::new(vec![(15, 0), (24, 0)], st)
+                    }),
                 Style::Points => chart
                     .draw_series(pts.map(|p| Circle::new(p, 3, st.filled())))?
                     .legend(move |(x, y)| Circle::new((x + 12, y), 3, st.filled())),

@@ -154,6 +154,7 @@ fn with_reference(
             if let Some(dir) = &opts.out {
                 plot_against_reference(dir, b.r0, &b.history, &sol, ta, Some((&rp, p_drive)));
                 write_probe_reference(dir, &sol);
+                plot_probes_against_reference(dir, b.r0, &res.probes, &sol);
             }
         }
     }
@@ -227,6 +228,39 @@ pub fn plot_against_reference(
         "Bubble radius: SPH and references",
         &series,
     );
+}
+
+/// `probes_vs_reference.png`: each probe's SPH pressure (line) against the 1-D solution at
+/// the same distance from the bubble centre (dashed, same colour), in MPa against ns.
+fn plot_probes_against_reference(
+    dir: &std::path::Path,
+    r0: f64,
+    probes: &crate::observe::Probes,
+    sol: &Spherical1dSolution,
+) {
+    let mut series = Vec::new();
+    for (k, (r, p_ref)) in sol.probe_radii.iter().zip(&sol.probe_p).enumerate() {
+        let at = format!("{:.1} R0", r / r0);
+        let sph = probes
+            .history
+            .iter()
+            .filter(|h| h.1[k].is_finite())
+            .map(|h| (h.0 * 1e9, h.1[k] / 1e6))
+            .collect();
+        series.push(Series::new(format!("SPH, {at}"), sph, Style::Line).with_color(k));
+        let reference = sol
+            .t
+            .iter()
+            .zip(p_ref)
+            .map(|(t, p)| (t * 1e9, p / 1e6))
+            .collect();
+        series.push(Series::new(format!("1-D, {at}"), reference, Style::Dashed).with_color(k));
+    }
+    let path = dir.join("probes_vs_reference.png");
+    let title = "Probe pressures: SPH and the 1-D solution";
+    if let Err(e) = line_plot(&path, title, "t (ns)", "p (MPa)", &series) {
+        eprintln!("warning: could not draw {}: {e}", path.display());
+    }
 }
 
 fn write_probe_reference(dir: &std::path::Path, sol: &Spherical1dSolution) {
