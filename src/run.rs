@@ -665,12 +665,7 @@ fn write_series(
                 let x = probes.points[k] * 1e6;
                 Series::new(
                     format!("p{k} at ({:.1}, {:.1}) um", x.x, x.y),
-                    probes
-                        .history
-                        .iter()
-                        .filter(|h| h.1[k].is_finite())
-                        .map(|h| (h.0 * 1e9, h.1[k] / 1e6))
-                        .collect(),
+                    probes.curve_ns_mpa(k),
                     Style::Line,
                 )
             })

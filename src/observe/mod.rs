@@ -157,6 +157,15 @@ impl Probes {
         &self.history.last().expect("just pushed").1
     }
 
+    /// Probe k's samples as (t in ns, p in MPa), where liquid was in reach (for plots).
+    pub fn curve_ns_mpa(&self, k: usize) -> Vec<(f64, f64)> {
+        self.history
+            .iter()
+            .filter(|h| h.1[k].is_finite())
+            .map(|h| (h.0 * 1e9, h.1[k] / 1e6))
+            .collect()
+    }
+
     /// Peak pressure of probe k over the run, Pa.
     pub fn peak(&self, k: usize) -> f64 {
         self.peak_until(k, f64::INFINITY)

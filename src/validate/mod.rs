@@ -241,12 +241,7 @@ fn plot_probes_against_reference(
     let mut series = Vec::new();
     for (k, (r, p_ref)) in sol.probe_radii.iter().zip(&sol.probe_p).enumerate() {
         let at = format!("{:.1} R0", r / r0);
-        let sph = probes
-            .history
-            .iter()
-            .filter(|h| h.1[k].is_finite())
-            .map(|h| (h.0 * 1e9, h.1[k] / 1e6))
-            .collect();
+        let sph = probes.curve_ns_mpa(k);
         series.push(Series::new(format!("SPH, {at}"), sph, Style::Line).with_color(k));
         let reference = sol
             .t
