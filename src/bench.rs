@@ -1,7 +1,7 @@
 //! `cavisph bench`: full time steps (neighbour search, every SPH term, integration) timed on a
 //! built-in case; prints one JSON line. Speed is measured here, never by timed tests.
 
-use crate::case::Case;
+use crate::case::{invalid, Case};
 use crate::simulation::Simulation;
 use std::time::Instant;
 
@@ -44,11 +44,11 @@ pub fn bench_case(name: &str) -> anyhow::Result<Case> {
         )?,
         // a bad name is bad input (exit code 2), like a bad case key
         other => {
-            return Err(crate::case::CaseError::Invalid {
-                key: "--case".into(),
-                value: format!("\"{other}\""),
-                reason: "use bubble, dam-break, indentation, coupled or bubble-near-wall".into(),
-            }
+            return Err(invalid(
+                "--case",
+                format!("\"{other}\""),
+                "use bubble, dam-break, indentation, coupled or bubble-near-wall",
+            )
             .into())
         }
     };
@@ -63,12 +63,7 @@ pub fn run(
     steps: u64,
 ) -> anyhow::Result<String> {
     if steps == 0 {
-        return Err(crate::case::CaseError::Invalid {
-            key: "--steps".into(),
-            value: "0".into(),
-            reason: "must be >= 1".into(),
-        }
-        .into());
+        return Err(invalid("--steps", 0, "must be >= 1").into());
     }
     let case = bench_case(name)?;
     let threads = crate::run::thread_count(threads);

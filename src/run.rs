@@ -404,8 +404,8 @@ fn run_inner(
     }
     let particles = sim.parts.n_owned;
     let keep = case.output.checkpoint_keep as usize;
-    let mut progress = Progress::new(opts.progress, end, case.output.status_every);
-    progress.stops_early = case.run.stop == crate::case::StopRule::FirstRebound;
+    let stops_early = case.run.stop == crate::case::StopRule::FirstRebound;
+    let mut progress = Progress::new(opts.progress, end, case.output.status_every, stops_early);
     let start = Instant::now();
     let mut last_checkpoint = Instant::now();
     while failure.is_none() && sim.t < end && sim.step < case.run.max_steps {
@@ -906,7 +906,7 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(enabled: bool, end: f64, every: f64) -> Self {
+    fn new(enabled: bool, end: f64, every: f64, stops_early: bool) -> Self {
         let tty = std::io::stderr().is_terminal();
         let bar = (enabled && tty).then(|| {
             let b = indicatif::ProgressBar::new(1000);
@@ -925,7 +925,7 @@ impl Progress {
             start: now,
             last: now,
             last_step: 0,
-            stops_early: false,
+            stops_early,
         }
     }
 

@@ -51,7 +51,9 @@ pub enum CaseError {
     },
 }
 
-fn invalid(
+/// A `CaseError::Invalid` with its parts flattened to one line (also for command-line
+/// flags: the benchmark's `--case` and `--steps`).
+pub(crate) fn invalid(
     key: impl Into<String>,
     value: impl std::fmt::Display,
     reason: impl Into<String>,
