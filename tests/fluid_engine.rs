@@ -396,6 +396,20 @@ fn coarse_wavemaker_case_meets_the_probe_and_t02_bars() {
     assert!(e.abs() <= 0.06, "t_02 error {e}");
 }
 
+/// The clean case (`validate rayleigh-plesset`) and the wavemaker case validate one scheme:
+/// their `[numerics]` must resolve to the same parameters, so that a change to one case's
+/// block cannot leave the other's validation behind.
+#[test]
+fn both_bubble_cases_run_the_same_numerics() {
+    use cavisph::case::Case;
+    let clean = Case::from_toml(include_str!("../cases/bubble_clean.toml"), "clean").unwrap();
+    let wave = Case::from_toml(include_str!("../cases/bubble_collapse.toml"), "wave").unwrap();
+    assert_eq!(clean.numerics, wave.numerics);
+    // and it is the scheme the two tests below measure: no shifting, the weak-shock switch
+    assert_eq!(wave.numerics.shifting, 0.0);
+    assert!(wave.numerics.alpha_mach > 0.0 && wave.numerics.corrected_divergence);
+}
+
 /// R_eq must not depend on the control sphere that measures it: V_void = V_enclosed -
 /// sum m/rho is the void only where the particle volumes m/rho fill the space the liquid
 /// occupies. The coarse wavemaker case as shipped is run until R_eq = 0.3 R0 with two
