@@ -116,20 +116,18 @@ fn main() {
         cand as f64 / n as f64,
         nb as f64 / n as f64
     );
-    time("(a) sum W", n, || {
-        let mut total = 0.0;
-        for &xa in x {
-            let mut sum = 0.0;
-            l.grid.for_each_candidate(xa, |b| {
-                let r2 = (xa - x[b]).length_squared();
-                if r2 < s2 && r2 > 0.0 {
-                    sum += ke.w_and_f(r2.sqrt()).0;
-                }
-            });
-            total += sum;
-        }
-        total
-    });
+    // (a): the neighbour visit and one kernel evaluation per pair, nothing else
+    let sum_w = |xa: DVec2| {
+        let mut sum = 0.0;
+        l.grid.for_each_candidate(xa, |b| {
+            let r2 = (xa - x[b]).length_squared();
+            if r2 < s2 && r2 > 0.0 {
+                sum += ke.w_and_f(r2.sqrt()).0;
+            }
+        });
+        sum
+    };
+    time("(a) sum W", n, || x.iter().map(|&xa| sum_w(xa)).sum());
     let inv_h = 1.0 / h;
     let w0 = ke.w_and_f(0.0).0;
     time("(b) sum W, branch-free", n, || {
@@ -238,16 +236,6 @@ fn main() {
         total
     });
     // (e) loop (a) in parallel, on pools of 1 and 2 threads
-    let sum_w = |xa: DVec2| {
-        let mut sum = 0.0;
-        l.grid.for_each_candidate(xa, |b| {
-            let r2 = (xa - x[b]).length_squared();
-            if r2 < s2 && r2 > 0.0 {
-                sum += ke.w_and_f(r2.sqrt()).0;
-            }
-        });
-        sum
-    };
     let mut rates = Vec::new();
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new()
