@@ -10,7 +10,7 @@
 //!   step, none of cavisph's renormalisation, axis or energy terms);
 //! - (d) the body of (c) in two phases: the neighbours into a stack buffer, then the pair
 //!   terms four at a time over plain arrays, so that the compiler vectorises them (build
-//!   with `RUSTFLAGS="-C target-cpu=native"` for AVX2);
+//!   with AVX2 where the CPU has it: .cargo/config.toml builds for the native CPU);
 //! - (e) loop (a) run by rayon on a pool of 1 and of 2 threads: the machine's own parallel
 //!   efficiency for a loop with no serial part, to read the bench's 2-thread figure against.
 //!
