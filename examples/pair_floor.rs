@@ -11,6 +11,9 @@
 //! - (d) the body of (c) in two phases: the neighbours into a stack buffer, then the pair
 //!   terms four at a time over plain arrays, so that the compiler vectorises them (build
 //!   with AVX2 where the CPU has it: .cargo/config.toml builds for the native CPU);
+//! - (f) the body of (c) once per pair (its terms added to both particles, over the cell
+//!   grid's half candidate sets), one thread: the floor of a pair-once scheme; its checksum
+//!   equals that of (c) to rounding;
 //! - (e) loop (a) run by rayon on a pool of 1 and of 2 threads: the machine's own parallel
 //!   efficiency for a loop with no serial part, to read the bench's 2-thread figure against.
 //!
@@ -234,6 +237,53 @@ fn main() {
             total += (-f / ra).x + ra * div + delta * h * c0 * diff;
         }
         total
+    });
+    // (f) the body of (c) once per pair: each pair's terms are computed once and added to
+    // both particles (Newton's third law), over the half candidate sets of the cell grid
+    let (mut fa, mut diva, mut diffa) = (vec![DVec2::ZERO; n], vec![0.0; n], vec![0.0; n]);
+    time("(f) minimal WCSPH body, once per pair", n, || {
+        fa.fill(DVec2::ZERO);
+        diva.fill(0.0);
+        diffa.fill(0.0);
+        for c in 0..l.grid.n_cells() {
+            for k in l.grid.cell_range(c) {
+                let a = l.grid.order()[k] as usize;
+                let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
+                let (mut f, mut div, mut diff) = (DVec2::ZERO, 0.0, 0.0);
+                l.grid.for_each_later_candidate(c, k, |b| {
+                    let xab = xa - x[b];
+                    let r2 = xab.length_squared();
+                    if r2 >= s2 {
+                        return;
+                    }
+                    let gw = xab * ke.w_and_f(r2.sqrt()).1;
+                    let vab = va - l.v[b];
+                    let vx = vab.dot(xab);
+                    let q = if vx < 0.0 {
+                        -alpha * c0 * h * vx / (r2 + eta2) * 0.5 * (ra + l.rho[b])
+                    } else {
+                        0.0
+                    };
+                    // equal areas: the pair's terms for b are those of a, with the signs of
+                    // grad W_ba = -grad W_ab and rho_a - rho_b
+                    let fp = gw * (l.area * (pa + l.p[b] + q));
+                    let dv = l.area * vab.dot(gw);
+                    let df = l.area * 2.0 * (l.rho[b] - ra) * xab.dot(gw) / (r2 + eta2);
+                    f += fp;
+                    div += dv;
+                    diff += df;
+                    fa[b] -= fp;
+                    diva[b] += dv;
+                    diffa[b] -= df;
+                });
+                fa[a] += f;
+                diva[a] += div;
+                diffa[a] += diff;
+            }
+        }
+        (0..n)
+            .map(|a| (-fa[a] / l.rho[a]).x + l.rho[a] * diva[a] + delta * h * c0 * diffa[a])
+            .sum()
     });
     // (e) loop (a) in parallel, on pools of 1 and 2 threads
     let mut rates = Vec::new();

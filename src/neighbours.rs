@@ -128,6 +128,38 @@ impl CellGrid {
         perm.extend_from_slice(&self.order);
     }
 
+    /// Particle indices in cell order (the particle at sort position k is `order()[k]`).
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Sort positions of the particles in cell c.
+    pub fn cell_range(&self, c: usize) -> std::ops::Range<usize> {
+        self.start[c] as usize..self.start[c + 1] as usize
+    }
+
+    /// Calls `f(j)` for the half of the 5 x 5 candidates of the particle at sort position
+    /// `k` (in cell `c`) that come after it: the rest of its own row of cells from position
+    /// k + 1 on, and the two rows above. Over all k every unordered pair of candidates is
+    /// visited exactly once (a pair within one row of cells by its earlier particle, across
+    /// rows by its lower one): the candidates of an evaluation once per pair (Newton's third
+    /// law) instead of twice.
+    #[inline]
+    pub fn for_each_later_candidate(&self, c: usize, k: usize, mut f: impl FnMut(usize)) {
+        let (ix, iy) = (c % self.nx, c / self.nx);
+        let own_end = self.start[c + 3] as usize;
+        for &j in &self.order[k + 1..own_end] {
+            f(j as usize);
+        }
+        for jy in iy + 1..=iy + 2 {
+            let c0 = jy * self.nx + ix - 2;
+            let (a, b) = (self.start[c0] as usize, self.start[c0 + 5] as usize);
+            for &j in &self.order[a..b] {
+                f(j as usize);
+            }
+        }
+    }
+
     /// Calls `f(j)` for every particle j in the 5 x 5 cells around x (a superset of the
     /// neighbours within the search radius), in a fixed order.
     #[inline]
@@ -183,6 +215,44 @@ mod tests {
                 assert_eq!(found, brute, "trial {trial} particle {i}");
             }
         }
+    }
+
+    /// The half candidate sets visit every pair within the radius exactly once.
+    #[test]
+    fn later_candidates_visit_each_pair_once() {
+        let mut seed = 11u64;
+        let n = 2000;
+        let x: Vec<DVec2> = (0..n)
+            .map(|_| DVec2::new(rng(&mut seed) * 1.3, rng(&mut seed)))
+            .collect();
+        let radius = 0.07;
+        let mut g = CellGrid::default();
+        g.set_bounds(DVec2::ZERO, DVec2::new(1.3, 1.0), radius);
+        g.build(&x);
+        let mut found = Vec::new();
+        for c in 0..g.n_cells() {
+            for k in g.cell_range(c) {
+                let a = g.order()[k] as usize;
+                g.for_each_later_candidate(c, k, |b| {
+                    if x[a].distance(x[b]) < radius {
+                        found.push((a.min(b), a.max(b)));
+                    }
+                });
+            }
+        }
+        let visits = found.len();
+        found.sort();
+        found.dedup();
+        assert_eq!(found.len(), visits, "a pair was visited twice");
+        let mut brute = Vec::new();
+        for a in 0..n {
+            for b in a + 1..n {
+                if x[a].distance(x[b]) < radius {
+                    brute.push((a, b));
+                }
+            }
+        }
+        assert_eq!(found, brute);
     }
 
     /// The chunked parallel count equals the sequential count over chunk boundaries.
