@@ -16,9 +16,9 @@ pub fn monaghan_viscous_pressure(
     alpha: f64,
     beta: f64,
 ) -> f64 {
-    if vx >= 0.0 {
-        return 0.0;
-    }
-    let mu = h * vx / (r2 + 0.01 * h * h);
+    // receding pairs through min(v.x, 0) (mu = 0, q = +0 exactly as a branch would give)
+    // rather than a branch: the sign of v_ab . x_ab is a coin toss in a resting liquid, and
+    // the mispredicted branch cost more than the division it skips
+    let mu = h * vx.min(0.0) / (r2 + 0.01 * h * h);
     rho_bar * (-alpha * c_bar * mu + beta * mu * mu)
 }
