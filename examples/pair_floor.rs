@@ -14,6 +14,7 @@
 //! - (f) the body of (c) once per pair (its terms added to both particles, over the cell
 //!   grid's half candidate sets), one thread: the floor of a pair-once scheme; its checksum
 //!   equals that of (c) to rounding;
+//! - (g) (f) with its pair terms four at a time as in (d) (the scatter to b scalar);
 //! - (e) loop (a) run by rayon on a pool of 1 and of 2 threads: the machine's own parallel
 //!   efficiency for a loop with no serial part, to read the bench's 2-thread figure against.
 //!
@@ -279,6 +280,83 @@ fn main() {
                 fa[a] += f;
                 diva[a] += div;
                 diffa[a] += diff;
+            }
+        }
+        (0..n)
+            .map(|a| (-fa[a] / l.rho[a]).x + l.rho[a] * diva[a] + delta * h * c0 * diffa[a])
+            .sum()
+    });
+    // (g) (f) with the pair terms four at a time as in (d): the floor of a pair-once scheme
+    // whose pair arithmetic the compiler vectorises (the scatter to b stays scalar)
+    time("(g) minimal WCSPH body, once per pair, batched by 4", n, || {
+        fa.fill(DVec2::ZERO);
+        diva.fill(0.0);
+        diffa.fill(0.0);
+        let mut idx = [0usize; 128];
+        for c in 0..l.grid.n_cells() {
+            for k in l.grid.cell_range(c) {
+                let a = l.grid.order()[k] as usize;
+                let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
+                let mut len = 0;
+                l.grid.for_each_later_candidate(c, k, |b| {
+                    let r2 = (xa - x[b]).length_squared();
+                    idx[len] = b;
+                    len += usize::from(r2 < s2);
+                });
+                let (mut fx, mut fy, mut div, mut diff) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+                let mut j = 0;
+                while j < len {
+                    let mut rx = [0.0; 4];
+                    let mut ry = [0.0; 4];
+                    let mut ux = [0.0; 4];
+                    let mut uy = [0.0; 4];
+                    let mut rb = [ra; 4];
+                    let mut pb = [-pa; 4];
+                    let mut on = [0.0; 4];
+                    for lane in 0..4 {
+                        if j + lane < len {
+                            let b = idx[j + lane];
+                            let xab = xa - x[b];
+                            let vab = va - l.v[b];
+                            rx[lane] = xab.x;
+                            ry[lane] = xab.y;
+                            ux[lane] = vab.x;
+                            uy[lane] = vab.y;
+                            rb[lane] = l.rho[b];
+                            pb[lane] = l.p[b];
+                            on[lane] = 1.0;
+                        }
+                    }
+                    let (mut px, mut py, mut dv, mut df) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+                    for lane in 0..4 {
+                        let r2 = rx[lane] * rx[lane] + ry[lane] * ry[lane];
+                        let q = r2.sqrt() * inv_h;
+                        let s = (1.0 - 0.5 * q).max(0.0);
+                        let fk = fnorm * s * s * s * on[lane];
+                        let vx = ux[lane] * rx[lane] + uy[lane] * ry[lane];
+                        let visc =
+                            (-alpha * c0 * h * vx.min(0.0) / (r2 + eta2)) * 0.5 * (ra + rb[lane]);
+                        let coef = l.area * (pa + pb[lane] + visc) * fk;
+                        px[lane] = coef * rx[lane];
+                        py[lane] = coef * ry[lane];
+                        dv[lane] = l.area * vx * fk;
+                        df[lane] = l.area * 2.0 * (rb[lane] - ra) * r2 * fk / (r2 + eta2);
+                        fx[lane] += px[lane];
+                        fy[lane] += py[lane];
+                        div[lane] += dv[lane];
+                        diff[lane] += df[lane];
+                    }
+                    for lane in 0..4.min(len - j) {
+                        let b = idx[j + lane];
+                        fa[b] -= DVec2::new(px[lane], py[lane]);
+                        diva[b] += dv[lane];
+                        diffa[b] -= df[lane];
+                    }
+                    j += 4;
+                }
+                fa[a] += DVec2::new(fx.iter().sum(), fy.iter().sum());
+                diva[a] += div.iter().sum::<f64>();
+                diffa[a] += diff.iter().sum::<f64>();
             }
         }
         (0..n)
