@@ -15,6 +15,10 @@
 //!   grid's half candidate sets), one thread: the floor of a pair-once scheme; its checksum
 //!   equals that of (c) to rounding;
 //! - (g) (f) with its pair terms four at a time as in (d) (the scatter to b scalar);
+//! - (h) loop (g) run by rayon on 1 and 2 threads, deterministic: the particles in cell
+//!   order, the cell rows in bands of two, the even bands in parallel and then the odd
+//!   ones (a band's pairs write into itself and the band above only); the checksums of
+//!   1 and 2 threads are bitwise equal;
 //! - (e) loop (a) run by rayon on a pool of 1 and of 2 threads: the machine's own parallel
 //!   efficiency for a loop with no serial part, to read the bench's 2-thread figure against.
 //!
@@ -86,6 +90,134 @@ fn lattice() -> Lattice {
         h,
         grid,
     }
+}
+
+/// A particle's sums of (h): pressure force, velocity divergence, density diffusion.
+#[derive(Clone, Copy, Default)]
+struct Pair {
+    f: DVec2,
+    div: f64,
+    diff: f64,
+}
+
+/// The lattice with its particles in cell order (index = sort position).
+fn sorted_by_cell(l: &Lattice) -> Lattice {
+    let order = l.grid.order();
+    let pick = |k: usize| order[k] as usize;
+    let x: Vec<DVec2> = (0..order.len()).map(|k| l.x[pick(k)]).collect();
+    let mut grid = l.grid.clone();
+    grid.build(&x);
+    Lattice {
+        v: (0..order.len()).map(|k| l.v[pick(k)]).collect(),
+        rho: (0..order.len()).map(|k| l.rho[pick(k)]).collect(),
+        p: (0..order.len()).map(|k| l.p[pick(k)]).collect(),
+        x,
+        area: l.area,
+        h: l.h,
+        grid,
+    }
+}
+
+/// Loop (g) over bands of two cell rows: the even bands in parallel, then the odd ones
+/// (each band's writes stay inside itself and the band above); returns the checksum.
+fn pair_once_bands(l: &Lattice, out: &mut [Pair]) -> f64 {
+    let (nx, ny) = l.grid.dims();
+    let row_start = |r: usize| {
+        if r < ny {
+            l.grid.cell_range(r * nx).start
+        } else {
+            l.x.len()
+        }
+    };
+    let bands = ny.div_ceil(2);
+    out.fill(Pair::default());
+    for parity in [0, 1] {
+        // the slices [start of band b, start of band b + 2) for b of this parity
+        let mut rest = &mut out[..];
+        let mut offset = 0;
+        let mut chunks = Vec::new();
+        for b in (parity..bands).step_by(2) {
+            let (lo, hi) = (row_start(2 * b), row_start(2 * b + 4));
+            let (_, tail) = rest.split_at_mut(lo - offset);
+            let (chunk, tail) = tail.split_at_mut(hi - lo);
+            chunks.push((b, lo, chunk));
+            rest = tail;
+            offset = hi;
+        }
+        chunks.into_par_iter().for_each(|(b, lo, chunk)| {
+            for r in 2 * b..(2 * b + 2).min(ny) {
+                for c in r * nx..(r + 1) * nx {
+                    for k in l.grid.cell_range(c) {
+                        band_particle(l, c, k, lo, chunk);
+                    }
+                }
+            }
+        });
+    }
+    let (delta, c0) = (0.1, 62.64);
+    out.iter()
+        .zip(&l.rho)
+        .map(|(o, &r)| (-o.f / r).x + r * o.div + delta * l.h * c0 * o.diff)
+        .sum()
+}
+
+/// The pairs of the particle at sort position k (= its index) with its later candidates,
+/// four at a time as in (g), into `chunk` (which starts at index `lo`).
+fn band_particle(l: &Lattice, c: usize, k: usize, lo: usize, chunk: &mut [Pair]) {
+    let (h, x) = (l.h, &l.x);
+    let s2 = (2.0 * h) * (2.0 * h);
+    let ke = KernelEval::new(Kernel::WendlandC2, h);
+    let (inv_h, fnorm) = (1.0 / h, ke.w_and_f(0.0).1);
+    let (c0, alpha, eta2) = (62.64, 0.01, 0.01 * h * h);
+    let a = k;
+    let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
+    let mut idx = [0usize; 128];
+    let mut len = 0;
+    l.grid.for_each_later_candidate(c, k, |b| {
+        let r2 = (xa - x[b]).length_squared();
+        idx[len] = b;
+        len += usize::from(r2 < s2);
+    });
+    let (mut fx, mut fy, mut div, mut diff) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+    let mut j = 0;
+    while j < len {
+        let (mut rx, mut ry, mut ux, mut uy) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        let (mut rb, mut pb, mut on) = ([ra; 4], [-pa; 4], [0.0; 4]);
+        for lane in 0..4.min(len - j) {
+            let b = idx[j + lane];
+            let (xab, vab) = (xa - x[b], va - l.v[b]);
+            (rx[lane], ry[lane], ux[lane], uy[lane]) = (xab.x, xab.y, vab.x, vab.y);
+            (rb[lane], pb[lane], on[lane]) = (l.rho[b], l.p[b], 1.0);
+        }
+        let (mut px, mut py, mut dv, mut df) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        for lane in 0..4 {
+            let r2 = rx[lane] * rx[lane] + ry[lane] * ry[lane];
+            let q = r2.sqrt() * inv_h;
+            let s = (1.0 - 0.5 * q).max(0.0);
+            let fk = fnorm * s * s * s * on[lane];
+            let vx = ux[lane] * rx[lane] + uy[lane] * ry[lane];
+            let visc = (-alpha * c0 * h * vx.min(0.0) / (r2 + eta2)) * 0.5 * (ra + rb[lane]);
+            let coef = l.area * (pa + pb[lane] + visc) * fk;
+            (px[lane], py[lane]) = (coef * rx[lane], coef * ry[lane]);
+            dv[lane] = l.area * vx * fk;
+            df[lane] = l.area * 2.0 * (rb[lane] - ra) * r2 * fk / (r2 + eta2);
+            fx[lane] += px[lane];
+            fy[lane] += py[lane];
+            div[lane] += dv[lane];
+            diff[lane] += df[lane];
+        }
+        for lane in 0..4.min(len - j) {
+            let o = &mut chunk[idx[j + lane] - lo];
+            o.f -= DVec2::new(px[lane], py[lane]);
+            o.div += dv[lane];
+            o.diff -= df[lane];
+        }
+        j += 4;
+    }
+    let o = &mut chunk[a - lo];
+    o.f += DVec2::new(fx.iter().sum(), fy.iter().sum());
+    o.div += div.iter().sum::<f64>();
+    o.diff += diff.iter().sum::<f64>();
 }
 
 /// Runs `f` REPS times and prints ns per particle and particles per second.
@@ -288,81 +420,113 @@ fn main() {
     });
     // (g) (f) with the pair terms four at a time as in (d): the floor of a pair-once scheme
     // whose pair arithmetic the compiler vectorises (the scatter to b stays scalar)
-    time("(g) minimal WCSPH body, once per pair, batched by 4", n, || {
-        fa.fill(DVec2::ZERO);
-        diva.fill(0.0);
-        diffa.fill(0.0);
-        let mut idx = [0usize; 128];
-        for c in 0..l.grid.n_cells() {
-            for k in l.grid.cell_range(c) {
-                let a = l.grid.order()[k] as usize;
-                let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
-                let mut len = 0;
-                l.grid.for_each_later_candidate(c, k, |b| {
-                    let r2 = (xa - x[b]).length_squared();
-                    idx[len] = b;
-                    len += usize::from(r2 < s2);
-                });
-                let (mut fx, mut fy, mut div, mut diff) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
-                let mut j = 0;
-                while j < len {
-                    let mut rx = [0.0; 4];
-                    let mut ry = [0.0; 4];
-                    let mut ux = [0.0; 4];
-                    let mut uy = [0.0; 4];
-                    let mut rb = [ra; 4];
-                    let mut pb = [-pa; 4];
-                    let mut on = [0.0; 4];
-                    for lane in 0..4 {
-                        if j + lane < len {
-                            let b = idx[j + lane];
-                            let xab = xa - x[b];
-                            let vab = va - l.v[b];
-                            rx[lane] = xab.x;
-                            ry[lane] = xab.y;
-                            ux[lane] = vab.x;
-                            uy[lane] = vab.y;
-                            rb[lane] = l.rho[b];
-                            pb[lane] = l.p[b];
-                            on[lane] = 1.0;
+    time(
+        "(g) minimal WCSPH body, once per pair, batched by 4",
+        n,
+        || {
+            fa.fill(DVec2::ZERO);
+            diva.fill(0.0);
+            diffa.fill(0.0);
+            let mut idx = [0usize; 128];
+            for c in 0..l.grid.n_cells() {
+                for k in l.grid.cell_range(c) {
+                    let a = l.grid.order()[k] as usize;
+                    let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
+                    let mut len = 0;
+                    l.grid.for_each_later_candidate(c, k, |b| {
+                        let r2 = (xa - x[b]).length_squared();
+                        idx[len] = b;
+                        len += usize::from(r2 < s2);
+                    });
+                    let (mut fx, mut fy, mut div, mut diff) =
+                        ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+                    let mut j = 0;
+                    while j < len {
+                        let mut rx = [0.0; 4];
+                        let mut ry = [0.0; 4];
+                        let mut ux = [0.0; 4];
+                        let mut uy = [0.0; 4];
+                        let mut rb = [ra; 4];
+                        let mut pb = [-pa; 4];
+                        let mut on = [0.0; 4];
+                        for lane in 0..4 {
+                            if j + lane < len {
+                                let b = idx[j + lane];
+                                let xab = xa - x[b];
+                                let vab = va - l.v[b];
+                                rx[lane] = xab.x;
+                                ry[lane] = xab.y;
+                                ux[lane] = vab.x;
+                                uy[lane] = vab.y;
+                                rb[lane] = l.rho[b];
+                                pb[lane] = l.p[b];
+                                on[lane] = 1.0;
+                            }
                         }
+                        let (mut px, mut py, mut dv, mut df) =
+                            ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+                        for lane in 0..4 {
+                            let r2 = rx[lane] * rx[lane] + ry[lane] * ry[lane];
+                            let q = r2.sqrt() * inv_h;
+                            let s = (1.0 - 0.5 * q).max(0.0);
+                            let fk = fnorm * s * s * s * on[lane];
+                            let vx = ux[lane] * rx[lane] + uy[lane] * ry[lane];
+                            let visc = (-alpha * c0 * h * vx.min(0.0) / (r2 + eta2))
+                                * 0.5
+                                * (ra + rb[lane]);
+                            let coef = l.area * (pa + pb[lane] + visc) * fk;
+                            px[lane] = coef * rx[lane];
+                            py[lane] = coef * ry[lane];
+                            dv[lane] = l.area * vx * fk;
+                            df[lane] = l.area * 2.0 * (rb[lane] - ra) * r2 * fk / (r2 + eta2);
+                            fx[lane] += px[lane];
+                            fy[lane] += py[lane];
+                            div[lane] += dv[lane];
+                            diff[lane] += df[lane];
+                        }
+                        for lane in 0..4.min(len - j) {
+                            let b = idx[j + lane];
+                            fa[b] -= DVec2::new(px[lane], py[lane]);
+                            diva[b] += dv[lane];
+                            diffa[b] -= df[lane];
+                        }
+                        j += 4;
                     }
-                    let (mut px, mut py, mut dv, mut df) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
-                    for lane in 0..4 {
-                        let r2 = rx[lane] * rx[lane] + ry[lane] * ry[lane];
-                        let q = r2.sqrt() * inv_h;
-                        let s = (1.0 - 0.5 * q).max(0.0);
-                        let fk = fnorm * s * s * s * on[lane];
-                        let vx = ux[lane] * rx[lane] + uy[lane] * ry[lane];
-                        let visc =
-                            (-alpha * c0 * h * vx.min(0.0) / (r2 + eta2)) * 0.5 * (ra + rb[lane]);
-                        let coef = l.area * (pa + pb[lane] + visc) * fk;
-                        px[lane] = coef * rx[lane];
-                        py[lane] = coef * ry[lane];
-                        dv[lane] = l.area * vx * fk;
-                        df[lane] = l.area * 2.0 * (rb[lane] - ra) * r2 * fk / (r2 + eta2);
-                        fx[lane] += px[lane];
-                        fy[lane] += py[lane];
-                        div[lane] += dv[lane];
-                        diff[lane] += df[lane];
-                    }
-                    for lane in 0..4.min(len - j) {
-                        let b = idx[j + lane];
-                        fa[b] -= DVec2::new(px[lane], py[lane]);
-                        diva[b] += dv[lane];
-                        diffa[b] -= df[lane];
-                    }
-                    j += 4;
+                    fa[a] += DVec2::new(fx.iter().sum(), fy.iter().sum());
+                    diva[a] += div.iter().sum::<f64>();
+                    diffa[a] += diff.iter().sum::<f64>();
                 }
-                fa[a] += DVec2::new(fx.iter().sum(), fy.iter().sum());
-                diva[a] += div.iter().sum::<f64>();
-                diffa[a] += diff.iter().sum::<f64>();
             }
-        }
-        (0..n)
-            .map(|a| (-fa[a] / l.rho[a]).x + l.rho[a] * diva[a] + delta * h * c0 * diffa[a])
-            .sum()
-    });
+            (0..n)
+                .map(|a| (-fa[a] / l.rho[a]).x + l.rho[a] * diva[a] + delta * h * c0 * diffa[a])
+                .sum()
+        },
+    );
+    // (h) loop (g) in parallel and deterministic: the particles sorted by cell, the cell rows
+    // in bands of two; a band's pairs reach at most two rows up, into the next band only, so
+    // the even bands run in parallel, then the odd ones, each writing a disjoint slice
+    let sorted = sorted_by_cell(&l);
+    let mut sums = Vec::new();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("thread pool");
+        let mut out = vec![Pair::default(); n];
+        time(
+            &format!("(h) loop (g) on bands of cell rows, {threads} thread(s)"),
+            n,
+            || pool.install(|| pair_once_bands(&sorted, &mut out)),
+        );
+        sums.push(
+            pool.install(|| pair_once_bands(&sorted, &mut out))
+                .to_bits(),
+        );
+    }
+    println!(
+        "(h) checksums of 1 and 2 threads bitwise equal: {}",
+        sums[0] == sums[1]
+    );
     // (e) loop (a) in parallel, on pools of 1 and 2 threads
     let mut rates = Vec::new();
     for threads in [1, 2] {

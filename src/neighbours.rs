@@ -133,6 +133,11 @@ impl CellGrid {
         &self.order
     }
 
+    /// Cells per row and rows of the grid (cell c is in column c % nx of row c / nx).
+    pub fn dims(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
+
     /// Sort positions of the particles in cell c.
     pub fn cell_range(&self, c: usize) -> std::ops::Range<usize> {
         self.start[c] as usize..self.start[c + 1] as usize
