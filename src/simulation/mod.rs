@@ -198,6 +198,9 @@ pub struct Numerics {
     pub momentum_form: MomentumForm,
     /// Apply the renormalised kernel gradient L_a grad W (Bonet & Lok 1999, CMAME 180, eq. 62)
     /// to each particle's own stress in the symmetric pressure term (keeps it antisymmetric).
+    /// With `corrected_divergence` the continuity equation uses the same L_a, so the pair is
+    /// the adjoint of the force (energy-consistent in planar form). At a free surface
+    /// (moment eigenvalue below `FREE_SURFACE_LAMBDA`) L_a is the identity, in both terms.
     pub kernel_correction: bool,
     /// Hoop term of the continuity equation with the area-weighted symmetric form
     /// (default flux).
@@ -2252,7 +2255,17 @@ impl Simulation {
                         0.0,
                         u_contact,
                     ];
-                    let l = renormalisation_matrix(m);
+                    // with the corrected pressure term, no correction at a free surface: a
+                    // truncated support makes L ill-conditioned there, and L p_a grad W then
+                    // over-drives the surface (bubble cases with L everywhere: t_02 -5.9 /
+                    // -4.7 % at coarse / medium against -0.7 / -0.6 % without it at the
+                    // surface). The same L_a serves the force and the divergence, so the
+                    // pair stays the force's adjoint.
+                    let l = if corrected && smallest_eigenvalue(m) < FREE_SURFACE_LAMBDA {
+                        [1.0, 0.0, 1.0]
+                    } else {
+                        renormalisation_matrix(m)
+                    };
                     *next_a = (l, sym_apply(l, gr));
                     // only particle a reads its own shifting data: updated in place
                     *lambda_a = smallest_eigenvalue(m);
