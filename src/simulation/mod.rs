@@ -2260,15 +2260,18 @@ impl Simulation {
                     // over-drives the surface (bubble cases with L everywhere: t_02 -5.9 /
                     // -4.7 % at coarse / medium against -0.7 / -0.6 % without it at the
                     // surface). The same L_a serves the force and the divergence, so the
-                    // pair stays the force's adjoint.
-                    let l = if corrected && smallest_eigenvalue(m) < FREE_SURFACE_LAMBDA {
+                    // pair stays the force's adjoint. The density gradient of the diffusion
+                    // keeps the full L everywhere (its neighbours read it).
+                    let l = renormalisation_matrix(m);
+                    let lambda = smallest_eigenvalue(m);
+                    let l_pair = if corrected && lambda < FREE_SURFACE_LAMBDA {
                         [1.0, 0.0, 1.0]
                     } else {
-                        renormalisation_matrix(m)
+                        l
                     };
-                    *next_a = (l, sym_apply(l, gr));
+                    *next_a = (l_pair, sym_apply(l, gr));
                     // only particle a reads its own shifting data: updated in place
-                    *lambda_a = smallest_eigenvalue(m);
+                    *lambda_a = lambda;
                     if let Some(sg) = shift_a {
                         *sg = gc;
                     }
