@@ -2258,7 +2258,7 @@ impl Simulation {
                     // with the corrected pressure term, no correction at a free surface: a
                     // truncated support makes L ill-conditioned there, and L p_a grad W then
                     // over-drives the surface (bubble cases with L everywhere: t_02 -5.9 /
-                    // -4.7 % at coarse / medium against -0.7 / -0.6 % without it at the
+                    // -4.7 % at coarse / medium against -0.5 / -0.5 % without it at the
                     // surface). The same L_a serves the force and the divergence, so the
                     // pair stays the force's adjoint. The density gradient of the diffusion
                     // keeps the full L everywhere (its neighbours read it).
