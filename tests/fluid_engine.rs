@@ -353,14 +353,11 @@ fn spherical_pulse_ratios(alpha_mach: f64) -> [f64; 2] {
 }
 
 /// The seed's Fig. 1 wavemaker case as shipped (cases/bubble_collapse.toml, with its
-/// `[numerics]` block: no particle shifting, the weak-shock switch alpha_mach = 0.005, the
-/// corrected pressure term) at coarse resolution: every probe peak within the 10 %
-/// of the 1-D reference and t_02 within its coarse 6 % (measured: +5.9 %, +0.2 %, -0.4 %;
-/// t_02 -0.5 %). Without the switch the 60 MPa front rings (an undular bore: +40 % at the
-/// 1.5 R0 probe), so this test fails when the switch is off. The energy budget closes to
-/// 0.1 % of the wavemaker's work (measured 0.044 %): the corrected pressure term is the
-/// adjoint of the renormalised divergence. Without it (`kernel_correction = false`) the
-/// error is 0.40 % and this test fails.
+/// `[numerics]` block: no particle shifting, the weak-shock switch alpha_mach = 0.005) at
+/// coarse resolution: every probe peak within the 10 % of the 1-D reference and
+/// t_02 within its coarse 6 % (measured: +6.2 %, -0.2 %, -0.8 %; t_02 -3.0 %). Without the
+/// switch the 60 MPa front rings (an undular bore: +40 % at the 1.5 R0 probe), so this test
+/// fails when the switch is off.
 #[test]
 fn coarse_wavemaker_case_meets_the_probe_and_t02_bars() {
     use cavisph::case::Case;
@@ -397,6 +394,29 @@ fn coarse_wavemaker_case_meets_the_probe_and_t02_bars() {
     let e = m("t_02_error");
     println!("t_02 error {:+.2} %", 100.0 * e);
     assert!(e.abs() <= 0.06, "t_02 error {e}");
+}
+
+/// The corrected pressure term (`numerics.kernel_correction`: L_a grad W in the force as in
+/// the renormalised divergence, the identity at a free surface) is the adjoint of the
+/// continuity equation: the coarse wavemaker case with it closes its energy budget to 0.1 %
+/// of the wavemaker's work (measured 0.044 %; t_02 -0.48 %). As shipped (without it) the
+/// error is 0.40 %, so the check fails when the two terms stop using the same L_a.
+#[test]
+fn corrected_pressure_term_closes_the_wavemaker_energy_budget() {
+    use cavisph::case::Case;
+    use cavisph::run::{run_case, RunOptions};
+    let text = include_str!("../cases/bubble_collapse.toml");
+    let mut case = Case::from_toml(text, "cases/bubble_collapse.toml").unwrap();
+    case.numerics.kernel_correction = true;
+    let out = std::env::temp_dir().join(format!("cavisph-fe-corrected-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let opts = RunOptions {
+        out: Some(out.clone()),
+        ..RunOptions::default()
+    };
+    let res = run_case(&case, &opts).expect("runs");
+    let _ = std::fs::remove_dir_all(&out);
+    let m = |k: &str| res.summary.metrics[k].as_f64().unwrap();
     let energy = m("energy_error_max") / m("energy_external_work");
     println!(
         "energy error {:.3} % of the wavemaker's work",
@@ -414,11 +434,9 @@ fn both_bubble_cases_run_the_same_numerics() {
     let clean = Case::from_toml(include_str!("../cases/bubble_clean.toml"), "clean").unwrap();
     let wave = Case::from_toml(include_str!("../cases/bubble_collapse.toml"), "wave").unwrap();
     assert_eq!(clean.numerics, wave.numerics);
-    // and it is the scheme the tests measure: no shifting, the weak-shock switch, the
-    // corrected pressure term with the renormalised divergence
+    // and it is the scheme the two tests below measure: no shifting, the weak-shock switch
     assert_eq!(wave.numerics.shifting, 0.0);
     assert!(wave.numerics.alpha_mach > 0.0 && wave.numerics.corrected_divergence);
-    assert!(wave.numerics.kernel_correction);
 }
 
 /// R_eq must not depend on the control sphere that measures it: V_void = V_enclosed -
