@@ -14,7 +14,8 @@
 //! - (f) the body of (c) once per pair (its terms added to both particles, over the cell
 //!   grid's half candidate sets), one thread: the floor of a pair-once scheme; its checksum
 //!   equals that of (c) to rounding;
-//! - (g) (f) with its pair terms four at a time as in (d) (the scatter to b scalar);
+//! - (g) (f) with its pair terms four at a time as in (d) (the scatter to b scalar), on
+//!   the particles sorted by cell as the engine keeps them;
 //! - (h) loop (g) run by rayon on 1 and 2 threads, deterministic: the particles in cell
 //!   order, the cell rows in bands of two, the even bands in parallel and then the odd
 //!   ones (a band's pairs write into itself and the band above only); the checksums of
@@ -40,6 +41,8 @@ struct Lattice {
     p: Vec<f64>,
     area: f64,
     h: f64,
+    /// F(0) of Wendland C2 at h (grad W = F(r) x_ab, F = fnorm (1 - q/2)^3).
+    fnorm: f64,
     grid: CellGrid,
 }
 
@@ -88,6 +91,7 @@ fn lattice() -> Lattice {
         p,
         area: dx * dx,
         h,
+        fnorm: KernelEval::new(Kernel::WendlandC2, h).w_and_f(0.0).1,
         grid,
     }
 }
@@ -114,6 +118,7 @@ fn sorted_by_cell(l: &Lattice) -> Lattice {
         x,
         area: l.area,
         h: l.h,
+        fnorm: l.fnorm,
         grid,
     }
 }
@@ -154,6 +159,11 @@ fn pair_once_bands(l: &Lattice, out: &mut [Pair]) -> f64 {
             }
         });
     }
+    checksum(l, out)
+}
+
+/// The checksum of (c): sum over the particles of -f_x / rho + rho div + delta h c0 diff.
+fn checksum(l: &Lattice, out: &[Pair]) -> f64 {
     let (delta, c0) = (0.1, 62.64);
     out.iter()
         .zip(&l.rho)
@@ -166,8 +176,7 @@ fn pair_once_bands(l: &Lattice, out: &mut [Pair]) -> f64 {
 fn band_particle(l: &Lattice, c: usize, k: usize, lo: usize, chunk: &mut [Pair]) {
     let (h, x) = (l.h, &l.x);
     let s2 = (2.0 * h) * (2.0 * h);
-    let ke = KernelEval::new(Kernel::WendlandC2, h);
-    let (inv_h, fnorm) = (1.0 / h, ke.w_and_f(0.0).1);
+    let (inv_h, fnorm) = (1.0 / h, l.fnorm);
     let (c0, alpha, eta2) = (62.64, 0.01, 0.01 * h * h);
     let a = k;
     let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
@@ -418,94 +427,27 @@ fn main() {
             .map(|a| (-fa[a] / l.rho[a]).x + l.rho[a] * diva[a] + delta * h * c0 * diffa[a])
             .sum()
     });
-    // (g) (f) with the pair terms four at a time as in (d): the floor of a pair-once scheme
-    // whose pair arithmetic the compiler vectorises (the scatter to b stays scalar)
+    // (g) (f) with the pair terms four at a time as in (d), on the particles sorted by cell
+    // (as the engine keeps them): the floor of a pair-once scheme whose pair arithmetic the
+    // compiler vectorises (the scatter to b stays scalar)
+    let sorted = sorted_by_cell(&l);
+    let mut out = vec![Pair::default(); n];
     time(
         "(g) minimal WCSPH body, once per pair, batched by 4",
         n,
         || {
-            fa.fill(DVec2::ZERO);
-            diva.fill(0.0);
-            diffa.fill(0.0);
-            let mut idx = [0usize; 128];
-            for c in 0..l.grid.n_cells() {
-                for k in l.grid.cell_range(c) {
-                    let a = l.grid.order()[k] as usize;
-                    let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
-                    let mut len = 0;
-                    l.grid.for_each_later_candidate(c, k, |b| {
-                        let r2 = (xa - x[b]).length_squared();
-                        idx[len] = b;
-                        len += usize::from(r2 < s2);
-                    });
-                    let (mut fx, mut fy, mut div, mut diff) =
-                        ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
-                    let mut j = 0;
-                    while j < len {
-                        let mut rx = [0.0; 4];
-                        let mut ry = [0.0; 4];
-                        let mut ux = [0.0; 4];
-                        let mut uy = [0.0; 4];
-                        let mut rb = [ra; 4];
-                        let mut pb = [-pa; 4];
-                        let mut on = [0.0; 4];
-                        for lane in 0..4 {
-                            if j + lane < len {
-                                let b = idx[j + lane];
-                                let xab = xa - x[b];
-                                let vab = va - l.v[b];
-                                rx[lane] = xab.x;
-                                ry[lane] = xab.y;
-                                ux[lane] = vab.x;
-                                uy[lane] = vab.y;
-                                rb[lane] = l.rho[b];
-                                pb[lane] = l.p[b];
-                                on[lane] = 1.0;
-                            }
-                        }
-                        let (mut px, mut py, mut dv, mut df) =
-                            ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
-                        for lane in 0..4 {
-                            let r2 = rx[lane] * rx[lane] + ry[lane] * ry[lane];
-                            let q = r2.sqrt() * inv_h;
-                            let s = (1.0 - 0.5 * q).max(0.0);
-                            let fk = fnorm * s * s * s * on[lane];
-                            let vx = ux[lane] * rx[lane] + uy[lane] * ry[lane];
-                            let visc = (-alpha * c0 * h * vx.min(0.0) / (r2 + eta2))
-                                * 0.5
-                                * (ra + rb[lane]);
-                            let coef = l.area * (pa + pb[lane] + visc) * fk;
-                            px[lane] = coef * rx[lane];
-                            py[lane] = coef * ry[lane];
-                            dv[lane] = l.area * vx * fk;
-                            df[lane] = l.area * 2.0 * (rb[lane] - ra) * r2 * fk / (r2 + eta2);
-                            fx[lane] += px[lane];
-                            fy[lane] += py[lane];
-                            div[lane] += dv[lane];
-                            diff[lane] += df[lane];
-                        }
-                        for lane in 0..4.min(len - j) {
-                            let b = idx[j + lane];
-                            fa[b] -= DVec2::new(px[lane], py[lane]);
-                            diva[b] += dv[lane];
-                            diffa[b] -= df[lane];
-                        }
-                        j += 4;
-                    }
-                    fa[a] += DVec2::new(fx.iter().sum(), fy.iter().sum());
-                    diva[a] += div.iter().sum::<f64>();
-                    diffa[a] += diff.iter().sum::<f64>();
+            out.fill(Pair::default());
+            for c in 0..sorted.grid.n_cells() {
+                for k in sorted.grid.cell_range(c) {
+                    band_particle(&sorted, c, k, 0, &mut out);
                 }
             }
-            (0..n)
-                .map(|a| (-fa[a] / l.rho[a]).x + l.rho[a] * diva[a] + delta * h * c0 * diffa[a])
-                .sum()
+            checksum(&sorted, &out)
         },
     );
-    // (h) loop (g) in parallel and deterministic: the particles sorted by cell, the cell rows
-    // in bands of two; a band's pairs reach at most two rows up, into the next band only, so
-    // the even bands run in parallel, then the odd ones, each writing a disjoint slice
-    let sorted = sorted_by_cell(&l);
+    // (h) loop (g) in parallel and deterministic: the cell rows in bands of two; a band's
+    // pairs reach at most two rows up, into the next band only, so the even bands run in
+    // parallel, then the odd ones, each writing a disjoint slice
     let mut sums = Vec::new();
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new()
