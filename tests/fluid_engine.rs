@@ -408,14 +408,8 @@ fn corrected_pressure_term_closes_the_wavemaker_energy_budget() {
     let text = include_str!("../cases/bubble_collapse.toml");
     let mut case = Case::from_toml(text, "cases/bubble_collapse.toml").unwrap();
     case.numerics.kernel_correction = true;
-    let out = std::env::temp_dir().join(format!("cavisph-fe-corrected-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let opts = RunOptions {
-        out: Some(out.clone()),
-        ..RunOptions::default()
-    };
-    let res = run_case(&case, &opts).expect("runs");
-    let _ = std::fs::remove_dir_all(&out);
+    // no output directory: the budget is in the returned summary
+    let res = run_case(&case, &RunOptions::default()).expect("runs");
     let m = |k: &str| res.summary.metrics[k].as_f64().unwrap();
     let energy = m("energy_error_max") / m("energy_external_work");
     println!(
