@@ -46,6 +46,106 @@ struct Lattice {
     grid: CellGrid,
 }
 
+/// The minimal body's constants: the dam-break bench's c0 (10 sqrt(2 g H), H = 2 m), the
+/// viscosity alpha and the diffusion delta.
+const C0: f64 = 62.64;
+const ALPHA: f64 = 0.01;
+const DELTA: f64 = 0.1;
+
+/// What a pair term needs of one particle.
+#[derive(Clone, Copy)]
+struct State {
+    v: DVec2,
+    rho: f64,
+    p: f64,
+}
+
+impl Lattice {
+    fn state(&self, i: usize) -> State {
+        State {
+            v: self.v[i],
+            rho: self.rho[i],
+            p: self.p[i],
+        }
+    }
+
+    /// The squared support radius (2h)^2.
+    fn support2(&self) -> f64 {
+        4.0 * self.h * self.h
+    }
+
+    /// The viscosity's and the diffusion's regulariser 0.01 h^2.
+    fn eta2(&self) -> f64 {
+        0.01 * self.h * self.h
+    }
+
+    /// A particle's share of the checksum: -f_x / rho + rho div + delta h c0 diff.
+    fn total(&self, rho: f64, f: DVec2, div: f64, diff: f64) -> f64 {
+        (-f / rho).x + rho * div + DELTA * self.h * C0 * diff
+    }
+
+    /// The minimal body's terms of pair (a, b) for particle a, with grad W = f x_ab: the
+    /// pressure and viscous force V (p_a + p_b + q) grad W, the divergence V v_ab . grad W
+    /// and the Molteni–Colagrossi diffusion V 2 (rho_b - rho_a) x_ab . grad W / (r^2 + eta^2).
+    /// For b the same terms hold with -f, +div and -diff (equal areas).
+    #[inline(always)]
+    fn pair_terms(&self, a: State, b: State, xab: DVec2, r2: f64, f: f64) -> (DVec2, f64, f64) {
+        let (gw, vab, eta2) = (xab * f, a.v - b.v, self.eta2());
+        let vx = vab.dot(xab);
+        let q = if vx < 0.0 {
+            -ALPHA * C0 * self.h * vx / (r2 + eta2) * 0.5 * (a.rho + b.rho)
+        } else {
+            0.0
+        };
+        (
+            gw * (self.area * (a.p + b.p + q)),
+            self.area * vab.dot(gw),
+            self.area * 2.0 * (b.rho - a.rho) * xab.dot(gw) / (r2 + eta2),
+        )
+    }
+
+    /// The terms of `pair_terms` for up to four neighbours `nb` of particle a at once, over
+    /// plain arrays that the compiler vectorises (the kernel clamped, lanes past
+    /// `nb.len()` zero): per lane the force's x and y, the divergence and the diffusion,
+    /// returned and added to a's lane sums `sum`.
+    #[inline(always)]
+    fn lane_terms(
+        &self,
+        xa: DVec2,
+        a: State,
+        nb: &[usize],
+        sum: &mut [[f64; 4]; 4],
+    ) -> [[f64; 4]; 4] {
+        let (inv_h, eta2) = (1.0 / self.h, self.eta2());
+        let (mut rx, mut ry, mut ux, mut uy) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        let (mut rb, mut pb, mut on) = ([a.rho; 4], [-a.p; 4], [0.0; 4]);
+        for (lane, &b) in nb.iter().enumerate() {
+            let (xab, vab) = (xa - self.x[b], a.v - self.v[b]);
+            (rx[lane], ry[lane], ux[lane], uy[lane]) = (xab.x, xab.y, vab.x, vab.y);
+            (rb[lane], pb[lane], on[lane]) = (self.rho[b], self.p[b], 1.0);
+        }
+        let mut t = [[0.0; 4]; 4];
+        for lane in 0..4 {
+            let r2 = rx[lane] * rx[lane] + ry[lane] * ry[lane];
+            let q = r2.sqrt() * inv_h;
+            let s = (1.0 - 0.5 * q).max(0.0);
+            let fk = self.fnorm * s * s * s * on[lane];
+            let vx = ux[lane] * rx[lane] + uy[lane] * ry[lane];
+            let visc =
+                (-ALPHA * C0 * self.h * vx.min(0.0) / (r2 + eta2)) * 0.5 * (a.rho + rb[lane]);
+            let coef = self.area * (a.p + pb[lane] + visc) * fk;
+            t[0][lane] = coef * rx[lane];
+            t[1][lane] = coef * ry[lane];
+            t[2][lane] = self.area * vx * fk;
+            t[3][lane] = self.area * 2.0 * (rb[lane] - a.rho) * r2 * fk / (r2 + eta2);
+            for (s, t) in sum.iter_mut().zip(&t) {
+                s[lane] += t[lane];
+            }
+        }
+        t
+    }
+}
+
 /// Deterministic numbers in [-0.5, 0.5) (a linear congruential generator).
 fn jitter(seed: &mut u64) -> f64 {
     *seed = seed
@@ -96,7 +196,7 @@ fn lattice() -> Lattice {
     }
 }
 
-/// A particle's sums of (h): pressure force, velocity divergence, density diffusion.
+/// A particle's sums of (f)-(h): pressure force, velocity divergence, density diffusion.
 #[derive(Clone, Copy, Default)]
 struct Pair {
     f: DVec2,
@@ -162,71 +262,40 @@ fn pair_once_bands(l: &Lattice, out: &mut [Pair]) -> f64 {
     checksum(l, out)
 }
 
-/// The checksum of (c): sum over the particles of -f_x / rho + rho div + delta h c0 diff.
+/// The checksum of (c) from the particles' sums.
 fn checksum(l: &Lattice, out: &[Pair]) -> f64 {
-    let (delta, c0) = (0.1, 62.64);
     out.iter()
         .zip(&l.rho)
-        .map(|(o, &r)| (-o.f / r).x + r * o.div + delta * l.h * c0 * o.diff)
+        .map(|(o, &r)| l.total(r, o.f, o.div, o.diff))
         .sum()
 }
 
 /// The pairs of the particle at sort position k (= its index) with its later candidates,
 /// four at a time as in (g), into `chunk` (which starts at index `lo`).
 fn band_particle(l: &Lattice, c: usize, k: usize, lo: usize, chunk: &mut [Pair]) {
-    let (h, x) = (l.h, &l.x);
-    let s2 = (2.0 * h) * (2.0 * h);
-    let (inv_h, fnorm) = (1.0 / h, l.fnorm);
-    let (c0, alpha, eta2) = (62.64, 0.01, 0.01 * h * h);
-    let a = k;
-    let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
+    let (a, s2) = (k, l.support2());
+    let (xa, sa) = (l.x[a], l.state(a));
     let mut idx = [0usize; 128];
     let mut len = 0;
     l.grid.for_each_later_candidate(c, k, |b| {
-        let r2 = (xa - x[b]).length_squared();
         idx[len] = b;
-        len += usize::from(r2 < s2);
+        len += usize::from((xa - l.x[b]).length_squared() < s2);
     });
-    let (mut fx, mut fy, mut div, mut diff) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
-    let mut j = 0;
-    while j < len {
-        let (mut rx, mut ry, mut ux, mut uy) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
-        let (mut rb, mut pb, mut on) = ([ra; 4], [-pa; 4], [0.0; 4]);
-        for lane in 0..4.min(len - j) {
-            let b = idx[j + lane];
-            let (xab, vab) = (xa - x[b], va - l.v[b]);
-            (rx[lane], ry[lane], ux[lane], uy[lane]) = (xab.x, xab.y, vab.x, vab.y);
-            (rb[lane], pb[lane], on[lane]) = (l.rho[b], l.p[b], 1.0);
+    let mut sum = [[0.0; 4]; 4];
+    for nb in idx[..len].chunks(4) {
+        let t = l.lane_terms(xa, sa, nb, &mut sum);
+        for (lane, &b) in nb.iter().enumerate() {
+            let o = &mut chunk[b - lo];
+            o.f -= DVec2::new(t[0][lane], t[1][lane]);
+            o.div += t[2][lane];
+            o.diff -= t[3][lane];
         }
-        let (mut px, mut py, mut dv, mut df) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
-        for lane in 0..4 {
-            let r2 = rx[lane] * rx[lane] + ry[lane] * ry[lane];
-            let q = r2.sqrt() * inv_h;
-            let s = (1.0 - 0.5 * q).max(0.0);
-            let fk = fnorm * s * s * s * on[lane];
-            let vx = ux[lane] * rx[lane] + uy[lane] * ry[lane];
-            let visc = (-alpha * c0 * h * vx.min(0.0) / (r2 + eta2)) * 0.5 * (ra + rb[lane]);
-            let coef = l.area * (pa + pb[lane] + visc) * fk;
-            (px[lane], py[lane]) = (coef * rx[lane], coef * ry[lane]);
-            dv[lane] = l.area * vx * fk;
-            df[lane] = l.area * 2.0 * (rb[lane] - ra) * r2 * fk / (r2 + eta2);
-            fx[lane] += px[lane];
-            fy[lane] += py[lane];
-            div[lane] += dv[lane];
-            diff[lane] += df[lane];
-        }
-        for lane in 0..4.min(len - j) {
-            let o = &mut chunk[idx[j + lane] - lo];
-            o.f -= DVec2::new(px[lane], py[lane]);
-            o.div += dv[lane];
-            o.diff -= df[lane];
-        }
-        j += 4;
     }
+    let [fx, fy, div, diff] = sum.map(|s| s.iter().sum::<f64>());
     let o = &mut chunk[a - lo];
-    o.f += DVec2::new(fx.iter().sum(), fy.iter().sum());
-    o.div += div.iter().sum::<f64>();
-    o.diff += diff.iter().sum::<f64>();
+    o.f += DVec2::new(fx, fy);
+    o.div += div;
+    o.diff += diff;
 }
 
 /// Runs `f` REPS times and prints ns per particle and particles per second.
@@ -247,7 +316,7 @@ fn time(label: &str, n: usize, mut f: impl FnMut() -> f64) {
 fn main() {
     let l = lattice();
     let (x, n, h) = (&l.x, l.x.len(), l.h);
-    let s2 = (2.0 * h) * (2.0 * h);
+    let s2 = l.support2();
     let ke = KernelEval::new(Kernel::WendlandC2, h);
     let (mut cand, mut nb) = (0usize, 0usize);
     for a in 0..n {
@@ -289,14 +358,10 @@ fn main() {
         }
         total
     });
-    let (c0, alpha, delta) = (62.64, 0.01, 0.1);
-    let eta2 = 0.01 * h * h;
-    // F(r) = fnorm (1 - q/2)^3 for Wendland C2: its value at r = 0
-    let fnorm = ke.w_and_f(0.0).1;
     time("(c) minimal WCSPH body", n, || {
         let mut total = 0.0;
         for a in 0..n {
-            let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
+            let (xa, sa) = (x[a], l.state(a));
             let (mut f, mut div, mut diff) = (DVec2::ZERO, 0.0, 0.0);
             l.grid.for_each_candidate(xa, |b| {
                 let xab = xa - x[b];
@@ -304,93 +369,45 @@ fn main() {
                 if r2 >= s2 || b == a {
                     return;
                 }
-                let gw = xab * ke.w_and_f(r2.sqrt()).1;
-                let vab = va - l.v[b];
-                let vx = vab.dot(xab);
-                let q = if vx < 0.0 {
-                    -alpha * c0 * h * vx / (r2 + eta2) * 0.5 * (ra + l.rho[b])
-                } else {
-                    0.0
-                };
-                f += gw * (l.area * (pa + l.p[b] + q));
-                div += l.area * vab.dot(gw);
-                diff += l.area * 2.0 * (l.rho[b] - ra) * xab.dot(gw) / (r2 + eta2);
+                let (fp, dv, df) = l.pair_terms(sa, l.state(b), xab, r2, ke.w_and_f(r2.sqrt()).1);
+                f += fp;
+                div += dv;
+                diff += df;
             });
-            total += (-f / ra).x + ra * div + delta * h * c0 * diff;
+            total += l.total(sa.rho, f, div, diff);
         }
         total
     });
-    // (d) the same body in two phases: the neighbours' indices and distances into a stack
-    // buffer, then the pair terms four at a time over plain arrays (auto-vectorised)
+    // (d) the same body in two phases: the neighbours' indices into a stack buffer, then
+    // the pair terms four at a time over plain arrays (auto-vectorised)
     time("(d) minimal WCSPH body, batched by 4", n, || {
         let mut total = 0.0;
         let mut idx = [0usize; 128];
         for a in 0..n {
-            let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
+            let (xa, sa) = (x[a], l.state(a));
             let mut k = 0;
             l.grid.for_each_candidate(xa, |b| {
-                let r2 = (xa - x[b]).length_squared();
                 idx[k] = b;
-                k += usize::from(r2 < s2 && b != a);
+                k += usize::from((xa - x[b]).length_squared() < s2 && b != a);
             });
-            let (mut fx, mut fy, mut div, mut diff) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
-            let mut j = 0;
-            while j < k {
-                let mut rx = [0.0; 4];
-                let mut ry = [0.0; 4];
-                let mut ux = [0.0; 4];
-                let mut uy = [0.0; 4];
-                let mut rb = [ra; 4];
-                let mut pb = [-pa; 4];
-                let mut on = [0.0; 4];
-                for lane in 0..4 {
-                    if j + lane < k {
-                        let b = idx[j + lane];
-                        let xab = xa - x[b];
-                        let vab = va - l.v[b];
-                        rx[lane] = xab.x;
-                        ry[lane] = xab.y;
-                        ux[lane] = vab.x;
-                        uy[lane] = vab.y;
-                        rb[lane] = l.rho[b];
-                        pb[lane] = l.p[b];
-                        on[lane] = 1.0;
-                    }
-                }
-                for lane in 0..4 {
-                    let r2 = rx[lane] * rx[lane] + ry[lane] * ry[lane];
-                    let q = r2.sqrt() * inv_h;
-                    let s = (1.0 - 0.5 * q).max(0.0);
-                    let fk = fnorm * s * s * s * on[lane];
-                    let vx = ux[lane] * rx[lane] + uy[lane] * ry[lane];
-                    let visc =
-                        (-alpha * c0 * h * vx.min(0.0) / (r2 + eta2)) * 0.5 * (ra + rb[lane]);
-                    let coef = l.area * (pa + pb[lane] + visc) * fk;
-                    fx[lane] += coef * rx[lane];
-                    fy[lane] += coef * ry[lane];
-                    div[lane] += l.area * vx * fk;
-                    diff[lane] += l.area * 2.0 * (rb[lane] - ra) * r2 * fk / (r2 + eta2);
-                }
-                j += 4;
+            let mut sum = [[0.0; 4]; 4];
+            for nb in idx[..k].chunks(4) {
+                l.lane_terms(xa, sa, nb, &mut sum);
             }
-            let f = DVec2::new(fx.iter().sum(), fy.iter().sum());
-            let div: f64 = div.iter().sum();
-            let diff: f64 = diff.iter().sum();
-            total += (-f / ra).x + ra * div + delta * h * c0 * diff;
+            let [fx, fy, div, diff] = sum.map(|s| s.iter().sum::<f64>());
+            total += l.total(sa.rho, DVec2::new(fx, fy), div, diff);
         }
         total
     });
     // (f) the body of (c) once per pair: each pair's terms are computed once and added to
     // both particles (Newton's third law), over the half candidate sets of the cell grid
-    let (mut fa, mut diva, mut diffa) = (vec![DVec2::ZERO; n], vec![0.0; n], vec![0.0; n]);
+    let mut out = vec![Pair::default(); n];
     time("(f) minimal WCSPH body, once per pair", n, || {
-        fa.fill(DVec2::ZERO);
-        diva.fill(0.0);
-        diffa.fill(0.0);
+        out.fill(Pair::default());
         for c in 0..l.grid.n_cells() {
             for k in l.grid.cell_range(c) {
                 let a = l.grid.order()[k] as usize;
-                let (xa, va, ra, pa) = (x[a], l.v[a], l.rho[a], l.p[a]);
+                let (xa, sa) = (x[a], l.state(a));
                 let (mut f, mut div, mut diff) = (DVec2::ZERO, 0.0, 0.0);
                 l.grid.for_each_later_candidate(c, k, |b| {
                     let xab = xa - x[b];
@@ -398,40 +415,28 @@ fn main() {
                     if r2 >= s2 {
                         return;
                     }
-                    let gw = xab * ke.w_and_f(r2.sqrt()).1;
-                    let vab = va - l.v[b];
-                    let vx = vab.dot(xab);
-                    let q = if vx < 0.0 {
-                        -alpha * c0 * h * vx / (r2 + eta2) * 0.5 * (ra + l.rho[b])
-                    } else {
-                        0.0
-                    };
-                    // equal areas: the pair's terms for b are those of a, with the signs of
-                    // grad W_ba = -grad W_ab and rho_a - rho_b
-                    let fp = gw * (l.area * (pa + l.p[b] + q));
-                    let dv = l.area * vab.dot(gw);
-                    let df = l.area * 2.0 * (l.rho[b] - ra) * xab.dot(gw) / (r2 + eta2);
+                    let fk = ke.w_and_f(r2.sqrt()).1;
+                    let (fp, dv, df) = l.pair_terms(sa, l.state(b), xab, r2, fk);
                     f += fp;
                     div += dv;
                     diff += df;
-                    fa[b] -= fp;
-                    diva[b] += dv;
-                    diffa[b] -= df;
+                    let o = &mut out[b];
+                    o.f -= fp;
+                    o.div += dv;
+                    o.diff -= df;
                 });
-                fa[a] += f;
-                diva[a] += div;
-                diffa[a] += diff;
+                let o = &mut out[a];
+                o.f += f;
+                o.div += div;
+                o.diff += diff;
             }
         }
-        (0..n)
-            .map(|a| (-fa[a] / l.rho[a]).x + l.rho[a] * diva[a] + delta * h * c0 * diffa[a])
-            .sum()
+        checksum(&l, &out)
     });
     // (g) (f) with the pair terms four at a time as in (d), on the particles sorted by cell
     // (as the engine keeps them): the floor of a pair-once scheme whose pair arithmetic the
     // compiler vectorises (the scatter to b stays scalar)
     let sorted = sorted_by_cell(&l);
-    let mut out = vec![Pair::default(); n];
     time(
         "(g) minimal WCSPH body, once per pair, batched by 4",
         n,
