@@ -3,6 +3,7 @@
 //! Both kernels have support radius 2h. The gradient is returned as a scalar factor F with
 //! grad_a W(x_a - x_b) = F(|x_ab|) x_ab, so a pair computes it once and every term reads it.
 
+use crate::lanes::F4;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -167,6 +168,30 @@ impl KernelEval {
             inv_h: 1.0 / h,
             w_norm,
             f_norm,
+        }
+    }
+
+    /// `w_and_f` of four squared distances at once, lane by lane (the Wendland C2
+    /// polynomial in vector arithmetic; the cubic spline, whose pieces branch, lane by lane
+    /// through `w_and_f`). Each lane equals `w_and_f(sqrt(r2))` bitwise, the cut-off at
+    /// q = 2 included.
+    #[inline(always)]
+    pub fn w_and_f_lanes(&self, r2: F4) -> (F4, F4) {
+        match self.kernel {
+            Kernel::WendlandC2 => {
+                let q = r2.sqrt() * self.inv_h;
+                let s = 1.0 - 0.5 * q;
+                let s3 = s * s * s;
+                (
+                    q.where_less(2.0, self.w_norm * s3 * s * (1.0 + 2.0 * q)),
+                    q.where_less(2.0, self.f_norm * s3),
+                )
+            }
+            Kernel::CubicSpline => {
+                let r = r2.sqrt().to_array();
+                let wf = r.map(|r| self.w_and_f(r));
+                (F4::new(wf.map(|p| p.0)), F4::new(wf.map(|p| p.1)))
+            }
         }
     }
 

@@ -11,6 +11,7 @@ pub mod boundary;
 pub mod case;
 pub mod geometry;
 pub mod kernel;
+pub mod lanes;
 pub mod material;
 pub mod messages;
 pub mod neighbours;

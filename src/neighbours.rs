@@ -11,6 +11,10 @@
 use glam::DVec2;
 use rayon::prelude::*;
 
+/// The largest batch of neighbours `CellGrid::for_each_neighbour_batch` passes at once (a
+/// particle with more takes several batches; the visit order is unchanged).
+pub const NEIGHBOUR_BATCH: usize = 64;
+
 /// A uniform grid of cells over a bounding box.
 #[derive(Clone, Debug, Default)]
 pub struct CellGrid {
@@ -165,6 +169,56 @@ impl CellGrid {
         }
     }
 
+    /// Calls `f(batch)` with the neighbours j != `skip` of x (|x - pos[j]|^2 < `r2_max`),
+    /// in the order of `for_each_candidate`, in batches of up to `NEIGHBOUR_BATCH`
+    /// indices, so that the caller can compute their pair terms several at a time.
+    ///
+    /// The candidates go into the batch without a branch (the distance test moves the
+    /// write cursor); `f` has one call site, so that its body is inlined here.
+    #[inline(always)]
+    pub fn for_each_neighbour_batch(
+        &self,
+        pos: &[DVec2],
+        x: DVec2,
+        skip: usize,
+        r2_max: f64,
+        mut f: impl FnMut(&[u32]),
+    ) {
+        let mut batch = [0u32; NEIGHBOUR_BATCH];
+        let (ix, iy) = self.cell_coords(x);
+        // the candidates are the five rows of five cells; `next..end` is what is left of
+        // the current row's range of `order`
+        let row = |jy: usize| {
+            let c0 = jy * self.nx + ix - 2;
+            (self.start[c0] as usize, self.start[c0 + 5] as usize)
+        };
+        let (mut jy, (mut next, mut end)) = (iy - 2, row(iy - 2));
+        let mut done = false;
+        while !done {
+            let mut k = 0;
+            loop {
+                // the rest of the row, as far as the batch has room
+                let take = (end - next).min(NEIGHBOUR_BATCH - k);
+                for &j in &self.order[next..next + take] {
+                    batch[k] = j;
+                    let d2 = (x - pos[j as usize]).length_squared();
+                    k += usize::from(d2 < r2_max && j as usize != skip);
+                }
+                next += take;
+                if next < end {
+                    break;
+                }
+                if jy == iy + 2 {
+                    done = true;
+                    break;
+                }
+                jy += 1;
+                (next, end) = row(jy);
+            }
+            f(&batch[..k]);
+        }
+    }
+
     /// Calls `f(j)` for every particle j in the 5 x 5 cells around x (a superset of the
     /// neighbours within the search radius), in a fixed order.
     #[inline]
@@ -218,6 +272,45 @@ mod tests {
                 found.sort();
                 let brute: Vec<usize> = (0..n).filter(|&j| x[i].distance(x[j]) < radius).collect();
                 assert_eq!(found, brute, "trial {trial} particle {i}");
+            }
+        }
+    }
+
+    /// The batches hold exactly the neighbours of the filtered candidate visit, in its
+    /// order, split into batches of at most NEIGHBOUR_BATCH: also where a particle has
+    /// several times that many neighbours (a dense random set).
+    #[test]
+    fn neighbour_batches_are_the_filtered_candidates_in_order() {
+        let mut seed = 3u64;
+        for (n, radius) in [(2000, 0.05), (3000, 0.3)] {
+            let x: Vec<DVec2> = (0..n)
+                .map(|_| DVec2::new(rng(&mut seed), rng(&mut seed)))
+                .collect();
+            let mut g = CellGrid::default();
+            g.set_bounds(DVec2::ZERO, DVec2::ONE, radius);
+            g.build(&x);
+            let r2 = radius * radius;
+            let mut most = 0;
+            for i in (0..n).step_by(7) {
+                let mut want = Vec::new();
+                g.for_each_candidate(x[i], |j| {
+                    if j != i && (x[i] - x[j]).length_squared() < r2 {
+                        want.push(j as u32);
+                    }
+                });
+                let mut got = Vec::new();
+                g.for_each_neighbour_batch(&x, x[i], i, r2, |b| {
+                    assert!(b.len() <= NEIGHBOUR_BATCH);
+                    got.extend_from_slice(b);
+                });
+                assert_eq!(got, want, "particle {i}");
+                most = most.max(want.len());
+            }
+            if radius > 0.1 {
+                assert!(
+                    most > 3 * NEIGHBOUR_BATCH,
+                    "the dense set must need several batches"
+                );
             }
         }
     }

@@ -15,6 +15,7 @@
 //! independent of the number of threads.
 
 mod energy;
+mod liquid_pairs;
 pub mod profile;
 mod pulse_pass;
 mod restart;
@@ -22,6 +23,7 @@ mod solid_pass;
 mod solid_setup;
 
 pub use energy::{EnergyLedger, StateEnergy, LEDGER_TERMS};
+use liquid_pairs::{LaneSums, LiquidA, LiquidPairs, LiquidSums};
 use profile::Stage;
 use solid_pass::SolidPairs;
 pub use solid_setup::{
@@ -39,15 +41,9 @@ use crate::neighbours::CellGrid;
 use crate::particles::{
     compact, par_opt_mut, permute, reserve_total, HaloMap, Kind, Particles, PermuteScratch,
 };
-use crate::physics::continuity::velocity_divergence_pair;
-use crate::physics::diffusion::{antuono_psi_dot_x, renormalisation_matrix, sym_apply};
+use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
 use crate::physics::eos::{tension_clamp, Tait};
-use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
-use crate::physics::solid::{
-    artificial_stress, contact_pair, coupling_pressure, interface_coefficient, normal_approach,
-    stress_dot, Contact,
-};
-use crate::physics::viscosity::monaghan_viscous_pressure;
+use crate::physics::solid::{artificial_stress, Contact};
 use glam::DVec2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -1944,7 +1940,6 @@ impl Simulation {
                 core: sd.numerics.contact_core * self.setup.dx,
                 phi0: sd.numerics.contact_strength * c0 * c0,
             });
-        let contact_rc2 = contact.range * contact.range;
         let solid_pairs = self.setup.solid.as_ref().map(|sd| SolidPairs {
             liquid_grad_scale: g_scale,
             mass: &self.parts.mass,
@@ -1993,6 +1988,38 @@ impl Simulation {
             self.snormal_next.resize(n, DVec2::ZERO);
         }
         let mass = &self.parts.mass;
+        let liquid_pairs = LiquidPairs {
+            x,
+            v,
+            kind,
+            rho,
+            p,
+            area,
+            c,
+            alpha,
+            mass,
+            grad,
+            lmat,
+            sigma,
+            snormal,
+            p_ext,
+            geom,
+            h,
+            beta,
+            g_scale,
+            symmetric,
+            ring,
+            corrected,
+            corr_div,
+            adjoint,
+            flux_hoop,
+            shifting,
+            inv_w_dx,
+            eps_xsph,
+            coupling,
+            contact,
+            ke,
+        };
         self.acc[..n]
             .par_iter_mut()
             .zip(self.drho[..n].par_iter_mut())
@@ -2054,159 +2081,43 @@ impl Simulation {
                         *divv_a = 0.0;
                         return pow_sum;
                     }
-                    let alpha_a = alpha[a];
-                    let (xa, va, ra, pa, ca, ga, la) =
-                        (x[a], v[a], rho[a], p[a], c[a], grad[a], lmat[a]);
-                    let inv_ra_abs = 1.0 / xa.x.abs();
-                    let inv_wa = 1.0 / geom.radius_weight(xa);
-                    let inv_ra_floored = 1.0 / xa.x.max(adjoint_floor);
-                    let mut force = DVec2::ZERO; // sum_b V_b (coefficient) grad W
-                                                 // the parts of `force` from viscosity and from boundary particles (energy)
-                    let mut f_visc = DVec2::ZERO;
-                    let mut f_ext = DVec2::ZERO;
-                    let mut div_ext = 0.0;
-                    let mut div = 0.0;
-                    let mut diff = 0.0;
-                    let mut smooth = DVec2::ZERO;
-                    let mut m = [0.0; 3];
-                    let mut gr = DVec2::ZERO;
-                    let mut gc = DVec2::ZERO;
-                    // penalty contact with solid neighbours: acceleration, potential (J)
-                    let mut acc_contact = DVec2::ZERO;
-                    let mut u_contact = 0.0;
-                    // flux-form hoop sums and dv_r/dr (all pairs; of boundary pairs)
-                    let (mut hflux, mut dvr, mut hflux_ext, mut dvr_ext) = (0.0, 0.0, 0.0, 0.0);
-                    grid.for_each_candidate(xa, |b| {
-                        let xab = xa - x[b];
-                        let r2 = xab.length_squared();
-                        if r2 >= s2 || b == a {
-                            return;
-                        }
-                        let (wk, f) = ke.w_and_f(r2.sqrt());
-                        let gw = xab * (f * g_scale);
-                        let vb = area[b];
-                        let vab = va - v[b];
-                        let solid_b = kind[b].is_solid();
-                        if solid_b && r2 < contact_rc2 {
-                            let (ac, u) = contact_pair(xab, r2, mass[a], mass[b], &contact);
-                            acc_contact += ac;
-                            u_contact += u;
-                        }
-                        // liquid-solid pair: the solid's stress enters as the pressure the
-                        // pair formula needs (physics::solid::coupling_pressure)
-                        let pb = if solid_b {
-                            coupling_pressure(coupling, &sigma[b], snormal[b], xab, p_ext[b])
-                        } else {
-                            p[b]
-                        };
-                        let rb = rho[b];
-                        // pressure (and viscous pressure) term
-                        let q = monaghan_viscous_pressure(
-                            if solid_b {
-                                normal_approach(vab, snormal[b], xab)
-                            } else {
-                                vab.dot(xab)
-                            },
-                            r2,
-                            h,
-                            0.5 * (ca + c[b]),
-                            0.5 * (ra + rb),
-                            0.5 * (alpha_a + alpha[b]),
-                            beta,
-                        );
-                        if corrected && symmetric {
-                            let wb = if ring {
-                                geom.radius_weight(x[b]) * inv_wa
-                            } else {
-                                1.0
-                            };
-                            let df = sym_apply(la, gw) * (vb * pa)
-                                + sym_apply(lmat[b], gw) * (vb * pb * wb)
-                                + gw * (vb * q);
-                            force += df;
-                            if kind[b].is_boundary() {
-                                f_ext += df;
-                            } else {
-                                f_visc += gw * (vb * q);
-                            }
-                        } else {
-                            let coef = if !symmetric {
-                                difference_pressure_coefficient(pa, pb)
-                            } else if ring {
-                                symmetric_pressure_coefficient(
-                                    pa,
-                                    pb,
-                                    geom.radius_weight(x[b]) * inv_wa,
-                                )
-                            } else {
-                                symmetric_pressure_coefficient(pa, pb, 1.0)
-                            };
-                            // the liquid-solid interface carries no tension (it opens)
-                            let coef = if solid_b {
-                                interface_coefficient(coef)
-                            } else {
-                                coef
-                            };
-                            force += gw * (vb * (coef + q));
-                            if kind[b].is_boundary() {
-                                f_ext += gw * (vb * (coef + q));
-                            } else {
-                                f_visc += gw * (vb * q);
-                            }
-                            if solid_b && coupling == Coupling::NoSlip {
-                                // full solid stress: replace -p_b by sigma_b (shear too)
-                                force -= (stress_dot(&sigma[b], gw) + gw * pb) * vb;
-                            }
-                        }
-                        // continuity
-                        let gwc = if corr_div { sym_apply(la, gw) } else { gw };
-                        let dv = velocity_divergence_pair(
-                            vb,
-                            if adjoint {
-                                vab * geom.adjoint_divergence_weight(xa, x[b], inv_ra_floored)
-                            } else {
-                                vab
-                            },
-                            gwc,
-                        );
-                        div += dv;
-                        let (hf, dr) = if flux_hoop {
-                            (
-                                geom.hoop_flux_pair(vb, xa.x, x[b], v[b], gwc),
-                                // (dv_r/dr)_a pair term V_b (v_b - v_a)_r g_r
-                                -vb * (vab.x * gwc.x),
-                            )
-                        } else {
-                            (0.0, 0.0)
-                        };
-                        hflux += hf;
-                        dvr += dr;
-                        if kind[b].is_boundary() {
-                            div_ext += dv;
-                            hflux_ext += hf;
-                            dvr_ext += dr;
-                        }
-                        // renormalisation data for the next evaluation
-                        let fv = f * vb;
-                        m[0] -= fv * xab.x * xab.x;
-                        m[1] -= fv * xab.x * xab.y;
-                        m[2] -= fv * xab.y * xab.y;
-                        if !solid_b {
-                            gr += xab * (fv * (rb - ra));
-                        }
-                        if shifting {
-                            let qw = wk * inv_w_dx;
-                            let q2 = qw * qw;
-                            gc += xab * (fv * (1.0 + 0.2 * q2 * q2));
-                        }
-                        if kind[b] == Kind::Fluid {
-                            if eps_xsph > 0.0 {
-                                smooth -= vab * (vb * wk);
-                            }
-                            let fw = geom.flux_weight(inv_ra_abs, x[b]);
-                            diff += vb * fw * f * antuono_psi_dot_x(ra, rb, ga, grad[b], xab);
-                        }
+                    let (xa, va, ra, pa) = (x[a], v[a], rho[a], p[a]);
+                    let la = LiquidA {
+                        index: a,
+                        x: xa,
+                        v: va,
+                        rho: ra,
+                        p: pa,
+                        c: c[a],
+                        alpha: alpha[a],
+                        grad: grad[a],
+                        lmat: lmat[a],
+                        inv_r_abs: 1.0 / xa.x.abs(),
+                        inv_w: 1.0 / geom.radius_weight(xa),
+                        inv_r_floored: 1.0 / xa.x.max(adjoint_floor),
+                    };
+                    let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
+                    grid.for_each_neighbour_batch(x, xa, a, s2, |batch| {
+                        liquid_pairs.add_batch(&la, batch, &mut lanes, &mut sums)
                     });
+                    let LiquidSums {
+                        force,
+                        f_visc,
+                        f_ext,
+                        div,
+                        div_ext,
+                        hflux,
+                        dvr,
+                        hflux_ext,
+                        dvr_ext,
+                        diff,
+                        smooth,
+                        m,
+                        gr,
+                        gc,
+                        acc_contact,
+                        u_contact,
+                    } = sums.with_lanes(&lanes);
                     let mut acc = -force / ra + g + acc_contact;
                     if ring {
                         acc += geom.hoop_pressure_acceleration(xa, pa, ra);

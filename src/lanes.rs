@@ -1,0 +1,431 @@
+//! Four-lane f64 arithmetic for the pair loops: `F4` holds one quantity of four pairs and
+//! every operation acts lane by lane.
+//!
+//! Where the build targets AVX (the repository's `.cargo/config.toml` builds for the native
+//! CPU), `F4` is one 256-bit register and each operation one AVX instruction; elsewhere it
+//! is four f64 and each operation four scalar ones. Stable Rust has no portable SIMD type,
+//! and the compiler did not pack plain four-element arrays into vector registers for the
+//! liquid pair body (measured: the array form ran slower than the scalar loop), hence the
+//! intrinsics. Each lane's result is bitwise the scalar operation's either way: IEEE add,
+//! sub, mul, div and sqrt are exactly rounded, and Rust fuses nothing.
+
+use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+/// The number of lanes.
+pub const LANES: usize = 4;
+
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+mod imp {
+    //! AVX: one `__m256d` per `F4`.
+    //!
+    //! SAFETY (every `unsafe` block below): these intrinsics need AVX, and this module is
+    //! compiled only when the build's target has it (`cfg(target_feature = "avx")`), so the
+    //! CPU the binary is built for executes them; loads and stores go through Rust arrays of
+    //! exactly four f64.
+    use std::arch::x86_64::*;
+
+    #[derive(Clone, Copy, Debug)]
+    pub struct Raw(__m256d);
+
+    #[inline(always)]
+    pub fn splat(x: f64) -> Raw {
+        unsafe { Raw(_mm256_set1_pd(x)) }
+    }
+    #[inline(always)]
+    pub fn load(a: [f64; 4]) -> Raw {
+        unsafe { Raw(_mm256_loadu_pd(a.as_ptr())) }
+    }
+    #[inline(always)]
+    pub fn store(r: Raw) -> [f64; 4] {
+        let mut a = [0.0; 4];
+        unsafe { _mm256_storeu_pd(a.as_mut_ptr(), r.0) };
+        a
+    }
+    #[inline(always)]
+    pub fn add(a: Raw, b: Raw) -> Raw {
+        unsafe { Raw(_mm256_add_pd(a.0, b.0)) }
+    }
+    #[inline(always)]
+    pub fn sub(a: Raw, b: Raw) -> Raw {
+        unsafe { Raw(_mm256_sub_pd(a.0, b.0)) }
+    }
+    #[inline(always)]
+    pub fn mul(a: Raw, b: Raw) -> Raw {
+        unsafe { Raw(_mm256_mul_pd(a.0, b.0)) }
+    }
+    #[inline(always)]
+    pub fn div(a: Raw, b: Raw) -> Raw {
+        unsafe { Raw(_mm256_div_pd(a.0, b.0)) }
+    }
+    #[inline(always)]
+    pub fn sqrt(a: Raw) -> Raw {
+        unsafe { Raw(_mm256_sqrt_pd(a.0)) }
+    }
+    /// |a|: the sign bit cleared, as f64::abs.
+    #[inline(always)]
+    pub fn abs(a: Raw) -> Raw {
+        unsafe { Raw(_mm256_andnot_pd(_mm256_set1_pd(-0.0), a.0)) }
+    }
+    /// min(a, b) for a non-NaN b: `vminpd` returns b where either lane is NaN, which is
+    /// what f64::min gives (the non-NaN operand) when b is not NaN.
+    #[inline(always)]
+    pub fn min_not_nan(a: Raw, b: Raw) -> Raw {
+        unsafe { Raw(_mm256_min_pd(a.0, b.0)) }
+    }
+    /// The lanes of `then` where a < b, +0 elsewhere (and where either is NaN).
+    #[inline(always)]
+    pub fn where_less(a: Raw, b: Raw, then: Raw) -> Raw {
+        unsafe { Raw(_mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(a.0, b.0), then.0)) }
+    }
+    /// The lanes of a whose bit is set in `mask` (lane l = bit l), +0 elsewhere.
+    #[inline(always)]
+    pub fn select(a: Raw, mask: u8) -> Raw {
+        unsafe {
+            let m = _mm256_loadu_pd(MASKS[usize::from(mask & 15)].as_ptr());
+            Raw(_mm256_and_pd(m, a.0))
+        }
+    }
+
+    /// All-ones in the lanes whose bit is set, per four-bit mask.
+    static MASKS: [[f64; 4]; 16] = {
+        let ones = f64::from_bits(u64::MAX);
+        let mut t = [[0.0; 4]; 16];
+        let mut k = 0;
+        while k < 16 {
+            let mut l = 0;
+            while l < 4 {
+                if k & (1 << l) != 0 {
+                    t[k][l] = ones;
+                }
+                l += 1;
+            }
+            k += 1;
+        }
+        t
+    };
+}
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+mod imp {
+    //! Portable: four f64, each operation lane by lane.
+    #[derive(Clone, Copy, Debug)]
+    pub struct Raw([f64; 4]);
+
+    #[inline(always)]
+    fn map2(a: Raw, b: Raw, f: impl Fn(f64, f64) -> f64) -> Raw {
+        Raw([
+            f(a.0[0], b.0[0]),
+            f(a.0[1], b.0[1]),
+            f(a.0[2], b.0[2]),
+            f(a.0[3], b.0[3]),
+        ])
+    }
+    #[inline(always)]
+    pub fn splat(x: f64) -> Raw {
+        Raw([x; 4])
+    }
+    #[inline(always)]
+    pub fn load(a: [f64; 4]) -> Raw {
+        Raw(a)
+    }
+    #[inline(always)]
+    pub fn store(r: Raw) -> [f64; 4] {
+        r.0
+    }
+    #[inline(always)]
+    pub fn add(a: Raw, b: Raw) -> Raw {
+        map2(a, b, |x, y| x + y)
+    }
+    #[inline(always)]
+    pub fn sub(a: Raw, b: Raw) -> Raw {
+        map2(a, b, |x, y| x - y)
+    }
+    #[inline(always)]
+    pub fn mul(a: Raw, b: Raw) -> Raw {
+        map2(a, b, |x, y| x * y)
+    }
+    #[inline(always)]
+    pub fn div(a: Raw, b: Raw) -> Raw {
+        map2(a, b, |x, y| x / y)
+    }
+    #[inline(always)]
+    pub fn sqrt(a: Raw) -> Raw {
+        Raw(a.0.map(f64::sqrt))
+    }
+    #[inline(always)]
+    pub fn min_not_nan(a: Raw, b: Raw) -> Raw {
+        map2(a, b, f64::min)
+    }
+    #[inline(always)]
+    pub fn abs(a: Raw) -> Raw {
+        Raw(a.0.map(f64::abs))
+    }
+    #[inline(always)]
+    pub fn where_less(a: Raw, b: Raw, then: Raw) -> Raw {
+        let on = |l: usize| if a.0[l] < b.0[l] { then.0[l] } else { 0.0 };
+        Raw([on(0), on(1), on(2), on(3)])
+    }
+    #[inline(always)]
+    pub fn select(a: Raw, mask: u8) -> Raw {
+        let on = |l: usize| if mask & (1 << l) != 0 { a.0[l] } else { 0.0 };
+        Raw([on(0), on(1), on(2), on(3)])
+    }
+}
+
+/// One f64 per lane.
+#[derive(Clone, Copy, Debug)]
+pub struct F4(imp::Raw);
+
+/// One flag per lane (bit l for lane l), a select mask.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct M4(pub u8);
+
+impl Default for F4 {
+    #[inline(always)]
+    fn default() -> F4 {
+        F4::splat(0.0)
+    }
+}
+
+impl F4 {
+    /// The same value in every lane.
+    #[inline(always)]
+    pub fn splat(x: f64) -> F4 {
+        F4(imp::splat(x))
+    }
+
+    /// The four lanes from an array.
+    #[inline(always)]
+    pub fn new(a: [f64; LANES]) -> F4 {
+        F4(imp::load(a))
+    }
+
+    /// The four lanes as an array.
+    #[inline(always)]
+    pub fn to_array(self) -> [f64; LANES] {
+        imp::store(self.0)
+    }
+
+    /// Lane-wise min with a value that is not NaN (as f64::min: a NaN lane of `self`
+    /// gives `o`).
+    #[inline(always)]
+    pub fn min_with(self, o: f64) -> F4 {
+        F4(imp::min_not_nan(self.0, imp::splat(o)))
+    }
+
+    /// Lane-wise |x|.
+    #[inline(always)]
+    pub fn abs(self) -> F4 {
+        F4(imp::abs(self.0))
+    }
+
+    /// Lane-wise square root.
+    #[inline(always)]
+    pub fn sqrt(self) -> F4 {
+        F4(imp::sqrt(self.0))
+    }
+
+    /// `self` in the lanes where `m` holds, +0 elsewhere (a NaN in an unselected lane
+    /// does not leak).
+    #[inline(always)]
+    pub fn select(self, m: M4) -> F4 {
+        F4(imp::select(self.0, m.0))
+    }
+
+    /// `then` in the lanes where `self` < `bound`, +0 elsewhere (and where `self` is NaN).
+    #[inline(always)]
+    pub fn where_less(self, bound: f64, then: F4) -> F4 {
+        F4(imp::where_less(self.0, imp::splat(bound), then.0))
+    }
+
+    /// The lanes added in the order 0, 1, 2, 3 (deterministic).
+    #[inline(always)]
+    pub fn sum(self) -> f64 {
+        let a = self.to_array();
+        a[0] + a[1] + a[2] + a[3]
+    }
+}
+
+impl M4 {
+    /// The mask of four flags.
+    #[inline(always)]
+    pub fn from_flags(f: [bool; LANES]) -> M4 {
+        M4(u8::from(f[0]) | u8::from(f[1]) << 1 | u8::from(f[2]) << 2 | u8::from(f[3]) << 3)
+    }
+
+    /// Lane-wise and.
+    #[inline(always)]
+    pub fn and(self, o: M4) -> M4 {
+        M4(self.0 & o.0)
+    }
+
+    /// Lane-wise and-not (self and not o).
+    #[inline(always)]
+    pub fn and_not(self, o: M4) -> M4 {
+        M4(self.0 & !o.0)
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $tra:ident, $fa:ident) => {
+        impl $tr for F4 {
+            type Output = F4;
+            #[inline(always)]
+            fn $f(self, o: F4) -> F4 {
+                F4(imp::$f(self.0, o.0))
+            }
+        }
+        impl $tr<f64> for F4 {
+            type Output = F4;
+            #[inline(always)]
+            fn $f(self, o: f64) -> F4 {
+                F4(imp::$f(self.0, imp::splat(o)))
+            }
+        }
+        impl $tr<F4> for f64 {
+            type Output = F4;
+            #[inline(always)]
+            fn $f(self, o: F4) -> F4 {
+                F4(imp::$f(imp::splat(self), o.0))
+            }
+        }
+        impl $tra for F4 {
+            #[inline(always)]
+            fn $fa(&mut self, o: F4) {
+                *self = $tr::$f(*self, o);
+            }
+        }
+    };
+}
+
+lane_op!(Add, add, AddAssign, add_assign);
+lane_op!(Sub, sub, SubAssign, sub_assign);
+lane_op!(Mul, mul, MulAssign, mul_assign);
+lane_op!(Div, div, DivAssign, div_assign);
+
+impl Neg for F4 {
+    type Output = F4;
+    #[inline(always)]
+    fn neg(self) -> F4 {
+        // (-1) x is exact and gives -0 for +0, as -x does (0 - x would give +0)
+        self * -1.0
+    }
+}
+
+/// A 2-vector of lanes (x and y of four pairs).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct V4 {
+    pub x: F4,
+    pub y: F4,
+}
+
+impl V4 {
+    /// (x, y).
+    #[inline(always)]
+    pub fn new(x: F4, y: F4) -> V4 {
+        V4 { x, y }
+    }
+
+    /// The same 2-vector in every lane.
+    #[inline(always)]
+    pub fn splat(v: glam::DVec2) -> V4 {
+        V4::new(F4::splat(v.x), F4::splat(v.y))
+    }
+
+    /// x . o, as glam's `dot` (x x' + y y').
+    #[inline(always)]
+    pub fn dot(self, o: V4) -> F4 {
+        self.x * o.x + self.y * o.y
+    }
+
+    /// Both components times s (glam's `v * s`).
+    #[inline(always)]
+    pub fn scale(self, s: F4) -> V4 {
+        V4::new(self.x * s, self.y * s)
+    }
+
+    /// Both components where `m` holds, +0 elsewhere.
+    #[inline(always)]
+    pub fn select(self, m: M4) -> V4 {
+        V4::new(self.x.select(m), self.y.select(m))
+    }
+
+    /// The symmetric matrix (xx, xy, yy) applied to it, as physics::diffusion::sym_apply.
+    #[inline(always)]
+    pub fn sym_apply(self, l: [F4; 3]) -> V4 {
+        V4::new(l[0] * self.x + l[1] * self.y, l[1] * self.x + l[2] * self.y)
+    }
+
+    /// The lane sums of both components, lanes in order.
+    #[inline(always)]
+    pub fn sum(self) -> glam::DVec2 {
+        glam::DVec2::new(self.x.sum(), self.y.sum())
+    }
+}
+
+impl Add for V4 {
+    type Output = V4;
+    #[inline(always)]
+    fn add(self, o: V4) -> V4 {
+        V4::new(self.x + o.x, self.y + o.y)
+    }
+}
+
+impl Sub for V4 {
+    type Output = V4;
+    #[inline(always)]
+    fn sub(self, o: V4) -> V4 {
+        V4::new(self.x - o.x, self.y - o.y)
+    }
+}
+
+impl AddAssign for V4 {
+    #[inline(always)]
+    fn add_assign(&mut self, o: V4) {
+        *self = *self + o;
+    }
+}
+
+impl SubAssign for V4 {
+    #[inline(always)]
+    fn sub_assign(&mut self, o: V4) {
+        *self = *self - o;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every lane of every operation is the scalar operation, bitwise.
+    #[test]
+    fn lanes_are_the_scalar_operations() {
+        let xs = [1.5, -2.25, 1e-300, 7.0e8];
+        let ys = [0.3, 4.0, -3.0, 1.0 / 3.0];
+        let (a, b) = (F4::new(xs), F4::new(ys));
+        let bits = |f: F4| f.to_array().map(f64::to_bits);
+        for l in 0..LANES {
+            let (x, y) = (xs[l], ys[l]);
+            assert_eq!(bits(a + b)[l], (x + y).to_bits());
+            assert_eq!(bits(a - b)[l], (x - y).to_bits());
+            assert_eq!(bits(a * b)[l], (x * y).to_bits());
+            assert_eq!(bits(a / b)[l], (x / y).to_bits());
+            assert_eq!(bits(2.0 * a - b)[l], (2.0 * x - y).to_bits());
+            assert_eq!(bits(-a)[l], (-x).to_bits());
+            assert_eq!(bits(a.min_with(0.0))[l], x.min(0.0).to_bits());
+            assert_eq!(bits((a * a).sqrt())[l], (x * x).sqrt().to_bits());
+        }
+        assert_eq!(bits(-F4::splat(0.0))[0], (-0.0f64).to_bits());
+        assert_eq!(a.sum(), ((1.5 + -2.25) + 1e-300) + 7.0e8);
+        // NaN: min gives the other operand, as f64::min; select drops it
+        let nan = F4::new([f64::NAN, 1.0, f64::NAN, f64::NAN]);
+        assert_eq!(nan.min_with(0.0).to_array(), [0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(a.where_less(1.0, b).to_array(), [0.0, 4.0, -3.0, 0.0]);
+        assert_eq!(nan.where_less(2.0, b).to_array(), [0.0, 4.0, 0.0, 0.0]);
+        let m = M4::from_flags([true, true, false, false]).and_not(M4::from_flags([true; 4]));
+        assert_eq!(nan.select(m).to_array(), [0.0; 4]);
+        let m = M4::from_flags([false, true, true, false]);
+        assert_eq!(nan.select(m).to_array()[1], 1.0);
+        assert!(nan.select(m).to_array()[2].is_nan());
+    }
+}

@@ -1,0 +1,928 @@
+//! The liquid's part of the one pair loop: for a liquid particle a, the terms of each pair
+//! (a, b) in the momentum, continuity and diffusion sums and the renormalisation data for
+//! the next evaluation (physics:: holds the equations, geometry:: the axisymmetric
+//! weights), and their sums in a fixed order.
+//!
+//! Speed by design (issue 2): the neighbours arrive in batches of indices
+//! (`CellGrid::for_each_neighbour_batch`), and the liquid pairs are evaluated four at a
+//! time in `F4` lanes (crate::lanes: one AVX register per quantity), each lane the scalar
+//! equation of one pair; the sums are kept per lane and the four lanes added in a fixed
+//! order at the end, so the result does not depend on the thread count. Pairs with a solid
+//! particle are masked out of the lanes and evaluated on their own (`solid_pair`), in the
+//! visit order. On the dam-break bench the force pass fell from 1.01-1.04 s to 0.83-0.85 s
+//! per 100 steps (one thread), on the medium bubble from 4.58 to 3.29 s per 40 steps. Two
+//! other forms were measured slower than the scalar loop and dropped: lanes of plain
+//! four-element arrays (the compiler kept them scalar) and lanes whose sums stayed in the
+//! scalar visit order (the per-pair adds cost what the lanes saved).
+
+use super::solid_setup::Coupling;
+use crate::geometry::Geometry;
+use crate::kernel::KernelEval;
+use crate::lanes::{F4, LANES, M4, V4};
+use crate::material::SymTensor;
+use crate::particles::Kind;
+use crate::physics::continuity::velocity_divergence_pair;
+use crate::physics::diffusion::sym_apply;
+use crate::physics::momentum::{difference_pressure_coefficient, symmetric_pressure_coefficient};
+use crate::physics::solid::{
+    contact_pair, coupling_pressure, interface_coefficient, normal_approach, stress_dot, Contact,
+};
+use crate::physics::viscosity::monaghan_viscous_pressure;
+use glam::DVec2;
+
+/// Read-only view of the evaluation fields and the numerics that the liquid pair terms need.
+pub(super) struct LiquidPairs<'a> {
+    pub(super) x: &'a [DVec2],
+    pub(super) v: &'a [DVec2],
+    pub(super) kind: &'a [Kind],
+    pub(super) rho: &'a [f64],
+    pub(super) p: &'a [f64],
+    pub(super) area: &'a [f64],
+    pub(super) c: &'a [f64],
+    pub(super) alpha: &'a [f64],
+    pub(super) mass: &'a [f64],
+    /// Renormalised density gradients of the last evaluation, kg/m^4.
+    pub(super) grad: &'a [DVec2],
+    /// Renormalisation matrices of the last evaluation (xx, xy, yy).
+    pub(super) lmat: &'a [[f64; 3]],
+    pub(super) sigma: &'a [SymTensor],
+    pub(super) snormal: &'a [DVec2],
+    pub(super) p_ext: &'a [f64],
+    pub(super) geom: Geometry,
+    pub(super) h: f64,
+    pub(super) beta: f64,
+    /// Factor on grad W (simulation::liquid_gradient_scale).
+    pub(super) g_scale: f64,
+    /// Symmetric (p_a + p_b) rather than difference (p_b - p_a) pressure pairs.
+    pub(super) symmetric: bool,
+    /// Ring-weighted symmetric pressure pairs (`MomentumForm::RingWeighted`).
+    pub(super) ring: bool,
+    /// The corrected pressure term L grad W (`kernel_correction`).
+    pub(super) corrected: bool,
+    /// The renormalised divergence L_a grad W (`corrected_divergence`).
+    pub(super) corr_div: bool,
+    /// The area-adjoint axisymmetric divergence (`MomentumForm::AreaAdjoint`).
+    pub(super) adjoint: bool,
+    /// The flux-form hoop sums of the continuity equation.
+    pub(super) flux_hoop: bool,
+    pub(super) shifting: bool,
+    /// 1 / W(dx) of the shifting's tensile correction.
+    pub(super) inv_w_dx: f64,
+    pub(super) eps_xsph: f64,
+    pub(super) coupling: Coupling,
+    pub(super) contact: Contact,
+    pub(super) ke: KernelEval,
+}
+
+/// What the pair terms read of particle a (and values derived from it once).
+#[derive(Clone, Copy)]
+pub(super) struct LiquidA {
+    pub(super) index: usize,
+    pub(super) x: DVec2,
+    pub(super) v: DVec2,
+    pub(super) rho: f64,
+    pub(super) p: f64,
+    pub(super) c: f64,
+    pub(super) alpha: f64,
+    pub(super) grad: DVec2,
+    pub(super) lmat: [f64; 3],
+    /// 1 / |r_a| (flux weights of the diffusion).
+    pub(super) inv_r_abs: f64,
+    /// 1 / w(x_a) (ring weights).
+    pub(super) inv_w: f64,
+    /// 1 / max(r_a, adjoint floor) (area-adjoint divergence weights).
+    pub(super) inv_r_floored: f64,
+}
+
+/// The terms pair (a, b) adds to particle a's sums.
+#[derive(Clone, Copy, Default)]
+struct PairTerms {
+    /// Pressure and viscous force sum_b V_b (coefficient) grad W (its part of `force`).
+    force: DVec2,
+    /// Its viscous part V_b q grad W.
+    visc: DVec2,
+    /// Liquid-solid pairs with no-slip coupling: the shear part, subtracted from `force`.
+    no_slip: DVec2,
+    div: f64,
+    hoop_flux: f64,
+    dvr: f64,
+    moment: [f64; 3],
+    grad_rho: DVec2,
+    shift: DVec2,
+    smooth: DVec2,
+    diff: f64,
+    contact_acc: DVec2,
+    contact_u: f64,
+}
+
+/// Particle a's pair sums in the force pass.
+#[derive(Clone, Copy, Default)]
+pub(super) struct LiquidSums {
+    /// sum_b V_b (coefficient) grad W.
+    pub(super) force: DVec2,
+    /// The parts of `force` from viscosity and from boundary particles (energy).
+    pub(super) f_visc: DVec2,
+    pub(super) f_ext: DVec2,
+    /// The velocity divergence and its share from boundary particles.
+    pub(super) div: f64,
+    pub(super) div_ext: f64,
+    /// Flux-form hoop sums and dv_r/dr (all pairs; of boundary pairs).
+    pub(super) hflux: f64,
+    pub(super) dvr: f64,
+    pub(super) hflux_ext: f64,
+    pub(super) dvr_ext: f64,
+    /// Density diffusion sum.
+    pub(super) diff: f64,
+    /// XSPH smoothing sum.
+    pub(super) smooth: DVec2,
+    /// Moment matrix sum_b V_b (x_b - x_a) (x) grad W (xx, xy, yy).
+    pub(super) m: [f64; 3],
+    /// Unrenormalised density gradient.
+    pub(super) gr: DVec2,
+    /// Shifting concentration gradient.
+    pub(super) gc: DVec2,
+    /// Penalty contact with solid neighbours: acceleration, potential (J).
+    pub(super) acc_contact: DVec2,
+    pub(super) u_contact: f64,
+}
+
+impl LiquidPairs<'_> {
+    /// The terms of pair (a, b) for a solid particle b: the solid's stress enters as the
+    /// pressure the pair formula needs (physics::solid::coupling_pressure), its normal
+    /// approach speed into the viscosity, the interface carries no tension, and the
+    /// penalty contact (physics::solid::contact_pair) keeps the particles apart.
+    #[inline(never)]
+    fn solid_pair(&self, a: &LiquidA, b: usize, xab: DVec2, r2: f64, wk: f64, f: f64) -> PairTerms {
+        let gw = xab * (f * self.g_scale);
+        let vb = self.area[b];
+        let vab = a.v - self.v[b];
+        let pb = coupling_pressure(
+            self.coupling,
+            &self.sigma[b],
+            self.snormal[b],
+            xab,
+            self.p_ext[b],
+        );
+        let q = monaghan_viscous_pressure(
+            normal_approach(vab, self.snormal[b], xab),
+            r2,
+            self.h,
+            0.5 * (a.c + self.c[b]),
+            0.5 * (a.rho + self.rho[b]),
+            0.5 * (a.alpha + self.alpha[b]),
+            self.beta,
+        );
+        let mut t = self.kinematic_terms(a, self.x[b], self.v[b], xab, gw, vab, vb, wk, f);
+        t.visc = gw * (vb * q);
+        if self.corrected && self.symmetric {
+            let wb = if self.ring {
+                self.geom.radius_weight(self.x[b]) * a.inv_w
+            } else {
+                1.0
+            };
+            t.force = sym_apply(a.lmat, gw) * (vb * a.p)
+                + sym_apply(self.lmat[b], gw) * (vb * pb * wb)
+                + gw * (vb * q);
+        } else {
+            let coef = interface_coefficient(self.pressure_coefficient(a, self.x[b], pb));
+            t.force = gw * (vb * (coef + q));
+            if self.coupling == Coupling::NoSlip {
+                // full solid stress: replace -p_b by sigma_b (shear too)
+                t.no_slip = (stress_dot(&self.sigma[b], gw) + gw * pb) * vb;
+            }
+        }
+        if r2 < self.contact.range * self.contact.range {
+            let mass = self.mass;
+            (t.contact_acc, t.contact_u) =
+                contact_pair(xab, r2, mass[a.index], mass[b], &self.contact);
+        }
+        t
+    }
+
+    /// The pressure pair's coefficient: p_b - p_a (difference form), p_a + p_b w_b / w_a
+    /// (ring-weighted) or p_a + p_b (physics::momentum).
+    #[inline(always)]
+    fn pressure_coefficient(&self, a: &LiquidA, xb: DVec2, pb: f64) -> f64 {
+        if !self.symmetric {
+            difference_pressure_coefficient(a.p, pb)
+        } else if self.ring {
+            symmetric_pressure_coefficient(a.p, pb, self.geom.radius_weight(xb) * a.inv_w)
+        } else {
+            symmetric_pressure_coefficient(a.p, pb, 1.0)
+        }
+    }
+
+    /// The terms every pair has, whatever b's kind: the continuity pair, the flux-form hoop
+    /// sums, the moments of the renormalisation and the shifting gradient.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn kinematic_terms(
+        &self,
+        a: &LiquidA,
+        xb: DVec2,
+        v_b: DVec2,
+        xab: DVec2,
+        gw: DVec2,
+        vab: DVec2,
+        vb: f64,
+        wk: f64,
+        f: f64,
+    ) -> PairTerms {
+        let gwc = if self.corr_div {
+            sym_apply(a.lmat, gw)
+        } else {
+            gw
+        };
+        let div = velocity_divergence_pair(
+            vb,
+            if self.adjoint {
+                vab * self
+                    .geom
+                    .adjoint_divergence_weight(a.x, xb, a.inv_r_floored)
+            } else {
+                vab
+            },
+            gwc,
+        );
+        let (hoop_flux, dvr) = if self.flux_hoop {
+            (
+                self.geom.hoop_flux_pair(vb, a.x.x, xb, v_b, gwc),
+                // (dv_r/dr)_a pair term V_b (v_b - v_a)_r g_r
+                -vb * (vab.x * gwc.x),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let fv = f * vb;
+        let shift = if self.shifting {
+            let qw = wk * self.inv_w_dx;
+            let q2 = qw * qw;
+            xab * (fv * (1.0 + 0.2 * q2 * q2))
+        } else {
+            DVec2::ZERO
+        };
+        PairTerms {
+            div,
+            hoop_flux,
+            dvr,
+            moment: [fv * xab.x * xab.x, fv * xab.x * xab.y, fv * xab.y * xab.y],
+            shift,
+            ..PairTerms::default()
+        }
+    }
+
+    /// Adds particle a's pairs with a batch of its neighbours `nb` (in visit order) to its
+    /// sums: the liquid pairs four at a time into the lane sums (lanes past the batch's end,
+    /// and solid b's, masked out), a solid b's terms computed on their own, in order.
+    #[inline(always)]
+    pub(super) fn add_batch(
+        &self,
+        a: &LiquidA,
+        nb: &[u32],
+        lane_sums: &mut LaneSums,
+        s: &mut LiquidSums,
+    ) {
+        for chunk in nb.chunks(LANES) {
+            let m = chunk.len();
+            let b: [usize; LANES] = std::array::from_fn(|l| chunk[l.min(m - 1)] as usize);
+            let kind = b.map(|b| self.kind[b]);
+            let solid = M4::from_flags(kind.map(Kind::is_solid));
+            let valid = M4((1u8 << m) - 1);
+            let liquid = valid.and_not(solid);
+            let boundary = M4::from_flags(kind.map(Kind::is_boundary));
+            let mask = LaneMask {
+                liquid,
+                boundary: liquid.and(boundary),
+                interior: liquid.and_not(boundary),
+                fluid: liquid.and(M4::from_flags(kind.map(|k| k == Kind::Fluid))),
+            };
+            lane_sums.add(&self.liquid_lanes(a, &self.gather(b)), &mask);
+            if valid.and(solid) != M4(0) {
+                for &b in chunk {
+                    let b = b as usize;
+                    if self.kind[b].is_solid() {
+                        let xab = a.x - self.x[b];
+                        let r2 = xab.length_squared();
+                        let (w, f) = self.ke.w_and_f(r2.sqrt());
+                        s.add(self.kind[b], &self.solid_pair(a, b, xab, r2, w, f));
+                    }
+                }
+            }
+        }
+    }
+
+    /// What the liquid pairs with the four particles b read of them.
+    #[inline(always)]
+    fn gather(&self, b: [usize; LANES]) -> Lanes {
+        macro_rules! lanes {
+            ($f:expr) => {{
+                let f = $f;
+                F4::new([f(b[0]), f(b[1]), f(b[2]), f(b[3])])
+            }};
+        }
+        let (x, v, g) = (self.x, self.v, self.grad);
+        Lanes {
+            xb: V4::new(lanes!(|j: usize| x[j].x), lanes!(|j: usize| x[j].y)),
+            vb: V4::new(lanes!(|j: usize| v[j].x), lanes!(|j: usize| v[j].y)),
+            area: lanes!(|j: usize| self.area[j]),
+            p: lanes!(|j: usize| self.p[j]),
+            rho: lanes!(|j: usize| self.rho[j]),
+            c: lanes!(|j: usize| self.c[j]),
+            alpha: lanes!(|j: usize| self.alpha[j]),
+            grad: V4::new(lanes!(|j: usize| g[j].x), lanes!(|j: usize| g[j].y)),
+            lmat: if self.corrected {
+                [
+                    lanes!(|j: usize| self.lmat[j][0]),
+                    lanes!(|j: usize| self.lmat[j][1]),
+                    lanes!(|j: usize| self.lmat[j][2]),
+                ]
+            } else {
+                [F4::splat(1.0), F4::splat(0.0), F4::splat(1.0)]
+            },
+        }
+    }
+
+    /// The terms of four pairs (a, b) with liquid or boundary particles b, lane by lane
+    /// the scalar equations: the kernel (KernelEval::w_and_f_lanes), the symmetric (or
+    /// difference, or ring-weighted, or corrected) pressure term (physics::momentum) with
+    /// Monaghan's viscous pressure (physics::viscosity::monaghan_viscous_pressure), the
+    /// continuity pair (physics::continuity::velocity_divergence_pair, with L_a under
+    /// `corrected_divergence`), the flux-form hoop sums (Geometry::hoop_flux_pair), the
+    /// moments and density gradient of the renormalisation (physics::diffusion), the
+    /// shifting gradient, XSPH and the Antuono diffusion
+    /// (physics::diffusion::antuono_psi_dot_x through Geometry::flux_weight). The test
+    /// `lanes_equal_the_scalar_pair_terms` holds each lane to the scalar functions.
+    #[inline(always)]
+    fn liquid_lanes(&self, a: &LiquidA, d: &Lanes) -> LaneTerms {
+        let axisymmetric = self.geom.is_axisymmetric();
+        let xab = V4::splat(a.x) - d.xb;
+        let r2 = xab.dot(xab);
+        let (wk, f) = self.ke.w_and_f_lanes(r2);
+        let gw = xab.scale(f * self.g_scale);
+        let vab = V4::splat(a.v) - d.vb;
+        // Monaghan's viscous pressure rho_bar (-alpha c_bar mu + beta mu^2)
+        let mu = self.h * vab.dot(xab).min_with(0.0) / (r2 + 0.01 * self.h * self.h);
+        let (c_bar, rho_bar) = (0.5 * (a.c + d.c), 0.5 * (a.rho + d.rho));
+        let q = rho_bar * (-(0.5 * (a.alpha + d.alpha)) * c_bar * mu + self.beta * mu * mu);
+        // ring weights w_b / w_a (Geometry::radius_weight: r in axisymmetric geometry)
+        let wb = if self.ring && axisymmetric {
+            d.xb.x * a.inv_w
+        } else {
+            F4::splat(1.0)
+        };
+        let la = a.lmat.map(F4::splat);
+        let force = if self.corrected && self.symmetric {
+            gw.sym_apply(la).scale(d.area * a.p)
+                + gw.sym_apply(d.lmat).scale(d.area * d.p * wb)
+                + gw.scale(d.area * q)
+        } else {
+            let coef = if self.symmetric {
+                a.p + d.p * wb
+            } else {
+                d.p - a.p
+            };
+            gw.scale(d.area * (coef + q))
+        };
+        let visc = gw.scale(d.area * q);
+        // the continuity pair, with the renormalised gradient under `corrected_divergence`
+        let gwc = if self.corr_div { gw.sym_apply(la) } else { gw };
+        let vab_div = if self.adjoint && axisymmetric {
+            vab.scale(1.0 + (d.xb.x - a.x.x) * a.inv_r_floored)
+        } else {
+            vab
+        };
+        let div = d.area * vab_div.dot(gwc);
+        let (hf, dvr) = if self.flux_hoop && axisymmetric {
+            // V_b (r_b - r_a) v_b . g and the (dv_r/dr)_a pair term V_b (v_b - v_a)_r g_r
+            (
+                d.area * (d.xb.x - a.x.x) * d.vb.dot(gwc),
+                -d.area * (vab.x * gwc.x),
+            )
+        } else {
+            (F4::default(), F4::default())
+        };
+        // renormalisation data for the next evaluation: moments, density gradient
+        let fv = f * d.area;
+        let m = [fv * xab.x * xab.x, fv * xab.x * xab.y, fv * xab.y * xab.y];
+        let gr = xab.scale(fv * (d.rho - a.rho));
+        let shift = if self.shifting {
+            let qw = wk * self.inv_w_dx;
+            let q2 = qw * qw;
+            xab.scale(fv * (1.0 + 0.2 * q2 * q2))
+        } else {
+            V4::default()
+        };
+        let smooth = if self.eps_xsph > 0.0 {
+            vab.scale(d.area * wk)
+        } else {
+            V4::default()
+        };
+        // density diffusion (Antuono et al. 2010) through the mean ring: psi . x_ab =
+        // -2 (rho_b - rho_a) - (g_a + g_b) . x_ab, flux weight (|r_a| + |r_b|) / (2 |r_a|)
+        let fw = if axisymmetric {
+            0.5 * (1.0 + d.xb.x.abs() * a.inv_r_abs)
+        } else {
+            F4::splat(1.0)
+        };
+        let psi = -2.0 * (d.rho - a.rho) - (V4::splat(a.grad) + d.grad).dot(xab);
+        let diff = d.area * fw * f * psi;
+        LaneTerms {
+            force,
+            visc,
+            div,
+            hf,
+            dvr,
+            m,
+            gr,
+            shift,
+            smooth,
+            diff,
+        }
+    }
+}
+
+/// What the liquid pairs with four particles b read of them: position, velocity, area,
+/// pressure, density, sound speed, viscosity coefficient, density gradient and (with
+/// `kernel_correction`) L_b.
+struct Lanes {
+    xb: V4,
+    vb: V4,
+    area: F4,
+    p: F4,
+    rho: F4,
+    c: F4,
+    alpha: F4,
+    grad: V4,
+    lmat: [F4; 3],
+}
+
+/// The terms of four liquid pairs (see `PairTerms`).
+struct LaneTerms {
+    force: V4,
+    visc: V4,
+    div: F4,
+    hf: F4,
+    dvr: F4,
+    m: [F4; 3],
+    gr: V4,
+    shift: V4,
+    smooth: V4,
+    diff: F4,
+}
+
+/// The lanes that hold a liquid pair (inside the batch, b not solid), and of those the
+/// ones with a boundary b, a dynamic (non-boundary) b, a liquid (`Kind::Fluid`) b.
+struct LaneMask {
+    liquid: M4,
+    boundary: M4,
+    interior: M4,
+    fluid: M4,
+}
+
+/// Particle a's sums over its liquid pairs, one partial sum per lane (the lanes are added
+/// in a fixed order at the end: `LiquidSums::with_lanes`).
+#[derive(Default)]
+pub(super) struct LaneSums {
+    force: V4,
+    f_visc: V4,
+    f_ext: V4,
+    div: F4,
+    div_ext: F4,
+    hf: F4,
+    dvr: F4,
+    hf_ext: F4,
+    dvr_ext: F4,
+    m: [F4; 3],
+    gr: V4,
+    shift: V4,
+    smooth: V4,
+    diff: F4,
+}
+
+impl LaneSums {
+    /// Adds four pairs' terms, picked by b's kind as `LiquidSums::add` does.
+    #[inline(always)]
+    fn add(&mut self, t: &LaneTerms, k: &LaneMask) {
+        self.force += t.force.select(k.liquid);
+        self.f_ext += t.force.select(k.boundary);
+        self.f_visc += t.visc.select(k.interior);
+        self.div += t.div.select(k.liquid);
+        self.hf += t.hf.select(k.liquid);
+        self.dvr += t.dvr.select(k.liquid);
+        self.div_ext += t.div.select(k.boundary);
+        self.hf_ext += t.hf.select(k.boundary);
+        self.dvr_ext += t.dvr.select(k.boundary);
+        for (s, m) in self.m.iter_mut().zip(&t.m) {
+            *s -= m.select(k.liquid);
+        }
+        self.gr += t.gr.select(k.liquid);
+        self.shift += t.shift.select(k.liquid);
+        self.smooth -= t.smooth.select(k.fluid);
+        self.diff += t.diff.select(k.fluid);
+    }
+}
+
+impl LiquidSums {
+    /// These sums (the solid pairs') plus the liquid pairs' lane sums, the lanes added in
+    /// order 0, 1, 2, 3 (deterministic).
+    #[inline(always)]
+    pub(super) fn with_lanes(self, l: &LaneSums) -> LiquidSums {
+        let v = |x: V4| DVec2::new(x.x.sum(), x.y.sum());
+        LiquidSums {
+            force: v(l.force) + self.force,
+            f_visc: v(l.f_visc) + self.f_visc,
+            f_ext: v(l.f_ext) + self.f_ext,
+            div: l.div.sum() + self.div,
+            div_ext: l.div_ext.sum() + self.div_ext,
+            hflux: l.hf.sum() + self.hflux,
+            dvr: l.dvr.sum() + self.dvr,
+            hflux_ext: l.hf_ext.sum() + self.hflux_ext,
+            dvr_ext: l.dvr_ext.sum() + self.dvr_ext,
+            diff: l.diff.sum() + self.diff,
+            smooth: v(l.smooth) + self.smooth,
+            m: [0, 1, 2].map(|k| l.m[k].sum() + self.m[k]),
+            gr: v(l.gr) + self.gr,
+            gc: v(l.shift) + self.gc,
+            acc_contact: self.acc_contact,
+            u_contact: self.u_contact,
+        }
+    }
+
+    /// Adds one pair's terms, picked by b's kind: boundary pairs count towards the external
+    /// work, liquid pairs towards the viscous; solids carry no density gradient; only liquid
+    /// neighbours diffuse and smooth.
+    #[inline(always)]
+    fn add(&mut self, kind: Kind, t: &PairTerms) {
+        let solid = kind.is_solid();
+        if solid {
+            self.acc_contact += t.contact_acc;
+            self.u_contact += t.contact_u;
+        }
+        self.force += t.force;
+        if kind.is_boundary() {
+            self.f_ext += t.force;
+        } else {
+            self.f_visc += t.visc;
+        }
+        if solid {
+            self.force -= t.no_slip;
+        }
+        self.div += t.div;
+        self.hflux += t.hoop_flux;
+        self.dvr += t.dvr;
+        if kind.is_boundary() {
+            self.div_ext += t.div;
+            self.hflux_ext += t.hoop_flux;
+            self.dvr_ext += t.dvr;
+        }
+        self.m[0] -= t.moment[0];
+        self.m[1] -= t.moment[1];
+        self.m[2] -= t.moment[2];
+        if !solid {
+            self.gr += t.grad_rho;
+        }
+        self.gc += t.shift;
+        if kind == Kind::Fluid {
+            self.smooth -= t.smooth;
+            self.diff += t.diff;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Geometry;
+    use crate::kernel::Kernel;
+    use crate::physics::continuity::velocity_divergence_pair;
+    use crate::physics::diffusion::antuono_psi_dot_x;
+    use crate::physics::momentum::{
+        difference_pressure_coefficient, symmetric_pressure_coefficient,
+    };
+    use crate::physics::viscosity::monaghan_viscous_pressure;
+
+    /// Deterministic numbers in [-0.5, 0.5) (SplitMix64).
+    fn rng(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = *seed;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+
+    /// A particle a at the centre of seven random neighbours within the support (r > 0),
+    /// with random liquid states, some of them walls.
+    struct Scene {
+        x: Vec<DVec2>,
+        v: Vec<DVec2>,
+        kind: Vec<Kind>,
+        rho: Vec<f64>,
+        p: Vec<f64>,
+        area: Vec<f64>,
+        c: Vec<f64>,
+        alpha: Vec<f64>,
+        mass: Vec<f64>,
+        grad: Vec<DVec2>,
+        lmat: Vec<[f64; 3]>,
+        h: f64,
+    }
+
+    fn scene(seed: &mut u64) -> Scene {
+        let (n, h) = (8, 1.3e-6);
+        let x: Vec<DVec2> = (0..n)
+            .map(|i| {
+                let d = if i == 0 {
+                    DVec2::ZERO
+                } else {
+                    DVec2::new(rng(seed), rng(seed)) * 3.5 * h
+                };
+                DVec2::new(4.0 * h, 0.0) + d
+            })
+            .collect();
+        let rho: Vec<f64> = (0..n).map(|_| 1000.0 * (1.0 + 0.02 * rng(seed))).collect();
+        Scene {
+            v: (0..n)
+                .map(|_| DVec2::new(rng(seed), rng(seed)) * 30.0)
+                .collect(),
+            kind: (0..n)
+                .map(|i| if i % 3 == 2 { Kind::Wall } else { Kind::Fluid })
+                .collect(),
+            p: rho.iter().map(|r| 2e9 * (r / 1000.0 - 1.0)).collect(),
+            area: (0..n).map(|_| 1e-12 * (1.0 + 0.1 * rng(seed))).collect(),
+            c: (0..n).map(|_| 1500.0 * (1.0 + 0.05 * rng(seed))).collect(),
+            alpha: (0..n).map(|_| 0.1 + 0.05 * rng(seed)).collect(),
+            mass: vec![1e-9; n],
+            grad: (0..n)
+                .map(|_| DVec2::new(rng(seed), rng(seed)) * 1e7)
+                .collect(),
+            lmat: (0..n)
+                .map(|_| {
+                    [
+                        1.0 + 0.1 * rng(seed),
+                        0.1 * rng(seed),
+                        1.0 + 0.1 * rng(seed),
+                    ]
+                })
+                .collect(),
+            rho,
+            x,
+            h,
+        }
+    }
+
+    /// The liquid pair terms of a and b from the scalar functions (physics::, geometry::),
+    /// in the order `liquid_lanes` computes them.
+    fn scalar_terms(lp: &LiquidPairs, a: &LiquidA, b: usize) -> [f64; 19] {
+        let xab = a.x - lp.x[b];
+        let r2 = xab.length_squared();
+        let (wk, f) = lp.ke.w_and_f(r2.sqrt());
+        let gw = xab * (f * lp.g_scale);
+        let (vb, vab, pb, rb) = (lp.area[b], a.v - lp.v[b], lp.p[b], lp.rho[b]);
+        let q = monaghan_viscous_pressure(
+            vab.dot(xab),
+            r2,
+            lp.h,
+            0.5 * (a.c + lp.c[b]),
+            0.5 * (a.rho + rb),
+            0.5 * (a.alpha + lp.alpha[b]),
+            lp.beta,
+        );
+        let wb = if lp.ring {
+            lp.geom.radius_weight(lp.x[b]) * a.inv_w
+        } else {
+            1.0
+        };
+        let force = if lp.corrected && lp.symmetric {
+            sym_apply(a.lmat, gw) * (vb * a.p)
+                + sym_apply(lp.lmat[b], gw) * (vb * pb * wb)
+                + gw * (vb * q)
+        } else {
+            let coef = if lp.symmetric {
+                symmetric_pressure_coefficient(a.p, pb, wb)
+            } else {
+                difference_pressure_coefficient(a.p, pb)
+            };
+            gw * (vb * (coef + q))
+        };
+        let visc = gw * (vb * q);
+        let gwc = if lp.corr_div {
+            sym_apply(a.lmat, gw)
+        } else {
+            gw
+        };
+        let vab_div = if lp.adjoint {
+            vab * lp
+                .geom
+                .adjoint_divergence_weight(a.x, lp.x[b], a.inv_r_floored)
+        } else {
+            vab
+        };
+        let div = velocity_divergence_pair(vb, vab_div, gwc);
+        let (hf, dvr) = if lp.flux_hoop {
+            (
+                lp.geom.hoop_flux_pair(vb, a.x.x, lp.x[b], lp.v[b], gwc),
+                -vb * (vab.x * gwc.x),
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        let fv = f * vb;
+        let gr = xab * (fv * (rb - a.rho));
+        let shift = if lp.shifting {
+            let qw = wk * lp.inv_w_dx;
+            let q2 = qw * qw;
+            xab * (fv * (1.0 + 0.2 * q2 * q2))
+        } else {
+            DVec2::ZERO
+        };
+        let smooth = if lp.eps_xsph > 0.0 {
+            vab * (vb * wk)
+        } else {
+            DVec2::ZERO
+        };
+        let fw = lp.geom.flux_weight(a.inv_r_abs, lp.x[b]);
+        let diff = vb * fw * f * antuono_psi_dot_x(a.rho, rb, a.grad, lp.grad[b], xab);
+        [
+            force.x,
+            force.y,
+            visc.x,
+            visc.y,
+            div,
+            hf,
+            dvr,
+            fv * xab.x * xab.x,
+            fv * xab.x * xab.y,
+            fv * xab.y * xab.y,
+            gr.x,
+            gr.y,
+            shift.x,
+            shift.y,
+            smooth.x,
+            smooth.y,
+            diff,
+            wk,
+            f,
+        ]
+    }
+
+    fn lane_terms(t: &LaneTerms, l: usize) -> [f64; 17] {
+        let g = |f: F4| f.to_array()[l];
+        [
+            g(t.force.x),
+            g(t.force.y),
+            g(t.visc.x),
+            g(t.visc.y),
+            g(t.div),
+            g(t.hf),
+            g(t.dvr),
+            g(t.m[0]),
+            g(t.m[1]),
+            g(t.m[2]),
+            g(t.gr.x),
+            g(t.gr.y),
+            g(t.shift.x),
+            g(t.shift.y),
+            g(t.smooth.x),
+            g(t.smooth.y),
+            g(t.diff),
+        ]
+    }
+
+    fn pairs<'a>(s: &'a Scene, geom: Geometry, flags: u32) -> LiquidPairs<'a> {
+        let on = |k: u32| flags & (1 << k) != 0;
+        LiquidPairs {
+            x: &s.x,
+            v: &s.v,
+            kind: &s.kind,
+            rho: &s.rho,
+            p: &s.p,
+            area: &s.area,
+            c: &s.c,
+            alpha: &s.alpha,
+            mass: &s.mass,
+            grad: &s.grad,
+            lmat: &s.lmat,
+            sigma: &[],
+            snormal: &[],
+            p_ext: &[],
+            geom,
+            h: s.h,
+            beta: if on(7) { 2.0 } else { 0.0 },
+            g_scale: if on(6) { 1.0 } else { 1.0 / 1.07 },
+            symmetric: !on(0),
+            ring: on(1),
+            corrected: on(2),
+            corr_div: on(3),
+            adjoint: on(4) && geom.is_axisymmetric(),
+            flux_hoop: on(5) && geom.is_axisymmetric(),
+            shifting: on(6),
+            inv_w_dx: 1.0 / Kernel::WendlandC2.w(s.h / 1.3, s.h),
+            eps_xsph: if on(7) { 0.5 } else { 0.0 },
+            coupling: Coupling::Normal,
+            contact: Contact::default(),
+            ke: KernelEval::new(Kernel::WendlandC2, s.h),
+        }
+    }
+
+    fn particle_a(s: &Scene, geom: Geometry) -> LiquidA {
+        LiquidA {
+            index: 0,
+            x: s.x[0],
+            v: s.v[0],
+            rho: s.rho[0],
+            p: s.p[0],
+            c: s.c[0],
+            alpha: s.alpha[0],
+            grad: s.grad[0],
+            lmat: s.lmat[0],
+            inv_r_abs: 1.0 / s.x[0].x.abs(),
+            inv_w: 1.0 / geom.radius_weight(s.x[0]),
+            inv_r_floored: 1.0 / s.x[0].x.max(1e-3 * s.h),
+        }
+    }
+
+    /// Every lane of `liquid_lanes` is bitwise the pair's terms from the scalar functions
+    /// of physics:: and geometry::, in both geometries and for every combination of the
+    /// numerics' options: the lanes restate the equations, and this holds them to it.
+    #[test]
+    fn lanes_equal_the_scalar_pair_terms() {
+        let mut seed = 11u64;
+        for geom in [Geometry::Planar, Geometry::Axisymmetric] {
+            for flags in 0..256u32 {
+                let s = scene(&mut seed);
+                let lp = pairs(&s, geom, flags);
+                let a = particle_a(&s, geom);
+                let b = [1, 2, 3, 4];
+                let t = lp.liquid_lanes(&a, &lp.gather(b));
+                for (l, &b) in b.iter().enumerate() {
+                    let want = scalar_terms(&lp, &a, b);
+                    let got = lane_terms(&t, l);
+                    for k in 0..17 {
+                        assert_eq!(
+                            got[k].to_bits(),
+                            want[k].to_bits(),
+                            "{geom:?} flags {flags:#b} lane {l} term {k}: {} against {}",
+                            got[k],
+                            want[k]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// `add_batch` sums a particle's pairs as the scalar terms added one by one, picked by
+    /// kind (boundary pairs into the external parts, liquid ones into the viscous part and
+    /// the diffusion), over a batch that does not fill its last four lanes: to rounding
+    /// (the lanes hold partial sums), 1e-12 of the sum of magnitudes.
+    #[test]
+    fn batch_sums_equal_the_pairs_added_one_by_one() {
+        let mut seed = 5u64;
+        for geom in [Geometry::Planar, Geometry::Axisymmetric] {
+            let s = scene(&mut seed);
+            let lp = pairs(&s, geom, 0b0010_1000);
+            let a = particle_a(&s, geom);
+            let nb: Vec<u32> = (1..8).collect();
+            let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
+            lp.add_batch(&a, &nb, &mut lanes, &mut sums);
+            let got = sums.with_lanes(&lanes);
+            let (mut want, mut scale) = ([0.0; 8], [0.0; 8]);
+            for &b in &nb {
+                let t = scalar_terms(&lp, &a, b as usize);
+                let boundary = lp.kind[b as usize].is_boundary();
+                let parts = [
+                    t[0],
+                    if boundary { t[0] } else { 0.0 },
+                    if boundary { 0.0 } else { t[2] },
+                    t[4],
+                    if boundary { t[4] } else { 0.0 },
+                    t[5],
+                    -t[7],
+                    if boundary { 0.0 } else { t[16] },
+                ];
+                for k in 0..8 {
+                    want[k] += parts[k];
+                    scale[k] += parts[k].abs();
+                }
+            }
+            let got = [
+                got.force.x,
+                got.f_ext.x,
+                got.f_visc.x,
+                got.div,
+                got.div_ext,
+                got.hflux,
+                got.m[0],
+                got.diff,
+            ];
+            for k in 0..8 {
+                assert!(
+                    (got[k] - want[k]).abs() <= 1e-12 * scale[k],
+                    "{geom:?} sum {k}: {} against {}",
+                    got[k],
+                    want[k]
+                );
+            }
+        }
+    }
+}
