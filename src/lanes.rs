@@ -111,10 +111,14 @@ mod imp {
 }
 
 #[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
-mod imp {
-    //! Portable: four f64, each operation lane by lane.
+use portable as imp;
+
+/// Portable: four f64, each operation lane by lane (compiled everywhere, so that the tests
+/// hold it to the AVX form where the build has AVX).
+#[cfg_attr(all(target_arch = "x86_64", target_feature = "avx"), allow(dead_code))]
+mod portable {
     #[derive(Clone, Copy, Debug)]
-    pub struct Raw([f64; 4]);
+    pub struct Raw(pub [f64; 4]);
 
     #[inline(always)]
     fn map2(a: Raw, b: Raw, f: impl Fn(f64, f64) -> f64) -> Raw {
@@ -216,7 +220,7 @@ impl F4 {
     }
 
     /// Lane-wise min with a value that is not NaN (as f64::min: a NaN lane of `self`
-    /// gives `o`).
+    /// gives `o`; of two zeros either may come back, as IEEE 754 and f64::min leave open).
     #[inline(always)]
     pub fn min_with(self, o: f64) -> F4 {
         F4(imp::min_not_nan(self.0, imp::splat(o)))
@@ -444,5 +448,73 @@ mod tests {
         let m = M4::from_flags([false, true, true, false]);
         assert_eq!(nan.select(m).to_array()[1], 1.0);
         assert!(nan.select(m).to_array()[2].is_nan());
+    }
+
+    /// The portable lanes give the active ones' results bit for bit (the AVX lanes where
+    /// the build has AVX), on random operands with NaN, zeros of both signs and infinities.
+    #[test]
+    fn portable_lanes_equal_the_active_ones() {
+        use super::portable as p;
+        let mut seed = 9u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            match seed >> 60 {
+                0 => f64::NAN,
+                1 => 0.0,
+                2 => -0.0,
+                3 => f64::INFINITY,
+                _ => ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e3,
+            }
+        };
+        let same = |x: [f64; 4], y: [f64; 4]| {
+            x.iter()
+                .zip(&y)
+                .all(|(a, b)| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()))
+        };
+        for _ in 0..2000 {
+            let (x, y) = (
+                [next(), next(), next(), next()],
+                [next(), next(), next(), next()],
+            );
+            let (a, b) = (F4::new(x), F4::new(y));
+            let (pa, pb) = (p::Raw(x), p::Raw(y));
+            let mask = (x[0].to_bits() & 15) as u8;
+            let pairs: [([f64; 4], [f64; 4]); 9] = [
+                ((a + b).to_array(), p::add(pa, pb).0),
+                ((a - b).to_array(), p::sub(pa, pb).0),
+                ((a * b).to_array(), p::mul(pa, pb).0),
+                ((a / b).to_array(), p::div(pa, pb).0),
+                (a.sqrt().to_array(), p::sqrt(pa).0),
+                (a.abs().to_array(), p::abs(pa).0),
+                (
+                    a.min_with(y[1]).to_array(),
+                    p::min_not_nan(pa, p::splat(y[1])).0,
+                ),
+                (
+                    a.where_less(y[2], b).to_array(),
+                    p::where_less(pa, p::splat(y[2]), pb).0,
+                ),
+                (a.select(M4(mask)).to_array(), p::select(pa, mask).0),
+            ];
+            for (k, (got, want)) in pairs.iter().enumerate() {
+                if k == 6 && y[1].is_nan() {
+                    continue; // min_with takes a non-NaN bound
+                }
+                // min of two zeros may be either (IEEE 754 leaves it open, as f64::min)
+                let (mut got, mut want) = (*got, *want);
+                for l in 0..LANES {
+                    if k == 6 && x[l] == 0.0 && y[1] == 0.0 {
+                        (got[l], want[l]) = (0.0, 0.0);
+                    }
+                }
+                assert!(
+                    same(got, want),
+                    "op {k}: {x:?} {y:?}: {got:?} against {want:?}"
+                );
+            }
+            assert_eq!(a.less_mask(y[3]).0, p::less_mask(pa, p::splat(y[3])));
+        }
     }
 }
