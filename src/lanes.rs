@@ -72,11 +72,6 @@ mod imp {
     pub fn min_not_nan(a: Raw, b: Raw) -> Raw {
         unsafe { Raw(_mm256_min_pd(a.0, b.0)) }
     }
-    /// Bit l set where lane l of a < b (clear where either is NaN).
-    #[inline(always)]
-    pub fn less_mask(a: Raw, b: Raw) -> u8 {
-        unsafe { _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(a.0, b.0)) as u8 }
-    }
     /// The lanes of `then` where a < b, +0 elsewhere (and where either is NaN).
     #[inline(always)]
     pub fn where_less(a: Raw, b: Raw, then: Raw) -> Raw {
@@ -170,10 +165,6 @@ mod portable {
         Raw(a.0.map(f64::abs))
     }
     #[inline(always)]
-    pub fn less_mask(a: Raw, b: Raw) -> u8 {
-        (0..4).fold(0, |m, l| m | u8::from(a.0[l] < b.0[l]) << l)
-    }
-    #[inline(always)]
     pub fn where_less(a: Raw, b: Raw, then: Raw) -> Raw {
         let on = |l: usize| if a.0[l] < b.0[l] { then.0[l] } else { 0.0 };
         Raw([on(0), on(1), on(2), on(3)])
@@ -243,12 +234,6 @@ impl F4 {
     #[inline(always)]
     pub fn select(self, m: M4) -> F4 {
         F4(imp::select(self.0, m.0))
-    }
-
-    /// The lanes where `self` < `bound` (not where `self` is NaN).
-    #[inline(always)]
-    pub fn less_mask(self, bound: f64) -> M4 {
-        M4(imp::less_mask(self.0, imp::splat(bound)))
     }
 
     /// `then` in the lanes where `self` < `bound`, +0 elsewhere (and where `self` is NaN).
@@ -440,8 +425,6 @@ mod tests {
         let nan = F4::new([f64::NAN, 1.0, f64::NAN, f64::NAN]);
         assert_eq!(nan.min_with(0.0).to_array(), [0.0, 0.0, 0.0, 0.0]);
         assert_eq!(a.where_less(1.0, b).to_array(), [0.0, 4.0, -3.0, 0.0]);
-        assert_eq!(a.less_mask(1.0), M4(0b0110));
-        assert_eq!(nan.less_mask(2.0), M4(0b0010));
         assert_eq!(nan.where_less(2.0, b).to_array(), [0.0, 4.0, 0.0, 0.0]);
         let m = M4::from_flags([true, true, false, false]).and_not(M4::from_flags([true; 4]));
         assert_eq!(nan.select(m).to_array(), [0.0; 4]);
@@ -514,7 +497,6 @@ mod tests {
                     "op {k}: {x:?} {y:?}: {got:?} against {want:?}"
                 );
             }
-            assert_eq!(a.less_mask(y[3]).0, p::less_mask(pa, p::splat(y[3])));
         }
     }
 }

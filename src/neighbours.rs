@@ -8,7 +8,6 @@
 //! Building is a sequential stable counting sort (deterministic; 2-4 % of a step); queries
 //! are read-only and are called from parallel gather loops.
 
-use crate::lanes::{F4, LANES, M4, V4};
 use glam::DVec2;
 use rayon::prelude::*;
 
@@ -198,22 +197,7 @@ impl CellGrid {
         while !done {
             let mut k = 0;
             loop {
-                // the rest of the row, as far as the batch has room: four candidates at a
-                // time (their distances in F4 lanes), then one at a time
-                while next + LANES <= end && k + LANES <= NEIGHBOUR_BATCH {
-                    let j: [u32; LANES] = std::array::from_fn(|l| self.order[next + l]);
-                    let p = j.map(|j| pos[j as usize]);
-                    let d =
-                        V4::splat(x) - V4::new(F4::new(p.map(|p| p.x)), F4::new(p.map(|p| p.y)));
-                    let near = d.dot(d).less_mask(r2_max);
-                    let other = M4::from_flags(j.map(|j| j as usize != skip));
-                    let keep = near.and(other).0;
-                    for (l, &j) in j.iter().enumerate() {
-                        batch[k] = j;
-                        k += usize::from(keep >> l & 1);
-                    }
-                    next += LANES;
-                }
+                // the rest of the row, as far as the batch has room
                 let take = (end - next).min(NEIGHBOUR_BATCH - k);
                 for &j in &self.order[next..next + take] {
                     batch[k] = j;

@@ -1742,22 +1742,22 @@ impl Simulation {
                     Kind::Wall | Kind::Piston => {
                         let mut sums = WallSums::default();
                         let mut m = [0.0; 3];
-                        grid.for_each_neighbour_batch(x, xa, a, s2, |batch| {
-                            for &b in batch {
-                                let b = b as usize;
-                                let xab = xa - x[b];
-                                let r2 = xab.length_squared();
-                                if with_l {
-                                    let f = ke.w_and_f(r2.sqrt()).1 * area[b];
-                                    m = [
-                                        m[0] - f * xab.x * xab.x,
-                                        m[1] - f * xab.x * xab.y,
-                                        m[2] - f * xab.y * xab.y,
-                                    ];
-                                }
-                                if kind[b] == Kind::Fluid {
-                                    sums.add(p[b], rho[b], xab, ke.w_and_f(r2.sqrt()).0);
-                                }
+                        grid.for_each_candidate(xa, |b| {
+                            let xab = xa - x[b];
+                            let r2 = xab.length_squared();
+                            if r2 >= s2 || b == a {
+                                return;
+                            }
+                            if with_l {
+                                let f = ke.w_and_f(r2.sqrt()).1 * area[b];
+                                m = [
+                                    m[0] - f * xab.x * xab.x,
+                                    m[1] - f * xab.x * xab.y,
+                                    m[2] - f * xab.y * xab.y,
+                                ];
+                            }
+                            if kind[b] == Kind::Fluid {
+                                sums.add(p[b], rho[b], xab, ke.w_and_f(r2.sqrt()).0);
                             }
                         });
                         if with_l {

@@ -102,101 +102,91 @@ impl SolidPairs<'_> {
         let mut l = [[0.0; 2]; 2];
         let mut m = [0.0; 3];
         let releasing = self.release.is_some();
-        self.grid
-            .for_each_neighbour_batch(self.x, xa, a, self.s2, |batch| {
-                for &b in batch {
-                    let b = b as usize;
-                    let kb = self.kind[b];
-                    let xab = xa - self.x[b];
-                    let r2 = xab.length_squared();
-                    if !kb.is_dynamic() {
-                        continue;
-                    }
-                    if kb == Kind::Fluid {
-                        // penalty contact: the opposite of the liquid particle's contact force
-                        if r2 < rc2 {
-                            let (m_a, m_b) = (self.mass[a], self.mass[b]);
-                            acc_contact += contact_pair(xab, r2, m_a, m_b, &self.contact).0;
-                        }
-                        // solid-liquid pair (the same formula as seen from the liquid particle)
-                        let (_, f) = self.ke.w_and_f(r2.sqrt());
-                        let gw = xab * (f * self.liquid_grad_scale);
-                        let vb = self.area[b];
-                        let vab = va - self.v[b];
-                        let pa = coupling_pressure(
-                            self.num.coupling,
-                            &sa,
-                            self.snormal[a],
-                            xab,
-                            self.p_ext[a],
-                        );
-                        let pb = self.p[b];
-                        let q = monaghan_viscous_pressure(
-                            normal_approach(vab, self.snormal[a], xab),
-                            r2,
-                            self.h,
-                            0.5 * (self.c_l + self.c[b]),
-                            0.5 * (ra + self.rho[b]),
-                            self.num.alpha,
-                            self.num.beta,
-                        );
-                        force -= gw * ((interface_coefficient(pa + pb) + q) * vb);
-                        f_visc -= gw * (q * vb);
-                        if self.num.coupling == Coupling::NoSlip {
-                            force += (stress_dot(&sa, gw) + gw * pa) * vb;
-                        }
-                        continue;
-                    }
-                    // released layer: no pair term at all; its traction is applied below
-                    if releasing && (kb == Kind::Indenter) != own_layer {
-                        continue;
-                    }
-                    let (wk, f) = self.ke.w_and_f(r2.sqrt());
-                    let gw = xab * f;
-                    let vb = self.area[b];
-                    let vab = va - self.v[b];
-                    let mut st = sa + self.sigma[b];
-                    if with_as {
-                        let ast = (ra_st + self.astress[b])
-                            * artificial_stress_weight(wk, self.inv_w_dx, n_pow);
-                        st += ast;
-                        f_as += stress_dot(&ast, gw) * vb;
-                    }
-                    let near_axis =
-                        self.axisymmetric && xa.x.abs().min(self.x[b].x.abs()) < self.axis_band;
-                    let (alpha, beta) = if near_axis {
-                        (self.num.axis_alpha, self.num.axis_beta)
-                    } else {
-                        (self.num.alpha, self.num.beta)
-                    };
-                    let q = monaghan_viscous_pressure(
-                        vab.dot(xab),
-                        r2,
-                        self.h,
-                        self.c_l,
-                        0.5 * (ra + self.rho[b]),
-                        alpha,
-                        beta,
-                    );
-                    let df = (stress_dot(&st, gw) - gw * q) * vb;
-                    force += df;
-                    f_visc -= gw * (q * vb);
-                    if kb == Kind::Indenter && !own_layer {
-                        layer_force += df;
-                    }
-                    let gl = if self.num.renormalised_gradient {
-                        sym_apply(la, gw)
-                    } else {
-                        gw
-                    };
-                    velocity_gradient_pair(&mut l, vb, vab, gl);
-                    color -= gw * vb;
-                    let fv = f * vb;
-                    m[0] -= fv * xab.x * xab.x;
-                    m[1] -= fv * xab.x * xab.y;
-                    m[2] -= fv * xab.y * xab.y;
+        self.grid.for_each_candidate(xa, |b| {
+            let kb = self.kind[b];
+            let xab = xa - self.x[b];
+            let r2 = xab.length_squared();
+            if r2 >= self.s2 || b == a || !kb.is_dynamic() {
+                return;
+            }
+            if kb == Kind::Fluid {
+                // penalty contact: the opposite of the liquid particle's contact force
+                if r2 < rc2 {
+                    let (m_a, m_b) = (self.mass[a], self.mass[b]);
+                    acc_contact += contact_pair(xab, r2, m_a, m_b, &self.contact).0;
                 }
-            });
+                // solid-liquid pair (the same formula as seen from the liquid particle)
+                let (_, f) = self.ke.w_and_f(r2.sqrt());
+                let gw = xab * (f * self.liquid_grad_scale);
+                let vb = self.area[b];
+                let vab = va - self.v[b];
+                let pa =
+                    coupling_pressure(self.num.coupling, &sa, self.snormal[a], xab, self.p_ext[a]);
+                let pb = self.p[b];
+                let q = monaghan_viscous_pressure(
+                    normal_approach(vab, self.snormal[a], xab),
+                    r2,
+                    self.h,
+                    0.5 * (self.c_l + self.c[b]),
+                    0.5 * (ra + self.rho[b]),
+                    self.num.alpha,
+                    self.num.beta,
+                );
+                force -= gw * ((interface_coefficient(pa + pb) + q) * vb);
+                f_visc -= gw * (q * vb);
+                if self.num.coupling == Coupling::NoSlip {
+                    force += (stress_dot(&sa, gw) + gw * pa) * vb;
+                }
+                return;
+            }
+            // released layer: no pair term at all; its traction is applied below
+            if releasing && (kb == Kind::Indenter) != own_layer {
+                return;
+            }
+            let (wk, f) = self.ke.w_and_f(r2.sqrt());
+            let gw = xab * f;
+            let vb = self.area[b];
+            let vab = va - self.v[b];
+            let mut st = sa + self.sigma[b];
+            if with_as {
+                let ast =
+                    (ra_st + self.astress[b]) * artificial_stress_weight(wk, self.inv_w_dx, n_pow);
+                st += ast;
+                f_as += stress_dot(&ast, gw) * vb;
+            }
+            let near_axis = self.axisymmetric && xa.x.abs().min(self.x[b].x.abs()) < self.axis_band;
+            let (alpha, beta) = if near_axis {
+                (self.num.axis_alpha, self.num.axis_beta)
+            } else {
+                (self.num.alpha, self.num.beta)
+            };
+            let q = monaghan_viscous_pressure(
+                vab.dot(xab),
+                r2,
+                self.h,
+                self.c_l,
+                0.5 * (ra + self.rho[b]),
+                alpha,
+                beta,
+            );
+            let df = (stress_dot(&st, gw) - gw * q) * vb;
+            force += df;
+            f_visc -= gw * (q * vb);
+            if kb == Kind::Indenter && !own_layer {
+                layer_force += df;
+            }
+            let gl = if self.num.renormalised_gradient {
+                sym_apply(la, gw)
+            } else {
+                gw
+            };
+            velocity_gradient_pair(&mut l, vb, vab, gl);
+            color -= gw * vb;
+            let fv = f * vb;
+            m[0] -= fv * xab.x * xab.x;
+            m[1] -= fv * xab.x * xab.y;
+            m[2] -= fv * xab.y * xab.y;
+        });
         let mut acc = force / ra
             + self
                 .geom
