@@ -72,6 +72,17 @@ mod imp {
     pub fn min_not_nan(a: Raw, b: Raw) -> Raw {
         unsafe { Raw(_mm256_min_pd(a.0, b.0)) }
     }
+    /// The x and the y of four points: each point one 128-bit load, then two unpacks
+    /// (`_mm256_set_m128d` puts points 0, 2 and 1, 3 in the two halves of two registers).
+    #[inline(always)]
+    pub fn transpose(p: [[f64; 2]; 4]) -> (Raw, Raw) {
+        unsafe {
+            let q = |k: usize| _mm_loadu_pd(p[k].as_ptr());
+            let a = _mm256_set_m128d(q(2), q(0));
+            let b = _mm256_set_m128d(q(3), q(1));
+            (Raw(_mm256_unpacklo_pd(a, b)), Raw(_mm256_unpackhi_pd(a, b)))
+        }
+    }
     /// The lanes of `then` where a < b, +0 elsewhere (and where either is NaN).
     #[inline(always)]
     pub fn where_less(a: Raw, b: Raw, then: Raw) -> Raw {
@@ -163,6 +174,10 @@ mod portable {
     #[inline(always)]
     pub fn abs(a: Raw) -> Raw {
         Raw(a.0.map(f64::abs))
+    }
+    #[inline(always)]
+    pub fn transpose(p: [[f64; 2]; 4]) -> (Raw, Raw) {
+        (Raw(p.map(|q| q[0])), Raw(p.map(|q| q[1])))
     }
     #[inline(always)]
     pub fn where_less(a: Raw, b: Raw, then: Raw) -> Raw {
@@ -330,6 +345,13 @@ impl V4 {
         V4 { x, y }
     }
 
+    /// The 2-vectors of four lanes (lane l = p[l]).
+    #[inline(always)]
+    pub fn from_points(p: [glam::DVec2; LANES]) -> V4 {
+        let (x, y) = imp::transpose(p.map(|q| q.to_array()));
+        V4::new(F4(x), F4(y))
+    }
+
     /// The same 2-vector in every lane.
     #[inline(always)]
     pub fn splat(v: glam::DVec2) -> V4 {
@@ -421,6 +443,9 @@ mod tests {
         }
         assert_eq!(bits(-F4::splat(0.0))[0], (-0.0f64).to_bits());
         assert_eq!(a.sum(), ((1.5 + -2.25) + 1e-300) + 7.0e8);
+        let pts = std::array::from_fn(|l| glam::DVec2::new(xs[l], ys[l]));
+        let v = V4::from_points(pts);
+        assert_eq!((v.x.to_array(), v.y.to_array()), (xs, ys));
         // NaN: min gives the other operand, as f64::min; select drops it
         let nan = F4::new([f64::NAN, 1.0, f64::NAN, f64::NAN]);
         assert_eq!(nan.min_with(0.0).to_array(), [0.0, 0.0, 0.0, 0.0]);

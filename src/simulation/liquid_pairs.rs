@@ -322,14 +322,14 @@ impl LiquidPairs<'_> {
         }
         let (x, v, g) = (self.x, self.v, self.grad);
         Lanes {
-            xb: V4::new(lanes!(|j: usize| x[j].x), lanes!(|j: usize| x[j].y)),
-            vb: V4::new(lanes!(|j: usize| v[j].x), lanes!(|j: usize| v[j].y)),
+            xb: V4::from_points(b.map(|j| x[j])),
+            vb: V4::from_points(b.map(|j| v[j])),
             area: lanes!(|j: usize| self.area[j]),
             p: lanes!(|j: usize| self.p[j]),
             rho: lanes!(|j: usize| self.rho[j]),
             c: lanes!(|j: usize| self.c[j]),
             alpha: lanes!(|j: usize| self.alpha[j]),
-            grad: V4::new(lanes!(|j: usize| g[j].x), lanes!(|j: usize| g[j].y)),
+            grad: V4::from_points(b.map(|j| g[j])),
             lmat: if self.corrected {
                 [
                     lanes!(|j: usize| self.lmat[j][0]),
