@@ -504,14 +504,18 @@ impl LaneSums {
     #[inline(always)]
     fn add(&mut self, t: &LaneTerms, k: &LaneMask) {
         self.force += t.force.select(k.liquid);
-        self.f_ext += t.force.select(k.boundary);
         self.f_visc += t.visc.select(k.interior);
         self.div += t.div.select(k.liquid);
         self.hf += t.hf.select(k.liquid);
         self.dvr += t.dvr.select(k.liquid);
-        self.div_ext += t.div.select(k.boundary);
-        self.hf_ext += t.hf.select(k.boundary);
-        self.dvr_ext += t.dvr.select(k.boundary);
+        // the boundary shares, only where a boundary neighbour is among the four (adding
+        // +0 elsewhere would not change a sum that starts at +0)
+        if k.boundary != M4(0) {
+            self.f_ext += t.force.select(k.boundary);
+            self.div_ext += t.div.select(k.boundary);
+            self.hf_ext += t.hf.select(k.boundary);
+            self.dvr_ext += t.dvr.select(k.boundary);
+        }
         for (s, m) in self.m.iter_mut().zip(&t.m) {
             *s -= m.select(k.liquid);
         }
@@ -610,8 +614,9 @@ mod tests {
         ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     }
 
-    /// A particle a at the centre of seven random neighbours within the support (r > 0),
-    /// with random liquid states, some of them walls.
+    /// A particle a among seven random neighbours up to 1.25 supports away (some beyond
+    /// the support, where the kernel's cut-off acts), with random liquid states, some of
+    /// them walls.
     struct Scene {
         x: Vec<DVec2>,
         v: Vec<DVec2>,
