@@ -296,7 +296,11 @@ impl LiquidPairs<'_> {
                 interior: liquid.and_not(boundary),
                 fluid: liquid.and(M4::from_flags(kind.map(|k| k == Kind::Fluid))),
             };
-            lane_sums.add(&self.liquid_lanes(a, &self.gather(b)), &mask);
+            lane_sums.add(
+                &self.liquid_lanes(a, &self.gather(b)),
+                &mask,
+                self.options(),
+            );
             if valid.and(solid) != M4(0) {
                 for &b in chunk {
                     let b = b as usize;
@@ -308,6 +312,16 @@ impl LiquidPairs<'_> {
                     }
                 }
             }
+        }
+    }
+
+    /// The optional lane sums this run has (their terms are +0 otherwise).
+    #[inline(always)]
+    fn options(&self) -> LaneOptions {
+        LaneOptions {
+            hoop: self.flux_hoop && self.geom.is_axisymmetric(),
+            shifting: self.shifting,
+            xsph: self.eps_xsph > 0.0,
         }
     }
 
@@ -470,6 +484,14 @@ struct LaneTerms {
     diff: F4,
 }
 
+/// Which optional lane sums a run has: the flux-form hoop sums, shifting, XSPH.
+#[derive(Clone, Copy)]
+struct LaneOptions {
+    hoop: bool,
+    shifting: bool,
+    xsph: bool,
+}
+
 /// The lanes that hold a liquid pair (inside the batch, b not solid), and of those the
 /// ones with a boundary b, a dynamic (non-boundary) b, a liquid (`Kind::Fluid`) b.
 struct LaneMask {
@@ -500,28 +522,38 @@ pub(super) struct LaneSums {
 }
 
 impl LaneSums {
-    /// Adds four pairs' terms, picked by b's kind as `LiquidSums::add` does.
+    /// Adds four pairs' terms, picked by b's kind as `LiquidSums::add` does. Terms that
+    /// are +0 in every lane (the boundary shares without a boundary neighbour among the
+    /// four, the hoop sums, shifting and XSPH when they are off) are not added: adding +0
+    /// would not change a sum that starts at +0.
     #[inline(always)]
-    fn add(&mut self, t: &LaneTerms, k: &LaneMask) {
+    fn add(&mut self, t: &LaneTerms, k: &LaneMask, on: LaneOptions) {
         self.force += t.force.select(k.liquid);
         self.f_visc += t.visc.select(k.interior);
         self.div += t.div.select(k.liquid);
-        self.hf += t.hf.select(k.liquid);
-        self.dvr += t.dvr.select(k.liquid);
-        // the boundary shares, only where a boundary neighbour is among the four (adding
-        // +0 elsewhere would not change a sum that starts at +0)
-        if k.boundary != M4(0) {
+        let boundary = k.boundary != M4(0);
+        if boundary {
             self.f_ext += t.force.select(k.boundary);
             self.div_ext += t.div.select(k.boundary);
-            self.hf_ext += t.hf.select(k.boundary);
-            self.dvr_ext += t.dvr.select(k.boundary);
+        }
+        if on.hoop {
+            self.hf += t.hf.select(k.liquid);
+            self.dvr += t.dvr.select(k.liquid);
+            if boundary {
+                self.hf_ext += t.hf.select(k.boundary);
+                self.dvr_ext += t.dvr.select(k.boundary);
+            }
         }
         for (s, m) in self.m.iter_mut().zip(&t.m) {
             *s -= m.select(k.liquid);
         }
         self.gr += t.gr.select(k.liquid);
-        self.shift += t.shift.select(k.liquid);
-        self.smooth -= t.smooth.select(k.fluid);
+        if on.shifting {
+            self.shift += t.shift.select(k.liquid);
+        }
+        if on.xsph {
+            self.smooth -= t.smooth.select(k.fluid);
+        }
         self.diff += t.diff.select(k.fluid);
     }
 }
