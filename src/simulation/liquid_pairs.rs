@@ -9,8 +9,8 @@
 //! equation of one pair; the sums are kept per lane and the four lanes added in a fixed
 //! order at the end, so the result does not depend on the thread count. Pairs with a solid
 //! particle are masked out of the lanes and evaluated on their own (`solid_pair`), in the
-//! visit order. On the dam-break bench the force pass fell from 1.01-1.04 s to 0.83-0.85 s
-//! per 100 steps (one thread), on the medium bubble from 4.58 to 3.29 s per 40 steps. Two
+//! visit order. On the dam-break bench the force pass fell from 1.02-1.05 s to 0.76-0.78 s
+//! per 100 steps (one thread), on the medium bubble from 4.6 to 3.0 s per 40 steps. Two
 //! other forms were measured slower than the scalar loop and dropped: lanes of plain
 //! four-element arrays (the compiler kept them scalar) and lanes whose sums stayed in the
 //! scalar visit order (the per-pair adds cost what the lanes saved).
