@@ -94,23 +94,21 @@ pub(super) struct LiquidA {
     pub(super) inv_r_floored: f64,
 }
 
-/// The terms pair (a, b) adds to particle a's sums.
+/// The terms a liquid-solid pair (a, b) adds to the liquid particle a's sums (a solid b
+/// carries no density gradient and takes no part in the diffusion or XSPH).
 #[derive(Clone, Copy, Default)]
-struct PairTerms {
-    /// Pressure and viscous force sum_b V_b (coefficient) grad W (its part of `force`).
+struct SolidPairTerms {
+    /// Pressure and viscous force V_b (coefficient) grad W (its part of `force`).
     force: DVec2,
     /// Its viscous part V_b q grad W.
     visc: DVec2,
-    /// Liquid-solid pairs with no-slip coupling: the shear part, subtracted from `force`.
+    /// With no-slip coupling: the shear part, subtracted from `force`.
     no_slip: DVec2,
     div: f64,
     hoop_flux: f64,
     dvr: f64,
     moment: [f64; 3],
-    grad_rho: DVec2,
     shift: DVec2,
-    smooth: DVec2,
-    diff: f64,
     contact_acc: DVec2,
     contact_u: f64,
 }
@@ -150,12 +148,17 @@ impl LiquidPairs<'_> {
     /// The terms of pair (a, b) for a solid particle b: the solid's stress enters as the
     /// pressure the pair formula needs (physics::solid::coupling_pressure), its normal
     /// approach speed into the viscosity, the interface carries no tension, and the
-    /// penalty contact (physics::solid::contact_pair) keeps the particles apart.
+    /// penalty contact (physics::solid::contact_pair) keeps the particles apart; the
+    /// continuity pair, hoop sums, moments and shifting gradient as for a liquid b.
     #[inline(never)]
-    fn solid_pair(&self, a: &LiquidA, b: usize, xab: DVec2, r2: f64, wk: f64, f: f64) -> PairTerms {
+    fn solid_pair(&self, a: &LiquidA, b: usize) -> SolidPairTerms {
+        let (xb, v_b) = (self.x[b], self.v[b]);
+        let xab = a.x - xb;
+        let r2 = xab.length_squared();
+        let (wk, f) = self.ke.w_and_f(r2.sqrt());
         let gw = xab * (f * self.g_scale);
         let vb = self.area[b];
-        let vab = a.v - self.v[b];
+        let vab = a.v - v_b;
         let pb = coupling_pressure(
             self.coupling,
             &self.sigma[b],
@@ -172,11 +175,13 @@ impl LiquidPairs<'_> {
             0.5 * (a.alpha + self.alpha[b]),
             self.beta,
         );
-        let mut t = self.kinematic_terms(a, self.x[b], self.v[b], xab, gw, vab, vb, wk, f);
-        t.visc = gw * (vb * q);
+        let mut t = SolidPairTerms {
+            visc: gw * (vb * q),
+            ..SolidPairTerms::default()
+        };
         if self.corrected && self.symmetric {
             let wb = if self.ring {
-                self.geom.radius_weight(self.x[b]) * a.inv_w
+                self.geom.radius_weight(xb) * a.inv_w
             } else {
                 1.0
             };
@@ -184,12 +189,37 @@ impl LiquidPairs<'_> {
                 + sym_apply(self.lmat[b], gw) * (vb * pb * wb)
                 + gw * (vb * q);
         } else {
-            let coef = interface_coefficient(self.pressure_coefficient(a, self.x[b], pb));
+            let coef = interface_coefficient(self.pressure_coefficient(a, xb, pb));
             t.force = gw * (vb * (coef + q));
             if self.coupling == Coupling::NoSlip {
                 // full solid stress: replace -p_b by sigma_b (shear too)
                 t.no_slip = (stress_dot(&self.sigma[b], gw) + gw * pb) * vb;
             }
+        }
+        let gwc = if self.corr_div {
+            sym_apply(a.lmat, gw)
+        } else {
+            gw
+        };
+        let vab_div = if self.adjoint {
+            vab * self
+                .geom
+                .adjoint_divergence_weight(a.x, xb, a.inv_r_floored)
+        } else {
+            vab
+        };
+        t.div = velocity_divergence_pair(vb, vab_div, gwc);
+        if self.flux_hoop {
+            t.hoop_flux = self.geom.hoop_flux_pair(vb, a.x.x, xb, v_b, gwc);
+            // (dv_r/dr)_a pair term V_b (v_b - v_a)_r g_r
+            t.dvr = -vb * (vab.x * gwc.x);
+        }
+        let fv = f * vb;
+        t.moment = [fv * xab.x * xab.x, fv * xab.x * xab.y, fv * xab.y * xab.y];
+        if self.shifting {
+            let qw = wk * self.inv_w_dx;
+            let q2 = qw * qw;
+            t.shift = xab * (fv * (1.0 + 0.2 * q2 * q2));
         }
         if r2 < self.contact.range * self.contact.range {
             let mass = self.mass;
@@ -209,65 +239,6 @@ impl LiquidPairs<'_> {
             symmetric_pressure_coefficient(a.p, pb, self.geom.radius_weight(xb) * a.inv_w)
         } else {
             symmetric_pressure_coefficient(a.p, pb, 1.0)
-        }
-    }
-
-    /// The terms every pair has, whatever b's kind: the continuity pair, the flux-form hoop
-    /// sums, the moments of the renormalisation and the shifting gradient.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    fn kinematic_terms(
-        &self,
-        a: &LiquidA,
-        xb: DVec2,
-        v_b: DVec2,
-        xab: DVec2,
-        gw: DVec2,
-        vab: DVec2,
-        vb: f64,
-        wk: f64,
-        f: f64,
-    ) -> PairTerms {
-        let gwc = if self.corr_div {
-            sym_apply(a.lmat, gw)
-        } else {
-            gw
-        };
-        let div = velocity_divergence_pair(
-            vb,
-            if self.adjoint {
-                vab * self
-                    .geom
-                    .adjoint_divergence_weight(a.x, xb, a.inv_r_floored)
-            } else {
-                vab
-            },
-            gwc,
-        );
-        let (hoop_flux, dvr) = if self.flux_hoop {
-            (
-                self.geom.hoop_flux_pair(vb, a.x.x, xb, v_b, gwc),
-                // (dv_r/dr)_a pair term V_b (v_b - v_a)_r g_r
-                -vb * (vab.x * gwc.x),
-            )
-        } else {
-            (0.0, 0.0)
-        };
-        let fv = f * vb;
-        let shift = if self.shifting {
-            let qw = wk * self.inv_w_dx;
-            let q2 = qw * qw;
-            xab * (fv * (1.0 + 0.2 * q2 * q2))
-        } else {
-            DVec2::ZERO
-        };
-        PairTerms {
-            div,
-            hoop_flux,
-            dvr,
-            moment: [fv * xab.x * xab.x, fv * xab.x * xab.y, fv * xab.y * xab.y],
-            shift,
-            ..PairTerms::default()
         }
     }
 
@@ -305,10 +276,7 @@ impl LiquidPairs<'_> {
                 for &b in chunk {
                     let b = b as usize;
                     if self.kind[b].is_solid() {
-                        let xab = a.x - self.x[b];
-                        let r2 = xab.length_squared();
-                        let (w, f) = self.ke.w_and_f(r2.sqrt());
-                        s.add(self.kind[b], &self.solid_pair(a, b, xab, r2, w, f));
+                        s.add_solid_pair(&self.solid_pair(a, b));
                     }
                 }
             }
@@ -470,7 +438,7 @@ struct Lanes {
     lmat: [F4; 3],
 }
 
-/// The terms of four liquid pairs (see `PairTerms`).
+/// The terms of four liquid pairs (`liquid_lanes`).
 struct LaneTerms {
     force: V4,
     visc: V4,
@@ -522,7 +490,8 @@ pub(super) struct LaneSums {
 }
 
 impl LaneSums {
-    /// Adds four pairs' terms, picked by b's kind as `LiquidSums::add` does. Terms that
+    /// Adds four pairs' terms, picked by b's kind: boundary pairs count towards the
+    /// external work, the others towards the viscous; only liquid b's diffuse and smooth. Terms that
     /// are +0 in every lane (the boundary shares without a boundary neighbour among the
     /// four, the hoop sums, shifting and XSPH when they are off) are not added: adding +0
     /// would not change a sum that starts at +0.
@@ -563,11 +532,10 @@ impl LiquidSums {
     /// order 0, 1, 2, 3 (deterministic).
     #[inline(always)]
     pub(super) fn with_lanes(self, l: &LaneSums) -> LiquidSums {
-        let v = |x: V4| DVec2::new(x.x.sum(), x.y.sum());
         LiquidSums {
-            force: v(l.force) + self.force,
-            f_visc: v(l.f_visc) + self.f_visc,
-            f_ext: v(l.f_ext) + self.f_ext,
+            force: l.force.sum() + self.force,
+            f_visc: l.f_visc.sum() + self.f_visc,
+            f_ext: l.f_ext.sum() + self.f_ext,
             div: l.div.sum() + self.div,
             div_ext: l.div_ext.sum() + self.div_ext,
             hflux: l.hf.sum() + self.hflux,
@@ -575,53 +543,31 @@ impl LiquidSums {
             hflux_ext: l.hf_ext.sum() + self.hflux_ext,
             dvr_ext: l.dvr_ext.sum() + self.dvr_ext,
             diff: l.diff.sum() + self.diff,
-            smooth: v(l.smooth) + self.smooth,
+            smooth: l.smooth.sum() + self.smooth,
             m: [0, 1, 2].map(|k| l.m[k].sum() + self.m[k]),
-            gr: v(l.gr) + self.gr,
-            gc: v(l.shift) + self.gc,
+            gr: l.gr.sum() + self.gr,
+            gc: l.shift.sum() + self.gc,
             acc_contact: self.acc_contact,
             u_contact: self.u_contact,
         }
     }
 
-    /// Adds one pair's terms, picked by b's kind: boundary pairs count towards the external
-    /// work, liquid pairs towards the viscous; solids carry no density gradient; only liquid
-    /// neighbours diffuse and smooth.
+    /// Adds a liquid-solid pair's terms (a solid b is dynamic, so they count towards the
+    /// viscous work, not the external).
     #[inline(always)]
-    fn add(&mut self, kind: Kind, t: &PairTerms) {
-        let solid = kind.is_solid();
-        if solid {
-            self.acc_contact += t.contact_acc;
-            self.u_contact += t.contact_u;
-        }
+    fn add_solid_pair(&mut self, t: &SolidPairTerms) {
+        self.acc_contact += t.contact_acc;
+        self.u_contact += t.contact_u;
         self.force += t.force;
-        if kind.is_boundary() {
-            self.f_ext += t.force;
-        } else {
-            self.f_visc += t.visc;
-        }
-        if solid {
-            self.force -= t.no_slip;
-        }
+        self.f_visc += t.visc;
+        self.force -= t.no_slip;
         self.div += t.div;
         self.hflux += t.hoop_flux;
         self.dvr += t.dvr;
-        if kind.is_boundary() {
-            self.div_ext += t.div;
-            self.hflux_ext += t.hoop_flux;
-            self.dvr_ext += t.dvr;
-        }
         self.m[0] -= t.moment[0];
         self.m[1] -= t.moment[1];
         self.m[2] -= t.moment[2];
-        if !solid {
-            self.gr += t.grad_rho;
-        }
         self.gc += t.shift;
-        if kind == Kind::Fluid {
-            self.smooth -= t.smooth;
-            self.diff += t.diff;
-        }
     }
 }
 
