@@ -69,6 +69,14 @@ impl CellGrid {
         (ix, iy)
     }
 
+    /// The range of `order` holding the five cells centred on column ix of row jy (they are
+    /// consecutive in the cell order, so one range).
+    #[inline(always)]
+    fn five_cells(&self, ix: usize, jy: usize) -> std::ops::Range<usize> {
+        let c0 = jy * self.nx + ix - 2;
+        self.start[c0] as usize..self.start[c0 + 5] as usize
+    }
+
     /// Builds the list for positions `x` (all of them) by a stable counting sort.
     pub fn build(&mut self, x: &[DVec2]) {
         let nc = self.n_cells();
@@ -161,9 +169,7 @@ impl CellGrid {
             f(j as usize);
         }
         for jy in iy + 1..=iy + 2 {
-            let c0 = jy * self.nx + ix - 2;
-            let (a, b) = (self.start[c0] as usize, self.start[c0 + 5] as usize);
-            for &j in &self.order[a..b] {
+            for &j in &self.order[self.five_cells(ix, jy)] {
                 f(j as usize);
             }
         }
@@ -188,11 +194,9 @@ impl CellGrid {
         let (ix, iy) = self.cell_coords(x);
         // the candidates are the five rows of five cells; `next..end` is what is left of
         // the current row's range of `order`
-        let row = |jy: usize| {
-            let c0 = jy * self.nx + ix - 2;
-            (self.start[c0] as usize, self.start[c0 + 5] as usize)
-        };
-        let (mut jy, (mut next, mut end)) = (iy - 2, row(iy - 2));
+        let mut jy = iy - 2;
+        let row = self.five_cells(ix, jy);
+        let (mut next, mut end) = (row.start, row.end);
         let mut done = false;
         while !done {
             let mut k = 0;
@@ -213,7 +217,8 @@ impl CellGrid {
                     break;
                 }
                 jy += 1;
-                (next, end) = row(jy);
+                let row = self.five_cells(ix, jy);
+                (next, end) = (row.start, row.end);
             }
             f(&batch[..k]);
         }
@@ -225,9 +230,7 @@ impl CellGrid {
     pub fn for_each_candidate(&self, x: DVec2, mut f: impl FnMut(usize)) {
         let (ix, iy) = self.cell_coords(x);
         for jy in iy - 2..=iy + 2 {
-            let c0 = jy * self.nx + ix - 2;
-            let (a, b) = (self.start[c0] as usize, self.start[c0 + 5] as usize);
-            for &j in &self.order[a..b] {
+            for &j in &self.order[self.five_cells(ix, jy)] {
                 f(j as usize);
             }
         }
