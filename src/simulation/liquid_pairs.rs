@@ -771,7 +771,7 @@ mod tests {
         ]
     }
 
-    fn pairs<'a>(s: &'a Scene, geom: Geometry, flags: u32) -> LiquidPairs<'a> {
+    fn pairs<'a>(s: &'a Scene, geom: Geometry, kernel: Kernel, flags: u32) -> LiquidPairs<'a> {
         let on = |k: u32| flags & (1 << k) != 0;
         LiquidPairs {
             x: &s.x,
@@ -799,11 +799,11 @@ mod tests {
             adjoint: on(4) && geom.is_axisymmetric(),
             flux_hoop: on(5) && geom.is_axisymmetric(),
             shifting: on(6),
-            inv_w_dx: 1.0 / Kernel::WendlandC2.w(s.h / 1.3, s.h),
+            inv_w_dx: 1.0 / kernel.w(s.h / 1.3, s.h),
             eps_xsph: if on(7) { 0.5 } else { 0.0 },
             coupling: Coupling::Normal,
             contact: Contact::default(),
-            ke: KernelEval::new(Kernel::WendlandC2, s.h),
+            ke: KernelEval::new(kernel, s.h),
         }
     }
 
@@ -825,15 +825,19 @@ mod tests {
     }
 
     /// Every lane of `liquid_lanes` is bitwise the pair's terms from the scalar functions
-    /// of physics:: and geometry::, in both geometries and for every combination of the
-    /// numerics' options: the lanes restate the equations, and this holds them to it.
+    /// of physics:: and geometry::, in both geometries, with both kernels, and for every
+    /// combination of the numerics' options: the lanes restate the equations, and this holds
+    /// them to it.
     #[test]
     fn lanes_equal_the_scalar_pair_terms() {
         let mut seed = 11u64;
-        for geom in [Geometry::Planar, Geometry::Axisymmetric] {
+        for (geom, kernel) in [Geometry::Planar, Geometry::Axisymmetric]
+            .into_iter()
+            .flat_map(|g| [(g, Kernel::WendlandC2), (g, Kernel::CubicSpline)])
+        {
             for flags in 0..256u32 {
                 let s = scene(&mut seed);
-                let lp = pairs(&s, geom, flags);
+                let lp = pairs(&s, geom, kernel, flags);
                 let a = particle_a(&s, geom);
                 let b = [1, 2, 3, 4];
                 let t = lp.liquid_lanes(&a, &lp.gather(b));
@@ -844,7 +848,7 @@ mod tests {
                         assert_eq!(
                             got[k].to_bits(),
                             want[k].to_bits(),
-                            "{geom:?} flags {flags:#b} lane {l} term {k}: {} against {}",
+                            "{geom:?} {kernel:?} flags {flags:#b} lane {l} term {k}: {} against {}",
                             got[k],
                             want[k]
                         );
@@ -857,13 +861,15 @@ mod tests {
     /// `add_batch` sums a particle's pairs as the scalar terms added one by one, picked by
     /// kind (boundary pairs into the external parts, liquid ones into the viscous part and
     /// the diffusion), over a batch that does not fill its last four lanes: to rounding
-    /// (the lanes hold partial sums), 1e-12 of the sum of magnitudes.
+    /// (the lanes hold partial sums): 1e-14 of the sum of magnitudes. Either order of seven
+    /// terms is within 6 eps = 6.7e-16 of that sum from the exact one, so the two within
+    /// 1.4e-15; the bar leaves a factor 7.
     #[test]
     fn batch_sums_equal_the_pairs_added_one_by_one() {
         let mut seed = 5u64;
         for geom in [Geometry::Planar, Geometry::Axisymmetric] {
             let s = scene(&mut seed);
-            let lp = pairs(&s, geom, 0b0010_1000);
+            let lp = pairs(&s, geom, Kernel::WendlandC2, 0b0010_1000);
             let a = particle_a(&s, geom);
             let nb: Vec<u32> = (1..8).collect();
             let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
@@ -900,7 +906,7 @@ mod tests {
             ];
             for k in 0..8 {
                 assert!(
-                    (got[k] - want[k]).abs() <= 1e-12 * scale[k],
+                    (got[k] - want[k]).abs() <= 1e-14 * scale[k],
                     "{geom:?} sum {k}: {} against {}",
                     got[k],
                     want[k]
