@@ -9,6 +9,7 @@ use crate::material::SymTensor;
 use glam::DVec2;
 use rayon::iter::IntoParallelRefMutIterator;
 use rayon::iter::{Either, IndexedParallelIterator, IntoParallelIterator, ParallelIterator};
+use rayon::slice::ParallelSliceMut;
 use serde::{Deserialize, Serialize};
 
 /// What a particle is. Boundary kinds take part in the pair sums of their neighbours but are
@@ -346,6 +347,28 @@ pub fn par_opt_mut<T: Send>(
     } else {
         Either::Left(v[..n].par_iter_mut().map(Some))
     }
+}
+
+/// Chunks of `chunk` entries of the first `n` of an optional per-particle buffer: Some(chunk)
+/// where the buffer holds them, None for every chunk where it is empty. Zips with
+/// `par_chunks_mut(chunk)` of an owned buffer, so that a loop runs over plain slices within
+/// each chunk (no per-particle zip of iterators, its state kept in registers).
+pub fn par_opt_chunks_mut<T: Send>(
+    v: &mut [T],
+    n: usize,
+    chunk: usize,
+) -> impl IndexedParallelIterator<Item = Option<&mut [T]>> + '_ {
+    if v.is_empty() {
+        Either::Right((0..n.div_ceil(chunk)).into_par_iter().map(|_| None))
+    } else {
+        Either::Left(v[..n].par_chunks_mut(chunk).map(Some))
+    }
+}
+
+/// Entry j of an optional chunk (`par_opt_chunks_mut`).
+#[inline(always)]
+pub fn opt_slot<'a, T>(chunk: &'a mut Option<&mut [T]>, j: usize) -> Option<&'a mut T> {
+    chunk.as_deref_mut().map(|s| &mut s[j])
 }
 
 /// Reusable buffer for in-place permutations (one flag per particle: no array is copied).

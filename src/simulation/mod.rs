@@ -14,6 +14,7 @@
 //! Every gather loop sums each particle's neighbours in a fixed order, so results are bitwise
 //! independent of the number of threads.
 
+mod checks;
 mod energy;
 mod liquid_pairs;
 pub mod profile;
@@ -22,6 +23,7 @@ mod restart;
 mod solid_pass;
 mod solid_setup;
 
+use checks::{StateTests, StepSummary};
 pub use energy::{EnergyLedger, StateEnergy, LEDGER_TERMS};
 use liquid_pairs::{LaneSums, LiquidA, LiquidPairs, LiquidSums};
 use profile::Stage;
@@ -39,7 +41,8 @@ use crate::kernel::Kernel;
 use crate::material::{DamageModel, SymTensor};
 use crate::neighbours::CellGrid;
 use crate::particles::{
-    compact, par_opt_mut, permute, reserve_total, HaloMap, Kind, Particles, PermuteScratch,
+    compact, opt_slot, par_opt_chunks_mut, par_opt_mut, permute, reserve_total, HaloMap, Kind,
+    Particles, PermuteScratch,
 };
 use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
 use crate::physics::eos::{tension_clamp, Tait};
@@ -477,7 +480,7 @@ pub struct Simulation {
     /// the chunk sums of the per-step increments (plastic, constraint, shifting, damage,
     /// cavitation; J) and the integrated ledger.
     power_sum: [f64; 4],
-    power_chunks: Vec<[f64; 5]>,
+    end_chunks: Vec<StepSummary>,
     /// The force pass's chunk sums: the four powers and the contact potential (J).
     force_chunks: Vec<[f64; 5]>,
     /// Liquid-solid penalty contact potential sum_pairs mu phi(r) at the last evaluation
@@ -577,7 +580,7 @@ impl Simulation {
             dt_cause: restart::DT_ACOUSTIC,
             grid_current: false,
             power_sum: [0.0; 4],
-            power_chunks: Vec::new(),
+            end_chunks: Vec::new(),
             force_chunks: Vec::new(),
             contact_energy: 0.0,
             kick_chunks: Vec::new(),
@@ -750,76 +753,114 @@ impl Simulation {
         let failing = &self.parts.failing;
         // energy increments (J) summed in fixed chunks of particles: the same sums for any
         // thread count, with no per-particle buffer
+        // the predicted state for the evaluation at the end of the step, t + dt
+        let (stress_eval, eps_p, t1) = (&mut self.stress_eval, &self.parts.eps_p, self.t + dt);
+        let (v_eval, rho_eval) = (&mut self.v_eval, &mut self.rho_eval);
+        const C: usize = LEDGER_CHUNK;
         self.parts.x[..n]
-            .par_iter_mut()
-            .zip(self.parts.v[..n].par_iter_mut())
-            .zip(self.parts.rho[..n].par_iter_mut())
-            .zip(par_opt_mut(&mut self.parts.stress, n))
+            .par_chunks_mut(C)
+            .zip(self.parts.v[..n].par_chunks_mut(C))
+            .zip(self.parts.rho[..n].par_chunks_mut(C))
+            .zip(par_opt_chunks_mut(&mut self.parts.stress, n, C))
+            .zip(v_eval[..n].par_chunks_mut(C))
+            .zip(rho_eval[..n].par_chunks_mut(C))
+            .zip(par_opt_chunks_mut(stress_eval, n, C))
             .enumerate()
-            .fold_chunks(
-                LEDGER_CHUNK,
-                || (0u64, [0.0; 5]),
-                |(refl, sum), (i, (((x, v), rho), st))| {
-                    let mut wk = [0.0; 5];
-                    if frozen {
-                        *rho = continuity_update(*rho, drho[i], 0.5 * dt);
-                        return (refl, sum);
-                    }
-                    match kind[i] {
-                        Kind::Fluid => {
-                            *v += 0.5 * dt * acc[i];
+            .map(
+                |(k, ((((((xc, vc), rhoc), mut stc), vec), rec), mut sec))| {
+                    let (mut refl, mut sum) = (0u64, [0.0; 5]);
+                    for j in 0..xc.len() {
+                        let i = k * C + j;
+                        let (x, v, rho) = (&mut xc[j], &mut vc[j], &mut rhoc[j]);
+                        let mut st = opt_slot(&mut stc, j);
+                        let (ve, re) = (&mut vec[j], &mut rec[j]);
+                        let se = opt_slot(&mut sec, j);
+                        let mut wk = [0.0; 5];
+                        if frozen {
                             *rho = continuity_update(*rho, drho[i], 0.5 * dt);
+                            *re = continuity_update(*rho, drho[i], 0.5 * dt);
+                            continue;
+                        }
+                        match kind[i] {
+                            Kind::Fluid => {
+                                *v += 0.5 * dt * acc[i];
+                                *rho = continuity_update(*rho, drho[i], 0.5 * dt);
+                                wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[i]);
+                            }
+                            Kind::Solid | Kind::Indenter | Kind::Roller => {
+                                let st = st
+                                    .as_deref_mut()
+                                    .expect("a solid particle has its solid state");
+                                if let (true, Some(sd)) = (failing[i] > 0, solid) {
+                                    // the ramp's release, trapezoid in the stored energy: the half
+                                    // at the start of the step (the other half after the kick)
+                                    wk[3] = 0.5
+                                        * damage_factor_change(&sd.damage, failing[i])
+                                        * sd.stored_energy(mass[i], *rho, st);
+                                }
+                                *v += 0.5 * dt * acc[i];
+                                *rho = continuity_update(*rho, drho[i], 0.5 * dt);
+                                *st += dstress[i] * (0.5 * dt);
+                                if let Some(sd) = solid {
+                                    let before = v.length_squared();
+                                    sd.constrain(kind[i], *x, v, t_mid);
+                                    wk[1] = 0.5 * mass[i] * (v.length_squared() - before);
+                                }
+                            }
+                            Kind::Piston => *v = piston_v,
+                            Kind::Wall => *v = DVec2::ZERO,
+                            Kind::Wavemaker => {}
+                        }
+                        let mut xn = *x + dt * (*v + xsph.get(i).copied().unwrap_or_default());
+                        if shift_scale > 0.0 && kind[i] == Kind::Fluid {
+                            let dr =
+                                shifting_displacement(shift_grad[i], lambda[i], shift_scale, cap);
+                            xn += dr;
+                            let d_rho = shift_density_correction(dr, grad[i], *rho);
+                            if shift_v {
+                                // kinetic energy of the velocity correction, booked with the shift
+                                let dv = shift_velocity_change(dr, grad_v[i]);
+                                wk[2] += mass[i] * v.dot(dv) + 0.5 * mass[i] * dv.length_squared();
+                                *v += dv;
+                            }
+                            // its internal energy m p/rho^2 d_rho at the midpoint density (second
+                            // order in d_rho <= 1 % rho, and without the powf of the exact e(rho))
+                            let mid = *rho + 0.5 * d_rho;
+                            wk[2] += mass[i] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
+                            *rho += d_rho;
                             wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[i]);
                         }
-                        Kind::Solid | Kind::Indenter | Kind::Roller => {
-                            let st = st.expect("a solid particle has its solid state");
-                            if let (true, Some(sd)) = (failing[i] > 0, solid) {
-                                // the ramp's release, trapezoid in the stored energy: the half
-                                // at the start of the step (the other half after the kick)
-                                wk[3] = 0.5
-                                    * damage_factor_change(&sd.damage, failing[i])
-                                    * sd.stored_energy(mass[i], *rho, st);
-                            }
-                            *v += 0.5 * dt * acc[i];
-                            *rho = continuity_update(*rho, drho[i], 0.5 * dt);
-                            *st += dstress[i] * (0.5 * dt);
-                            if let Some(sd) = solid {
-                                let before = v.length_squared();
-                                sd.constrain(kind[i], *x, v, t_mid);
-                                wk[1] = 0.5 * mass[i] * (v.length_squared() - before);
+                        let reflected = geom.reflect_at_axis(&mut xn, v);
+                        if let Some(xp) = slip_plane {
+                            if xn.x > xp {
+                                xn.x = 2.0 * xp - xn.x;
+                                v.x = -v.x;
                             }
                         }
-                        Kind::Piston => *v = piston_v,
-                        Kind::Wall => *v = DVec2::ZERO,
-                        Kind::Wavemaker => {}
-                    }
-                    let mut xn = *x + dt * (*v + xsph.get(i).copied().unwrap_or_default());
-                    if shift_scale > 0.0 && kind[i] == Kind::Fluid {
-                        let dr = shifting_displacement(shift_grad[i], lambda[i], shift_scale, cap);
-                        xn += dr;
-                        let d_rho = shift_density_correction(dr, grad[i], *rho);
-                        if shift_v {
-                            // kinetic energy of the velocity correction, booked with the shift
-                            let dv = shift_velocity_change(dr, grad_v[i]);
-                            wk[2] += mass[i] * v.dot(dv) + 0.5 * mass[i] * dv.length_squared();
-                            *v += dv;
-                        }
-                        // its internal energy m p/rho^2 d_rho at the midpoint density (second
-                        // order in d_rho <= 1 % rho, and without the powf of the exact e(rho))
-                        let mid = *rho + 0.5 * d_rho;
-                        wk[2] += mass[i] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
-                        *rho += d_rho;
-                        wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[i]);
-                    }
-                    let reflected = geom.reflect_at_axis(&mut xn, v);
-                    if let Some(xp) = slip_plane {
-                        if xn.x > xp {
-                            xn.x = 2.0 * xp - xn.x;
-                            v.x = -v.x;
+                        *x = wrap_periodic(xn, &periodic);
+                        refl += reflected as u64;
+                        sum = add_entries(sum, wk);
+                        // the predictor: the second half kick with the rates of the step's start
+                        if kind[i].is_dynamic() {
+                            *ve = *v + 0.5 * dt * acc[i];
+                            *re = continuity_update(*rho, drho[i], 0.5 * dt);
+                            if let (Kind::Fluid, Some(rc)) = (kind[i], rho_clamp) {
+                                *re = re.max(rc);
+                            }
+                            if let (true, Some(sd), Some(se), Some(st)) =
+                                (kind[i].is_solid(), solid, se, st)
+                            {
+                                sd.constrain(kind[i], *x, ve, t1);
+                                // predicted trial stress, projected on the yield surface (the
+                                // plastic strain is updated only at the end of the step)
+                                let trial = *st + dstress[i] * (0.5 * dt);
+                                *se = sd.return_map(trial, eps_p[i], dt).s;
+                            }
+                        } else if kind[i] != Kind::Wavemaker {
+                            *ve = *v;
                         }
                     }
-                    *x = wrap_periodic(xn, &periodic);
-                    (refl + reflected as u64, add_entries(sum, wk))
+                    (refl, sum)
                 },
             )
             .collect_into_vec(&mut self.kick_chunks);
@@ -832,36 +873,6 @@ impl Simulation {
         }
         self.t += dt;
         self.clock.lap(Stage::KickDrift);
-        // predicted state for the evaluation
-        let (v, rho, kind) = (&self.parts.v, &self.parts.rho, &self.parts.kind);
-        let (stress, eps_p, t1) = (&self.parts.stress, &self.parts.eps_p, self.t);
-        self.v_eval[..n]
-            .par_iter_mut()
-            .zip(self.rho_eval[..n].par_iter_mut())
-            .zip(par_opt_mut(&mut self.stress_eval, n))
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(i, ((ve, re), se))| {
-                if frozen {
-                    *re = continuity_update(rho[i], drho[i], 0.5 * dt);
-                } else if kind[i].is_dynamic() {
-                    *ve = v[i] + 0.5 * dt * acc[i];
-                    *re = continuity_update(rho[i], drho[i], 0.5 * dt);
-                    if let (Kind::Fluid, Some(rc)) = (kind[i], rho_clamp) {
-                        *re = re.max(rc);
-                    }
-                    if let (true, Some(sd), Some(se)) = (kind[i].is_solid(), solid, se) {
-                        sd.constrain(kind[i], self.parts.x[i], ve, t1);
-                        // predicted trial stress, projected on the yield surface (the
-                        // plastic strain is updated only at the end of the step)
-                        let trial = stress[i] + dstress[i] * (0.5 * dt);
-                        *se = sd.return_map(trial, eps_p[i], dt).s;
-                    }
-                } else if kind[i] != Kind::Wavemaker {
-                    *ve = v[i];
-                }
-            });
-        self.clock.lap(Stage::Predict);
         self.evaluate();
         // second kick
         let (acc, drho, v_eval, rho_eval, kind) = (
@@ -872,19 +883,25 @@ impl Simulation {
             &self.parts.kind,
         );
         let (dstress, solid, x) = (&self.dstress, self.setup.solid.as_ref(), &self.parts.x);
-        let mass2 = &self.parts.mass;
+        let (mass2, c, lambda) = (&self.parts.mass, &self.c, &self.lambda);
+        let tests = self.state_tests();
         self.parts.v[..n]
-            .par_iter_mut()
-            .zip(self.parts.rho[..n].par_iter_mut())
-            .zip(par_opt_mut(&mut self.parts.stress, n))
-            .zip(par_opt_mut(&mut self.parts.eps_p, n))
-            .zip(par_opt_mut(&mut self.parts.damage, n))
-            .zip(par_opt_mut(&mut self.parts.failing, n))
+            .par_chunks_mut(C)
+            .zip(self.parts.rho[..n].par_chunks_mut(C))
+            .zip(par_opt_chunks_mut(&mut self.parts.stress, n, C))
+            .zip(par_opt_chunks_mut(&mut self.parts.eps_p, n, C))
+            .zip(par_opt_chunks_mut(&mut self.parts.damage, n, C))
+            .zip(par_opt_chunks_mut(&mut self.parts.failing, n, C))
             .enumerate()
-            .fold_chunks(
-                LEDGER_CHUNK,
-                || [0.0; 5],
-                |sum, (i, (((((v, rho), st), ep), dmg), failing))| {
+            .map(|(k, (((((vc, rhoc), mut stc), mut epc), mut dmgc), mut failc))| {
+                let mut sum = StepSummary::default();
+                for j in 0..vc.len() {
+                    let i = k * C + j;
+                    let (v, rho) = (&mut vc[j], &mut rhoc[j]);
+                    let mut st = opt_slot(&mut stc, j);
+                    let ep = opt_slot(&mut epc, j);
+                    let dmg = opt_slot(&mut dmgc, j);
+                    let failing = opt_slot(&mut failc, j);
                     let mut wk = [0.0; 5];
                     if frozen {
                         *rho = continuity_update(*rho, drho[i], 0.5 * dt);
@@ -895,7 +912,7 @@ impl Simulation {
                             wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[i]);
                         }
                         if let (true, Some(sd), Some(st), Some(ep), Some(dmg), Some(failing)) =
-                            (kind[i].is_solid(), solid, st, ep, dmg, failing)
+                            (kind[i].is_solid(), solid, st.as_deref_mut(), ep, dmg, failing)
                         {
                             let before = v.length_squared();
                             sd.constrain(kind[i], x[i], v, t1);
@@ -931,20 +948,48 @@ impl Simulation {
                         *v = v_eval[i];
                         *rho = rho_eval[i];
                     }
-                    add_entries(sum, wk)
-                },
-            )
-            .collect_into_vec(&mut self.power_chunks);
-        increments = add_entries(increments, sum_entries(self.power_chunks.iter().copied()));
+                    // the end-of-step tests on the new state (checks::StepSummary)
+                    let s = st.map_or(SymTensor::default(), |s| *s);
+                    let offends = tests.may_offend(kind[i], x[i], *v, *rho, acc[i], drho[i], &s);
+                    sum.offenders += u32::from(offends);
+                    if tests.spray {
+                        let spray =
+                            tests.is_spray(kind[i], x[i], *v, *rho, lambda[i], FREE_SURFACE_LAMBDA);
+                        sum.spray += u32::from(spray);
+                    }
+                    if kind[i].is_dynamic() {
+                        sum.add_dt_criteria(c[i], *v, acc[i]);
+                    }
+                    sum.work = add_entries(sum.work, wk);
+                }
+                sum
+            })
+            .collect_into_vec(&mut self.end_chunks);
+        let summary = StepSummary::merged(&self.end_chunks);
+        increments = add_entries(increments, summary.work);
         self.energy.close_step(dt, self.power_sum, increments);
+        // the summary stands for the scans while no removal or re-evaluation has changed the
+        // particles since the kick
+        let evaluations = self.stats.force_evaluations;
+        let unchanged = |s: &Self| s.stats.force_evaluations == evaluations && s.parts.n_owned == n;
         self.remove_released_layer();
         self.remove_failed();
-        self.remove_spray();
+        if !(unchanged(self) && summary.spray == 0) {
+            self.remove_spray();
+        }
         self.advance_pulses();
         self.evolve_alpha(dt);
         self.step += 1;
-        self.check_finite()?;
-        self.dt = self.stable_dt();
+        if unchanged(self) && summary.offenders == 0 {
+            self.check_penetration()?;
+        } else {
+            self.check_finite()?;
+        }
+        self.dt = if unchanged(self) {
+            self.dt_from_criteria(summary.signal, summary.acc_max)
+        } else {
+            self.stable_dt()
+        };
         if self.dt < self.dt_floor {
             let i = self.dt_limiting_particle();
             return Err(SimError::DtCollapse {
@@ -1067,14 +1112,26 @@ impl Simulation {
     /// `FREE_SURFACE_LAMBDA`) with a finite state and rho / rho0 outside the band.
     fn is_spray_out_of_band(&self, i: usize) -> bool {
         let p = &self.parts;
-        let (lo, hi) = self.setup.density_band;
-        let ratio = p.rho[i] / self.setup.tait.rho0;
-        p.kind[i] == Kind::Fluid
-            && ratio.is_finite()
-            && p.x[i].is_finite()
-            && p.v[i].is_finite()
-            && !(lo..=hi).contains(&ratio)
-            && self.lambda[i] < FREE_SURFACE_LAMBDA
+        self.state_tests().is_spray(
+            p.kind[i],
+            p.x[i],
+            p.v[i],
+            p.rho[i],
+            self.lambda[i],
+            FREE_SURFACE_LAMBDA,
+        )
+    }
+
+    /// The bounds of a sane state (checks::StateTests) of this setup.
+    fn state_tests(&self) -> StateTests {
+        StateTests {
+            lo: self.setup.domain.0,
+            hi: self.setup.domain.1,
+            band: self.setup.density_band,
+            rho0_liquid: self.setup.tait.rho0,
+            rho0_solid: self.setup.solid.as_ref().map(|sd| sd.material.density),
+            spray: self.setup.spray_removal > 0.0,
+        }
     }
 
     /// Mass of the spray removed so far, kg.
@@ -1252,6 +1309,13 @@ impl Simulation {
             .filter(|&i| kind[i].is_dynamic())
             .map(|i| (c[i] + v[i].length(), acc[i].length()))
             .reduce(|| (0.0f64, 0.0f64), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+        self.dt_from_criteria(sig, amax)
+    }
+
+    /// The time step from the maxima over dynamic particles of the signal speed c + |v|
+    /// (m/s) and the acceleration (m/s^2): the acoustic CFL and force criteria (Monaghan
+    /// 1992), whichever is smaller; sets `dt_cause`.
+    fn dt_from_criteria(&mut self, sig: f64, amax: f64) -> f64 {
         let sig = sig.max(self.setup.tait.c0);
         let dt_cfl = self.setup.numerics.cfl * self.h / sig;
         let dt_f = if amax > 0.0 {
@@ -1287,41 +1351,29 @@ impl Simulation {
     fn check_finite(&self) -> Result<(), SimError> {
         let n = self.parts.n_owned;
         let p = &self.parts;
-        let rho_ref = |i: usize| match (p.kind[i].is_solid(), self.setup.solid.as_ref()) {
-            (true, Some(sd)) => sd.material.density,
-            _ => self.setup.tait.rho0,
-        };
-        let band = self.setup.density_band;
-        let (lo, hi) = self.setup.domain;
+        let tests = self.state_tests();
+        let band = tests.band;
+        let (lo, hi) = (tests.lo, tests.hi);
         let bad_x = |i: usize| !p.x[i].is_finite();
         let bad_v = |i: usize| !p.v[i].is_finite();
         let bad_rho = |i: usize| !(p.rho[i].is_finite() && p.rho[i] > 0.0);
-        let bad_band = |i: usize| {
-            let ratio = p.rho[i] / rho_ref(i);
-            p.kind[i].is_dynamic() && !(band.0..=band.1).contains(&ratio)
-        };
+        let bad_band = |i: usize| tests.out_of_band(p.kind[i], p.rho[i]);
         let bad_acc = |i: usize| !(self.acc[i].is_finite() && self.drho[i].is_finite());
         let bad_stress = |i: usize| {
             let s = p.stress_at(i);
             !(s.rr.is_finite() && s.zz.is_finite() && s.rz.is_finite() && s.tt.is_finite())
         };
-        let outside = |i: usize| {
-            let x = p.x[i];
-            x.x < lo.x || x.y < lo.y || x.x > hi.x || x.y > hi.y
-        };
+        let outside = |i: usize| tests.outside(p.x[i]);
         // one pass over every test (the common case: nothing is wrong); only a failing state
-        // is searched quantity by quantity below
+        // is searched quantity by quantity below. The step applies the same tests in its
+        // second kick (StepSummary) and calls this only when that cannot stand for it.
         let offenders: usize = (0..n)
             .into_par_iter()
             .with_min_len(1024)
             .map(|i| {
-                (bad_x(i)
-                    | bad_v(i)
-                    | bad_rho(i)
-                    | bad_band(i)
-                    | bad_acc(i)
-                    | bad_stress(i)
-                    | outside(i)) as usize
+                let s = p.stress_at(i);
+                let (k, x, v, rho) = (p.kind[i], p.x[i], p.v[i], p.rho[i]);
+                tests.offends(k, x, v, rho, self.acc[i], self.drho[i], &s) as usize
             })
             .sum();
         if offenders == 0 {
@@ -1365,7 +1417,7 @@ impl Simulation {
                     "density ratio rho/rho0 outside the sane band [{}, {}] (run.density_band{why})",
                     band.0, band.1
                 ),
-                p.rho[i] / rho_ref(i),
+                p.rho[i] / tests.rho_ref(p.kind[i]),
             ));
         }
         if let Some(i) = first(&bad_acc) {
@@ -2020,175 +2072,200 @@ impl Simulation {
             contact,
             ke,
         };
+        // the rates of particle a, with its power terms added to pow_sum
+        #[allow(clippy::type_complexity)]
+        let particle = |pow_sum: [f64; 5],
+                        a: usize,
+                        (acc_a, drho_a, xsph_a, next_a, divv_a): (
+            &mut DVec2,
+            &mut f64,
+            Option<&mut DVec2>,
+            &mut ([f64; 3], DVec2),
+            &mut f64,
+        ),
+                        (ds_a, layer_a, nrm_a, lambda_a, shift_a): (
+            Option<&mut SymTensor>,
+            Option<&mut DVec2>,
+            Option<&mut DVec2>,
+            &mut f64,
+            Option<&mut DVec2>,
+        )|
+         -> [f64; 5] {
+            if let (true, Some(sp)) = (kind[a].is_solid(), solid_pairs.as_ref()) {
+                let out = sp.rates(a);
+                let [p0, p1, p2, p3] = out.power.map(|w| w * mass[a]);
+                let pow_a = [p0, p1, p2, p3, 0.0];
+                // the solid's buffers exist whenever a solid particle does
+                let (nrm_a, layer_a, ds_a) = (nrm_a.unwrap(), layer_a.unwrap(), ds_a.unwrap());
+                *nrm_a = out.normal;
+                *layer_a = out.layer_acc;
+                *acc_a = out.acc;
+                *drho_a = out.drho;
+                if let Some(xs) = xsph_a {
+                    *xs = DVec2::ZERO;
+                }
+                *divv_a = out.div;
+                *ds_a = out.dstress;
+                *next_a = (out.lmat, DVec2::ZERO);
+                *lambda_a = out.lambda;
+                if let Some(sg) = shift_a {
+                    *sg = DVec2::ZERO;
+                }
+                return add_entries(pow_sum, pow_a);
+            }
+            if !kind[a].is_dynamic() {
+                *acc_a = DVec2::ZERO;
+                *drho_a = 0.0;
+                if let Some(xs) = xsph_a {
+                    *xs = DVec2::ZERO;
+                }
+                *divv_a = 0.0;
+                return pow_sum;
+            }
+            let (xa, va, ra, pa) = (x[a], v[a], rho[a], p[a]);
+            let la = LiquidA {
+                index: a,
+                x: xa,
+                v: va,
+                rho: ra,
+                p: pa,
+                c: c[a],
+                alpha: alpha[a],
+                grad: grad[a],
+                lmat: lmat[a],
+                inv_r_abs: 1.0 / xa.x.abs(),
+                inv_w: 1.0 / geom.radius_weight(xa),
+                inv_r_floored: 1.0 / xa.x.max(adjoint_floor),
+            };
+            let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
+            grid.for_each_neighbour_batch(x, xa, a, s2, |batch| {
+                liquid_pairs.add_batch(&la, batch, &mut lanes, &mut sums)
+            });
+            let LiquidSums {
+                force,
+                f_visc,
+                f_ext,
+                div,
+                div_ext,
+                hflux,
+                dvr,
+                hflux_ext,
+                dvr_ext,
+                diff,
+                smooth,
+                m,
+                gr,
+                gc,
+                acc_contact,
+                u_contact,
+            } = sums.with_lanes(&lanes);
+            let mut acc = -force / ra + g + acc_contact;
+            if ring {
+                acc += geom.hoop_pressure_acceleration(xa, pa, ra);
+            } else if adjoint {
+                acc += geom.self_hoop_acceleration(xa, pa, ra, DVec2::new(m[0], m[1]), m0, r_floor);
+            }
+            *acc_a = acc;
+            if let Some(xs) = xsph_a {
+                *xs = smooth * eps_xsph;
+            }
+            // the one-sided sum at a free surface (lambda < 0.75) is inconsistent: there it
+            // acts like half a Laplacian on the steep near-wall field, so it is off
+            let diff_on = if *lambda_a >= FREE_SURFACE_LAMBDA {
+                1.0
+            } else {
+                0.0
+            };
+            // 3-D velocity divergence: div_2D v + hoop = -(div - hoop)
+            let (hoop, hoop_ext) = if flux_hoop {
+                (
+                    geom.hoop_compression(xa.x, hflux, dvr, h, r_floor, axis_band),
+                    geom.hoop_compression(xa.x, hflux_ext, dvr_ext, h, r_floor, axis_band),
+                )
+            } else {
+                (m0 * geom.hoop_divergence(xa, va, r_floor), 0.0)
+            };
+            let div3 = -(div - hoop);
+            let div_ext = div_ext - hoop_ext;
+            *divv_a = div3;
+            *drho_a = -ra * div3 + diff_coef * diff_on * diff;
+            // powers (W) of viscosity; of the boundary particles (their pair forces
+            // on v_a and their share of the continuity equation on the internal
+            // energy m p/rho^2 drho) and gravity; of the density diffusion
+            let ma = mass[a];
+            let pow_a = [
+                -ma / ra * va.dot(f_visc),
+                ma * (va.dot(g - f_ext / ra) + pa / ra * div_ext),
+                ma * pa / (ra * ra) * diff_coef * diff_on * diff,
+                0.0,
+                u_contact,
+            ];
+            // with the corrected pressure term, no correction at a free surface: a
+            // truncated support makes L ill-conditioned there, and L p_a grad W then
+            // over-drives the surface (bubble cases with L everywhere: t_02 -5.9 /
+            // -4.7 % at coarse / medium against -0.5 / -0.5 % without it at the
+            // surface). The same L_a serves the force and the divergence, so the
+            // pair stays the force's adjoint. The density gradient of the diffusion
+            // keeps the full L everywhere (its neighbours read it).
+            let l = renormalisation_matrix(m);
+            let lambda = smallest_eigenvalue(m);
+            let l_pair = if corrected && lambda < FREE_SURFACE_LAMBDA {
+                [1.0, 0.0, 1.0]
+            } else {
+                l
+            };
+            *next_a = (l_pair, sym_apply(l, gr));
+            // only particle a reads its own shifting data: updated in place
+            *lambda_a = lambda;
+            if let Some(sg) = shift_a {
+                *sg = gc;
+            }
+            add_entries(pow_sum, pow_a)
+        };
+        const C: usize = LEDGER_CHUNK;
         self.acc[..n]
-            .par_iter_mut()
-            .zip(self.drho[..n].par_iter_mut())
-            .zip(par_opt_mut(&mut self.xsph_dv, n))
-            .zip(self.pass1[..n].par_iter_mut())
-            .zip(self.divv[..n].par_iter_mut())
-            .zip(par_opt_mut(&mut self.dstress, n))
-            .zip(par_opt_mut(&mut self.layer_next, n))
-            .zip(par_opt_mut(&mut self.snormal_next, n))
-            .zip(self.lambda[..n].par_iter_mut())
-            .zip(par_opt_mut(&mut self.shift_grad, n))
+            .par_chunks_mut(C)
+            .zip(self.drho[..n].par_chunks_mut(C))
+            .zip(par_opt_chunks_mut(&mut self.xsph_dv, n, C))
+            .zip(self.pass1[..n].par_chunks_mut(C))
+            .zip(self.divv[..n].par_chunks_mut(C))
+            .zip(par_opt_chunks_mut(&mut self.dstress, n, C))
+            .zip(par_opt_chunks_mut(&mut self.layer_next, n, C))
+            .zip(par_opt_chunks_mut(&mut self.snormal_next, n, C))
+            .zip(self.lambda[..n].par_chunks_mut(C))
+            .zip(par_opt_chunks_mut(&mut self.shift_grad, n, C))
             .enumerate()
-            .fold_chunks(
-                LEDGER_CHUNK,
-                || [0.0; 5],
-                |pow_sum,
-                 (
-                    a,
+            .map(|(k, chunks)| {
+                let (
                     (
-                        (
-                            (
-                                ((((((acc_a, drho_a), xsph_a), next_a), divv_a), ds_a), layer_a),
-                                nrm_a,
-                            ),
-                            lambda_a,
-                        ),
-                        shift_a,
+                        (((((((acc, drho), mut xsph), next), divv), mut ds), mut layer), mut nrm),
+                        lambda,
                     ),
-                )| {
-                    if let (true, Some(sp)) = (kind[a].is_solid(), solid_pairs.as_ref()) {
-                        let out = sp.rates(a);
-                        let [p0, p1, p2, p3] = out.power.map(|w| w * mass[a]);
-                        let pow_a = [p0, p1, p2, p3, 0.0];
-                        // the solid's buffers exist whenever a solid particle does
-                        let (nrm_a, layer_a, ds_a) =
-                            (nrm_a.unwrap(), layer_a.unwrap(), ds_a.unwrap());
-                        *nrm_a = out.normal;
-                        *layer_a = out.layer_acc;
-                        *acc_a = out.acc;
-                        *drho_a = out.drho;
-                        if let Some(xs) = xsph_a {
-                            *xs = DVec2::ZERO;
-                        }
-                        *divv_a = out.div;
-                        *ds_a = out.dstress;
-                        *next_a = (out.lmat, DVec2::ZERO);
-                        *lambda_a = out.lambda;
-                        if let Some(sg) = shift_a {
-                            *sg = DVec2::ZERO;
-                        }
-                        return add_entries(pow_sum, pow_a);
-                    }
-                    if !kind[a].is_dynamic() {
-                        *acc_a = DVec2::ZERO;
-                        *drho_a = 0.0;
-                        if let Some(xs) = xsph_a {
-                            *xs = DVec2::ZERO;
-                        }
-                        *divv_a = 0.0;
-                        return pow_sum;
-                    }
-                    let (xa, va, ra, pa) = (x[a], v[a], rho[a], p[a]);
-                    let la = LiquidA {
-                        index: a,
-                        x: xa,
-                        v: va,
-                        rho: ra,
-                        p: pa,
-                        c: c[a],
-                        alpha: alpha[a],
-                        grad: grad[a],
-                        lmat: lmat[a],
-                        inv_r_abs: 1.0 / xa.x.abs(),
-                        inv_w: 1.0 / geom.radius_weight(xa),
-                        inv_r_floored: 1.0 / xa.x.max(adjoint_floor),
-                    };
-                    let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
-                    grid.for_each_neighbour_batch(x, xa, a, s2, |batch| {
-                        liquid_pairs.add_batch(&la, batch, &mut lanes, &mut sums)
-                    });
-                    let LiquidSums {
-                        force,
-                        f_visc,
-                        f_ext,
-                        div,
-                        div_ext,
-                        hflux,
-                        dvr,
-                        hflux_ext,
-                        dvr_ext,
-                        diff,
-                        smooth,
-                        m,
-                        gr,
-                        gc,
-                        acc_contact,
-                        u_contact,
-                    } = sums.with_lanes(&lanes);
-                    let mut acc = -force / ra + g + acc_contact;
-                    if ring {
-                        acc += geom.hoop_pressure_acceleration(xa, pa, ra);
-                    } else if adjoint {
-                        acc += geom.self_hoop_acceleration(
-                            xa,
-                            pa,
-                            ra,
-                            DVec2::new(m[0], m[1]),
-                            m0,
-                            r_floor,
-                        );
-                    }
-                    *acc_a = acc;
-                    if let Some(xs) = xsph_a {
-                        *xs = smooth * eps_xsph;
-                    }
-                    // the one-sided sum at a free surface (lambda < 0.75) is inconsistent: there it
-                    // acts like half a Laplacian on the steep near-wall field, so it is off
-                    let diff_on = if *lambda_a >= FREE_SURFACE_LAMBDA {
-                        1.0
-                    } else {
-                        0.0
-                    };
-                    // 3-D velocity divergence: div_2D v + hoop = -(div - hoop)
-                    let (hoop, hoop_ext) = if flux_hoop {
+                    mut shift,
+                ) = chunks;
+                let mut pow_sum = [0.0; 5];
+                for j in 0..acc.len() {
+                    pow_sum = particle(
+                        pow_sum,
+                        k * C + j,
                         (
-                            geom.hoop_compression(xa.x, hflux, dvr, h, r_floor, axis_band),
-                            geom.hoop_compression(xa.x, hflux_ext, dvr_ext, h, r_floor, axis_band),
-                        )
-                    } else {
-                        (m0 * geom.hoop_divergence(xa, va, r_floor), 0.0)
-                    };
-                    let div3 = -(div - hoop);
-                    let div_ext = div_ext - hoop_ext;
-                    *divv_a = div3;
-                    *drho_a = -ra * div3 + diff_coef * diff_on * diff;
-                    // powers (W) of viscosity; of the boundary particles (their pair forces
-                    // on v_a and their share of the continuity equation on the internal
-                    // energy m p/rho^2 drho) and gravity; of the density diffusion
-                    let ma = mass[a];
-                    let pow_a = [
-                        -ma / ra * va.dot(f_visc),
-                        ma * (va.dot(g - f_ext / ra) + pa / ra * div_ext),
-                        ma * pa / (ra * ra) * diff_coef * diff_on * diff,
-                        0.0,
-                        u_contact,
-                    ];
-                    // with the corrected pressure term, no correction at a free surface: a
-                    // truncated support makes L ill-conditioned there, and L p_a grad W then
-                    // over-drives the surface (bubble cases with L everywhere: t_02 -5.9 /
-                    // -4.7 % at coarse / medium against -0.5 / -0.5 % without it at the
-                    // surface). The same L_a serves the force and the divergence, so the
-                    // pair stays the force's adjoint. The density gradient of the diffusion
-                    // keeps the full L everywhere (its neighbours read it).
-                    let l = renormalisation_matrix(m);
-                    let lambda = smallest_eigenvalue(m);
-                    let l_pair = if corrected && lambda < FREE_SURFACE_LAMBDA {
-                        [1.0, 0.0, 1.0]
-                    } else {
-                        l
-                    };
-                    *next_a = (l_pair, sym_apply(l, gr));
-                    // only particle a reads its own shifting data: updated in place
-                    *lambda_a = lambda;
-                    if let Some(sg) = shift_a {
-                        *sg = gc;
-                    }
-                    add_entries(pow_sum, pow_a)
-                },
-            )
+                            &mut acc[j],
+                            &mut drho[j],
+                            opt_slot(&mut xsph, j),
+                            &mut next[j],
+                            &mut divv[j],
+                        ),
+                        (
+                            opt_slot(&mut ds, j),
+                            opt_slot(&mut layer, j),
+                            opt_slot(&mut nrm, j),
+                            &mut lambda[j],
+                            opt_slot(&mut shift, j),
+                        ),
+                    );
+                }
+                pow_sum
+            })
             .collect_into_vec(&mut self.force_chunks);
         let [p0, p1, p2, p3, u] = sum_entries(self.force_chunks.iter().copied());
         self.power_sum = [p0, p1, p2, p3];

@@ -6,10 +6,9 @@ use std::time::Instant;
 /// The stages of one time step, in the order they run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
-    /// First half kick, drift and shift (owned particles).
+    /// First half kick, drift and shift, and the predicted velocity, density and stress
+    /// for the evaluation (owned particles, one pass).
     KickDrift = 0,
-    /// Predicted velocity, density and stress for the evaluation.
-    Predict,
     /// Cell sort of the owned particles (when enough have changed cell).
     Sort,
     /// Halo (periodic, axis and slip-plane images) built and refreshed.
@@ -27,9 +26,8 @@ pub enum Stage {
 }
 
 /// Names of the stages, in `Stage` order.
-pub const STAGE_NAMES: [&str; 9] = [
+pub const STAGE_NAMES: [&str; 8] = [
     "kick_drift",
-    "predict",
     "sort",
     "halo",
     "grid",
@@ -42,14 +40,14 @@ pub const STAGE_NAMES: [&str; 9] = [
 /// Seconds accumulated per stage since the last reset.
 #[derive(Clone, Debug)]
 pub struct StageClock {
-    seconds: [f64; 9],
+    seconds: [f64; 8],
     last: Instant,
 }
 
 impl Default for StageClock {
     fn default() -> Self {
         Self {
-            seconds: [0.0; 9],
+            seconds: [0.0; 8],
             last: Instant::now(),
         }
     }
@@ -72,7 +70,7 @@ impl StageClock {
 
     /// Clears the accumulated times.
     pub fn reset(&mut self) {
-        self.seconds = [0.0; 9];
+        self.seconds = [0.0; 8];
     }
 
     /// (name, seconds) of every stage.

@@ -1,0 +1,297 @@
+//! The end-of-step tests of one particle's state (what `check_finite`, `remove_spray` and
+//! `stable_dt` look for), in one place, and a screen of them that the second kick applies
+//! while it holds the particle's new state (`StepSummary`): the scans over every particle
+//! run only when the screen finds a particle that may fail, or when a removal or a
+//! re-evaluation has changed the particles since the kick.
+//!
+//! Speed by design (issue 2): the three scans cost 0.078 s of a 1.15 s dam-break bench of
+//! 100 steps (check_finite alone 0.055 s). The screen is conservative: it never passes a
+//! particle that a scan would stop or remove (a sum of the state is finite only if every
+//! term is; the density band is narrowed by 1e-12 and tested by products, not divided), and a particle it
+//! flags only sends the step to the exact scans, which decide. The maxima of the time-step
+//! criteria are exact in any order. So the step's answers are bitwise the scans' (tested:
+//! `the_step_summary_gives_the_scans_answers` in simulation::tests).
+
+use crate::material::SymTensor;
+use crate::particles::Kind;
+use glam::DVec2;
+
+/// The bounds a sane particle state keeps (Setup::domain, Setup::density_band) and the
+/// reference densities the band is relative to.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct StateTests {
+    pub(super) lo: DVec2,
+    pub(super) hi: DVec2,
+    pub(super) band: (f64, f64),
+    /// The liquid's rho0 (Tait), kg/m^3.
+    pub(super) rho0_liquid: f64,
+    /// The solid's reference density (None without a solid).
+    pub(super) rho0_solid: Option<f64>,
+    /// Whether spray removal is on (`run.spray_removal` > 0).
+    pub(super) spray: bool,
+}
+
+/// Relative narrowing of the density band in the screen (`StateTests::may_offend`): far above
+/// the rounding of rho / rho_ref (1.1e-16) and of the band's products (2.2e-16), far below
+/// any band a case sets.
+const SCREEN_MARGIN: f64 = 1e-12;
+
+impl StateTests {
+    /// Reference density of a particle of kind k (the solid's for solid kinds when the case
+    /// has a solid, the liquid's otherwise).
+    #[inline]
+    pub(super) fn rho_ref(&self, k: Kind) -> f64 {
+        match (k.is_solid(), self.rho0_solid) {
+            (true, Some(r)) => r,
+            _ => self.rho0_liquid,
+        }
+    }
+
+    /// rho / rho_ref outside the sane band, for a dynamic particle.
+    #[inline]
+    pub(super) fn out_of_band(&self, k: Kind, rho: f64) -> bool {
+        let ratio = rho / self.rho_ref(k);
+        k.is_dynamic() && !(self.band.0..=self.band.1).contains(&ratio)
+    }
+
+    /// Outside the domain box.
+    #[inline]
+    pub(super) fn outside(&self, x: DVec2) -> bool {
+        x.x < self.lo.x || x.y < self.lo.y || x.x > self.hi.x || x.y > self.hi.y
+    }
+
+    /// Any of `check_finite`'s tests fails: a non-finite position, velocity, rate or stress,
+    /// a density that is not finite and positive or out of the band, or a position outside
+    /// the domain. (Non-short-circuit: every test is evaluated, no branch per test.)
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn offends(
+        &self,
+        k: Kind,
+        x: DVec2,
+        v: DVec2,
+        rho: f64,
+        acc: DVec2,
+        drho: f64,
+        s: &SymTensor,
+    ) -> bool {
+        !x.is_finite()
+            | !v.is_finite()
+            | !(rho.is_finite() && rho > 0.0)
+            | self.out_of_band(k, rho)
+            | !(acc.is_finite() && drho.is_finite())
+            | !(s.rr.is_finite() && s.zz.is_finite() && s.rz.is_finite() && s.tt.is_finite())
+            | self.outside(x)
+    }
+
+    /// The screen of `offends` the second kick applies: false only where `offends` is false
+    /// (conservative; it may be true where `offends` is not). The finiteness tests are one
+    /// test of a sum (NaN or an infinity in any term leaves it non-finite; an overflow of
+    /// finite terms only flags); a density passes only inside the band narrowed by
+    /// `SCREEN_MARGIN`, tested by products, without the division.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn may_offend(
+        &self,
+        k: Kind,
+        x: DVec2,
+        v: DVec2,
+        rho: f64,
+        acc: DVec2,
+        drho: f64,
+        s: &SymTensor,
+    ) -> bool {
+        let sum = x.x + x.y + v.x + v.y + rho + acc.x + acc.y + drho + s.rr + s.zz + s.rz + s.tt;
+        let r = self.rho_ref(k);
+        // surely inside the band: inside the band narrowed by the margin
+        let in_band = rho >= self.band.0 * (1.0 + SCREEN_MARGIN) * r
+            && rho <= self.band.1 * (1.0 - SCREEN_MARGIN) * r;
+        !sum.is_finite() | !(rho > 0.0) | (k.is_dynamic() & !in_band) | self.outside(x)
+    }
+
+    /// Liquid spray out of the density band (`remove_spray`): a liquid particle at a free
+    /// surface (moment eigenvalue `lambda` of the last evaluation below `lambda_surface`)
+    /// with a finite state and rho / rho0 outside the band.
+    #[inline]
+    pub(super) fn is_spray(
+        &self,
+        k: Kind,
+        x: DVec2,
+        v: DVec2,
+        rho: f64,
+        lambda: f64,
+        lambda_surface: f64,
+    ) -> bool {
+        // the cheap tests first (the conjunction is the same in any order)
+        k == Kind::Fluid && lambda < lambda_surface && {
+            let ratio = rho / self.rho0_liquid;
+            ratio.is_finite()
+                && x.is_finite()
+                && v.is_finite()
+                && !(self.band.0..=self.band.1).contains(&ratio)
+        }
+    }
+}
+
+/// What the second kick learns of a chunk of particles: the energy ledger's increments, the
+/// number of particles that `StateTests::may_offend` flags and of spray out of the band, and the
+/// maxima of the time-step criteria over dynamic particles (signal speed c + |v|, m/s;
+/// acceleration |a|, m/s^2).
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct StepSummary {
+    pub(super) work: [f64; 5],
+    pub(super) offenders: u32,
+    pub(super) spray: u32,
+    pub(super) signal: f64,
+    pub(super) acc_max: f64,
+}
+
+impl StepSummary {
+    /// The time-step maxima with one more dynamic particle (`f64::max`, as `stable_dt`).
+    #[inline]
+    pub(super) fn add_dt_criteria(&mut self, c: f64, v: DVec2, acc: DVec2) {
+        self.signal = self.signal.max(c + v.length());
+        self.acc_max = self.acc_max.max(acc.length());
+    }
+
+    /// The summary of all chunks: the counts added, the maxima taken (exact in any order),
+    /// the ledger increments added in chunk order.
+    pub(super) fn merged(chunks: &[StepSummary]) -> StepSummary {
+        chunks
+            .iter()
+            .fold(StepSummary::default(), |a, b| StepSummary {
+                work: std::array::from_fn(|k| a.work[k] + b.work[k]),
+                offenders: a.offenders + b.offenders,
+                spray: a.spray + b.spray,
+                signal: a.signal.max(b.signal),
+                acc_max: a.acc_max.max(b.acc_max),
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic pseudo-random numbers in [0, 1) (SplitMix64).
+    fn uniform(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *seed;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        (z ^ (z >> 31)) as f64 / 2f64.powi(64)
+    }
+
+    fn tests() -> StateTests {
+        StateTests {
+            lo: DVec2::new(-1e-3, -2e-3),
+            hi: DVec2::new(1e-3, 3e-3),
+            band: (0.5, 2.0),
+            rho0_liquid: 1000.0,
+            rho0_solid: Some(7850.0),
+            spray: true,
+        }
+    }
+
+    /// A value that is often sane, sometimes at a bound to the last bits, sometimes not
+    /// finite: the cases where a screen could let an offender through.
+    fn value(seed: &mut u64, scale: f64, edges: &[f64]) -> f64 {
+        let u = uniform(seed);
+        let pick = (uniform(seed) * 8.0) as usize;
+        match pick {
+            0 => f64::NAN,
+            1 => f64::INFINITY * if u < 0.5 { -1.0 } else { 1.0 },
+            2 | 3 if !edges.is_empty() => {
+                // an edge, moved by up to four ulps either way
+                let e = edges[(u * edges.len() as f64) as usize % edges.len()];
+                let mut x = e;
+                for _ in 0..(uniform(seed) * 4.0) as usize {
+                    x = if u < 0.5 { x.next_down() } else { x.next_up() };
+                }
+                x
+            }
+            _ => (2.0 * u - 1.0) * scale,
+        }
+    }
+
+    /// The screen flags every state `offends` fails (it may flag more): 200,000 random
+    /// states with NaN, infinities and values at the density band's and the domain's edges
+    /// to within a few ulps, for every kind. And it passes every sane state whose density is
+    /// not within 1e-9 of the band's edges (else it would not spare the scans). A screen
+    /// with the band widened instead of narrowed fails the first assertion (it did, while
+    /// this test was written), one that flags everything the second.
+    #[test]
+    fn screen_flags_every_offender() {
+        let t = tests();
+        let kinds = [
+            Kind::Fluid,
+            Kind::Wall,
+            Kind::Piston,
+            Kind::Wavemaker,
+            Kind::Solid,
+            Kind::Indenter,
+            Kind::Roller,
+        ];
+        let mut seed = 7u64;
+        let mut sane = 0usize;
+        for n in 0..200_000 {
+            let k = kinds[n % kinds.len()];
+            let r = t.rho_ref(k);
+            let rho_edges = [t.band.0 * r, t.band.1 * r, 0.0];
+            let xs = DVec2::new(
+                value(&mut seed, 1.2e-3, &[t.lo.x, t.hi.x]),
+                value(&mut seed, 3.2e-3, &[t.lo.y, t.hi.y]),
+            );
+            let v = DVec2::new(value(&mut seed, 50.0, &[]), value(&mut seed, 50.0, &[]));
+            let rho = if uniform(&mut seed) < 0.5 {
+                r * (1.0 + 0.3 * (2.0 * uniform(&mut seed) - 1.0))
+            } else {
+                value(&mut seed, 3.0 * r, &rho_edges)
+            };
+            let acc = DVec2::new(value(&mut seed, 1e9, &[]), value(&mut seed, 1e9, &[]));
+            let drho = value(&mut seed, 1e12, &[]);
+            let s = SymTensor {
+                rr: value(&mut seed, 1e9, &[]),
+                zz: value(&mut seed, 1e9, &[]),
+                rz: value(&mut seed, 1e9, &[]),
+                tt: value(&mut seed, 1e9, &[]),
+            };
+            let offends = t.offends(k, xs, v, rho, acc, drho, &s);
+            let flagged = t.may_offend(k, xs, v, rho, acc, drho, &s);
+            assert!(
+                !offends || flagged,
+                "{k:?} x {xs} v {v} rho {rho} acc {acc} drho {drho} s {s:?}"
+            );
+            // a sane state away from the band's edges (1e-9 relative) passes
+            let clear = rho > t.band.0 * r * (1.0 + 1e-9) && rho < t.band.1 * r * (1.0 - 1e-9);
+            if !offends && clear {
+                sane += 1;
+                assert!(!flagged, "{k:?} x {xs} v {v} rho {rho} flagged");
+            }
+        }
+        assert!(sane > 1000, "{sane} sane states");
+    }
+}
+
+#[cfg(test)]
+mod step_tests {
+    use crate::simulation::Simulation;
+
+    /// The time step the second kick's summary gives is bitwise the one the scan over every
+    /// particle (`stable_dt`) gives, with the same cause, and the state it passed passes the
+    /// full `check_finite`: 40 steps of the coarse clean bubble (liquid, walls, the axis).
+    #[test]
+    fn the_step_summary_gives_the_scans_answers() {
+        let case = crate::validate::rayleigh_plesset::clean_case(0.095e-3, 60e6).unwrap();
+        let built = case.build(Some("coarse"), 2).unwrap();
+        let mut sim = Simulation::new(built.setup, built.particles).unwrap();
+        for _ in 0..40 {
+            sim.step().unwrap();
+            let (dt, cause) = (sim.dt, sim.dt_cause);
+            let scanned = sim.with_pool(|s| s.stable_dt());
+            assert_eq!(dt.to_bits(), scanned.to_bits(), "dt {dt} against {scanned}");
+            assert_eq!(cause, sim.dt_cause);
+            sim.check_state().unwrap();
+        }
+    }
+}
