@@ -224,6 +224,31 @@ impl CellGrid {
         }
     }
 
+    /// Sets `marks` to one bit per cell, set where the cell holds a particle i (of the
+    /// positions the grid was built with) with `mark(i)`.
+    pub fn mark_cells(&self, x: &[DVec2], mark: impl Fn(usize) -> bool, marks: &mut Vec<u64>) {
+        marks.clear();
+        marks.resize(self.n_cells().div_ceil(64), 0);
+        for (i, &xi) in x.iter().enumerate() {
+            if mark(i) {
+                let c = self.cell_index(xi);
+                marks[c / 64] |= 1 << (c % 64);
+            }
+        }
+    }
+
+    /// Whether any of the 5 x 5 cells around x (the cells of `for_each_candidate`) is set in
+    /// `marks` (`mark_cells`): false means that no marked particle is among x's candidates.
+    #[inline]
+    pub fn block_is_marked(&self, marks: &[u64], x: DVec2) -> bool {
+        let (ix, iy) = self.cell_coords(x);
+        let bit = |c: usize| marks[c / 64] >> (c % 64) & 1 != 0;
+        (iy - 2..=iy + 2).any(|jy| {
+            let c0 = jy * self.nx + ix - 2;
+            (c0..c0 + 5).any(bit)
+        })
+    }
+
     /// Calls `f(j)` for every particle j in the 5 x 5 cells around x (a superset of the
     /// neighbours within the search radius), in a fixed order.
     #[inline]
@@ -282,6 +307,33 @@ mod tests {
     /// The batches hold exactly the neighbours of the filtered candidate visit, in its
     /// order, split into batches of at most NEIGHBOUR_BATCH: also where a particle has
     /// several times that many neighbours (a dense random set).
+    /// A block is marked exactly when a marked particle is among its candidates.
+    #[test]
+    fn marked_blocks_are_the_blocks_with_a_marked_candidate() {
+        let mut seed = 11u64;
+        let x: Vec<DVec2> = (0..600)
+            .map(|_| DVec2::new(rng(&mut seed), rng(&mut seed)))
+            .collect();
+        let mark = |i: usize| i % 37 == 0;
+        let mut grid = CellGrid::default();
+        grid.set_bounds(DVec2::ZERO, DVec2::ONE, 0.05);
+        grid.build(&x);
+        let mut marks = Vec::new();
+        grid.mark_cells(&x, mark, &mut marks);
+        let (mut marked, mut clear) = (0, 0);
+        for &xi in &x {
+            let mut any = false;
+            grid.for_each_candidate(xi, |j| any |= mark(j));
+            assert_eq!(grid.block_is_marked(&marks, xi), any, "at {xi}");
+            if any {
+                marked += 1;
+            } else {
+                clear += 1;
+            }
+        }
+        assert!(marked > 50 && clear > 50, "{marked} marked, {clear} clear");
+    }
+
     #[test]
     fn neighbour_batches_are_the_filtered_candidates_in_order() {
         let mut seed = 3u64;

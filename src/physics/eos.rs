@@ -51,6 +51,11 @@ impl Tait {
     /// Density for a pressure, rho(p) = rho0 (1 + p/B)^(1/gamma), kg/m^3 (inverse of Tait).
     #[inline]
     pub fn density(&self, p: f64) -> f64 {
+        if p == 0.0 {
+            // the powf of 1 is 1 (IEEE 754 pow): the same value without the call (a wall
+            // with no liquid in reach has p = 0)
+            return self.rho0;
+        }
         self.rho0 * (1.0 + p / self.b()).powf(1.0 / self.gamma)
     }
 

@@ -469,6 +469,8 @@ pub struct Simulation {
     /// and density gradient for the next evaluation (L, grad rho; copied after it, as the
     /// neighbours read the current ones).
     pass1: Vec<([f64; 3], DVec2)>,
+    /// One bit per cell of `grid`: the cell holds a liquid particle (boundary pass).
+    liquid_cells: Vec<u64>,
     grid: CellGrid,
     perm: Vec<u32>,
     scratch: PermuteScratch,
@@ -565,6 +567,7 @@ impl Simulation {
             shift_grad: vec![DVec2::ZERO; if setup.numerics.shifting > 0.0 { n } else { 0 }],
             grad_v: Vec::new(),
             pass1: vec![([1.0, 0.0, 1.0], DVec2::ZERO); n],
+            liquid_cells: Vec::new(),
             parts,
             setup,
             t: 0.0,
@@ -696,6 +699,7 @@ impl Simulation {
             ("pass1", b(&self.pass1)),
             ("perm", b(&self.perm)),
             ("grid", self.grid.heap_bytes()),
+            ("liquid_cells", b(&self.liquid_cells)),
         ]
     }
 
@@ -1781,7 +1785,11 @@ impl Simulation {
             &self.area,
             &self.c,
         );
-        let grid = &self.grid;
+        // the cells that hold liquid: a wall whose 5 x 5 cells hold none has no liquid
+        // neighbour, and its sums stay empty without a search (most of a thick tank wall)
+        self.grid
+            .mark_cells(x, |i| kind[i] == Kind::Fluid, &mut self.liquid_cells);
+        let (grid, liquid_cells) = (&self.grid, &self.liquid_cells);
         self.pass1[..n]
             .par_iter_mut()
             .zip(self.lmat[..n].par_iter_mut())
@@ -1794,24 +1802,27 @@ impl Simulation {
                     Kind::Wall | Kind::Piston => {
                         let mut sums = WallSums::default();
                         let mut m = [0.0; 3];
-                        grid.for_each_candidate(xa, |b| {
-                            let xab = xa - x[b];
-                            let r2 = xab.length_squared();
-                            if r2 >= s2 || b == a {
-                                return;
-                            }
-                            if with_l {
-                                let f = ke.w_and_f(r2.sqrt()).1 * area[b];
-                                m = [
-                                    m[0] - f * xab.x * xab.x,
-                                    m[1] - f * xab.x * xab.y,
-                                    m[2] - f * xab.y * xab.y,
-                                ];
-                            }
-                            if kind[b] == Kind::Fluid {
-                                sums.add(p[b], rho[b], xab, ke.w_and_f(r2.sqrt()).0);
-                            }
-                        });
+                        let search = with_l || grid.block_is_marked(liquid_cells, xa);
+                        if search {
+                            grid.for_each_candidate(xa, |b| {
+                                let xab = xa - x[b];
+                                let r2 = xab.length_squared();
+                                if r2 >= s2 || b == a {
+                                    return;
+                                }
+                                if with_l {
+                                    let f = ke.w_and_f(r2.sqrt()).1 * area[b];
+                                    m = [
+                                        m[0] - f * xab.x * xab.x,
+                                        m[1] - f * xab.x * xab.y,
+                                        m[2] - f * xab.y * xab.y,
+                                    ];
+                                }
+                                if kind[b] == Kind::Fluid {
+                                    sums.add(p[b], rho[b], xab, ke.w_and_f(r2.sqrt()).0);
+                                }
+                            });
+                        }
                         if with_l {
                             *lm = renormalisation_matrix(m);
                         }
