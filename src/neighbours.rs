@@ -314,7 +314,7 @@ mod tests {
         let x: Vec<DVec2> = (0..600)
             .map(|_| DVec2::new(rng(&mut seed), rng(&mut seed)))
             .collect();
-        let mark = |i: usize| i % 37 == 0;
+        let mark = |i: usize| i.is_multiple_of(37);
         let mut grid = CellGrid::default();
         grid.set_bounds(DVec2::ZERO, DVec2::ONE, 0.05);
         grid.build(&x);
