@@ -17,6 +17,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 #[repr(u8)]
+/// The codes are laid out so that bit 2 marks the solid kinds, and bits 0-1 the liquid's
+/// boundary kinds (simulation::liquid_pairs::KindLanes reads them four at a time).
 pub enum Kind {
     /// Weakly compressible liquid (Tait).
     Fluid = 0,
