@@ -531,33 +531,48 @@ impl LaneSums {
     /// would not change a sum that starts at +0.
     #[inline(always)]
     fn add(&mut self, t: &LaneTerms, k: &LaneMask, on: LaneOptions) {
-        self.force += t.force.select(k.liquid);
-        self.f_visc += t.visc.select(k.interior);
-        self.div += t.div.select(k.liquid);
-        let boundary = k.boundary != M4(0);
+        if k.fluid == M4(0b1111) {
+            self.add_picked::<true>(t, k, on)
+        } else {
+            self.add_picked::<false>(t, k, on)
+        }
+    }
+
+    /// `add`, with `ALL_FLUID` where every lane holds a liquid (`Kind::Fluid`) b: then
+    /// every mask but the boundary's is all ones, and a lane and all-ones is the lane
+    /// (bitwise), so the terms are added without the selects (the common chunk, inside
+    /// the liquid).
+    #[inline(always)]
+    fn add_picked<const ALL_FLUID: bool>(&mut self, t: &LaneTerms, k: &LaneMask, on: LaneOptions) {
+        let pick = |x: F4, m: M4| if ALL_FLUID { x } else { x.select(m) };
+        let pick_v = |x: V4, m: M4| if ALL_FLUID { x } else { x.select(m) };
+        self.force += pick_v(t.force, k.liquid);
+        self.f_visc += pick_v(t.visc, k.interior);
+        self.div += pick(t.div, k.liquid);
+        let boundary = !ALL_FLUID && k.boundary != M4(0);
         if boundary {
             self.f_ext += t.force.select(k.boundary);
             self.div_ext += t.div.select(k.boundary);
         }
         if on.hoop {
-            self.hf += t.hf.select(k.liquid);
-            self.dvr += t.dvr.select(k.liquid);
+            self.hf += pick(t.hf, k.liquid);
+            self.dvr += pick(t.dvr, k.liquid);
             if boundary {
                 self.hf_ext += t.hf.select(k.boundary);
                 self.dvr_ext += t.dvr.select(k.boundary);
             }
         }
-        for (s, m) in self.m.iter_mut().zip(&t.m) {
-            *s -= m.select(k.liquid);
+        for (s, &m) in self.m.iter_mut().zip(&t.m) {
+            *s -= pick(m, k.liquid);
         }
-        self.gr += t.gr.select(k.liquid);
+        self.gr += pick_v(t.gr, k.liquid);
         if on.shifting {
-            self.shift += t.shift.select(k.liquid);
+            self.shift += pick_v(t.shift, k.liquid);
         }
         if on.xsph {
-            self.smooth -= t.smooth.select(k.fluid);
+            self.smooth -= pick_v(t.smooth, k.fluid);
         }
-        self.diff += t.diff.select(k.fluid);
+        self.diff += pick(t.diff, k.fluid);
     }
 }
 
