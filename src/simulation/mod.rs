@@ -1937,6 +1937,9 @@ impl Simulation {
     /// the free-surface indicator (smallest eigenvalue of M). Using them one step late (their
     /// positions differ by < 0.1 dx) halves the neighbour loops per step; the first
     /// evaluation is done twice so that no step uses the identity start values.
+    // never inlined into the step: its code was found to depend on the size of its callers
+    // (a change to the kicks alone made it 12 % slower when it was inlined into them)
+    #[inline(never)]
     fn force_pass(&mut self) {
         let n = self.parts.n_owned;
         let h = self.h;
