@@ -10,7 +10,7 @@
 //! term is; the density band is narrowed by 1e-12 and tested by products, not divided), and a particle it
 //! flags only sends the step to the exact scans, which decide. The maxima of the time-step
 //! criteria are exact in any order. So the step's answers are bitwise the scans' (tested:
-//! `the_step_summary_gives_the_scans_answers` in simulation::tests).
+//! `the_step_summary_gives_the_scans_answers` below).
 
 use crate::material::SymTensor;
 use crate::particles::Kind;
