@@ -6,11 +6,12 @@
 //!
 //! Speed by design (issue 2): the three scans cost 0.078 s of a 1.15 s dam-break bench of
 //! 100 steps (check_finite alone 0.055 s). The screen is conservative: it never passes a
-//! particle that a scan would stop or remove (a sum of the state is finite only if every
-//! term is; the density band is narrowed by 1e-12 and tested by products, not divided), and a particle it
-//! flags only sends the step to the exact scans, which decide. The maxima of the time-step
-//! criteria are exact in any order. So the step's answers are bitwise the scans' (tested:
-//! `the_step_summary_gives_the_scans_answers` below).
+//! particle that `check_finite` would stop (a sum of the state is finite only if every term
+//! is; the density band is narrowed by 1e-12 and tested by products, not divided), and a
+//! particle it flags only sends the step to the exact scans, which decide. The spray count
+//! and the maxima of the time-step criteria are exact (the maxima in any order). So the
+//! step's answers are bitwise the scans' (tested: `the_step_summary_gives_the_scans_answers`
+//! below).
 
 use crate::material::SymTensor;
 use crate::particles::Kind;
