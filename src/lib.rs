@@ -19,6 +19,7 @@ pub mod observe;
 pub mod output;
 pub mod particles;
 pub mod physics;
+pub mod random;
 pub mod reference;
 pub mod run;
 pub mod scene;

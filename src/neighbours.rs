@@ -266,14 +266,7 @@ impl CellGrid {
 mod tests {
     use super::*;
 
-    /// Deterministic pseudo-random numbers (SplitMix64) for tests.
-    fn rng(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = *seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
+    use crate::random::unit as rng;
 
     #[test]
     fn neighbours_equal_brute_force_on_random_sets() {

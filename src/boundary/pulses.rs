@@ -51,6 +51,7 @@
 
 use crate::kernel::{Kernel, KernelEval};
 use crate::output::bytes::{Dec, Persist};
+use crate::random;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -346,12 +347,12 @@ impl PulseSpec {
                 self.count as usize
             ],
             Placement::Random => {
-                let mut rng = SplitMix64(self.seed);
+                let mut rng = self.seed;
                 let tail = 1.0 - (-self.amplitude_cap).exp();
                 (0..self.count)
                     .map(|_| {
-                        let u = rng.unit();
-                        let v = rng.unit();
+                        let u = random::unit(&mut rng);
+                        let v = random::unit(&mut rng);
                         Impact {
                             x: self.center + self.radius * (2.0 * u - 1.0),
                             p_max: self.p_max * truncated_exponential(v, tail),
@@ -380,23 +381,6 @@ impl PulseSpec {
 #[inline]
 pub fn truncated_exponential(v: f64, tail: f64) -> f64 {
     -(1.0 - v * tail).ln()
-}
-
-/// splitmix64 (Steele, Lea & Flood 2014): a small, seedable, well-mixed 64-bit generator.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1) with 53 random bits.
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
 }
 
 /// One pulse: where and how strong.

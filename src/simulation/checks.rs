@@ -174,14 +174,7 @@ impl StepSummary {
 mod tests {
     use super::*;
 
-    /// Deterministic pseudo-random numbers in [0, 1) (SplitMix64).
-    fn uniform(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        (z ^ (z >> 31)) as f64 / 2f64.powi(64)
-    }
+    use crate::random::unit as uniform;
 
     fn tests() -> StateTests {
         StateTests {

@@ -632,13 +632,9 @@ mod tests {
     };
     use crate::physics::viscosity::monaghan_viscous_pressure;
 
-    /// Deterministic numbers in [-0.5, 0.5) (SplitMix64).
+    /// Deterministic numbers in [-0.5, 0.5) (crate::random).
     fn rng(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = *seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        crate::random::unit(seed) - 0.5
     }
 
     /// A particle a among seven random neighbours up to 1.25 supports away (some beyond
