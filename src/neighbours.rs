@@ -297,9 +297,6 @@ mod tests {
         }
     }
 
-    /// The batches hold exactly the neighbours of the filtered candidate visit, in its
-    /// order, split into batches of at most NEIGHBOUR_BATCH: also where a particle has
-    /// several times that many neighbours (a dense random set).
     /// A block is marked exactly when a marked particle is among its candidates.
     #[test]
     fn marked_blocks_are_the_blocks_with_a_marked_candidate() {
@@ -327,6 +324,9 @@ mod tests {
         assert!(marked > 50 && clear > 50, "{marked} marked, {clear} clear");
     }
 
+    /// The batches hold exactly the neighbours of the filtered candidate visit, in its
+    /// order, split into batches of at most NEIGHBOUR_BATCH: also where a particle has
+    /// several times that many neighbours (a dense random set).
     #[test]
     fn neighbour_batches_are_the_filtered_candidates_in_order() {
         let mut seed = 3u64;

@@ -13,12 +13,12 @@ use rayon::slice::ParallelSliceMut;
 use serde::{Deserialize, Serialize};
 
 /// What a particle is. Boundary kinds take part in the pair sums of their neighbours but are
-/// not moved by forces.
+/// not moved by forces. The codes are laid out so that bit 2 marks the solid kinds, and bits
+/// 0-1 the liquid's boundary kinds (simulation::liquid_pairs::KindLanes reads them four at a
+/// time).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 #[repr(u8)]
-/// The codes are laid out so that bit 2 marks the solid kinds, and bits 0-1 the liquid's
-/// boundary kinds (simulation::liquid_pairs::KindLanes reads them four at a time).
 pub enum Kind {
     /// Weakly compressible liquid (Tait).
     Fluid = 0,

@@ -903,12 +903,6 @@ mod tests {
         }
     }
 
-    /// `add_batch` sums a particle's pairs as the scalar terms added one by one, picked by
-    /// kind (boundary pairs into the external parts, liquid ones into the viscous part and
-    /// the diffusion), over a batch that does not fill its last four lanes: to rounding
-    /// (the lanes hold partial sums): 1e-14 of the sum of magnitudes. Either order of seven
-    /// terms is within 6 eps = 6.7e-16 of that sum from the exact one, so the two within
-    /// 1.4e-15; the bar leaves a factor 7.
     /// The kind masks built four at once are the lane-by-lane tests of `Kind`, for all
     /// 7^4 combinations of the kinds.
     #[test]
@@ -923,7 +917,8 @@ mod tests {
             Kind::Roller,
         ];
         for n in 0..all.len().pow(4) {
-            let k: [Kind; LANES] = std::array::from_fn(|l| all[n / all.len().pow(l as u32) % 7]);
+            let k: [Kind; LANES] =
+                std::array::from_fn(|l| all[n / all.len().pow(l as u32) % all.len()]);
             let got = KindLanes::of(k);
             assert_eq!(got.solid, M4::from_flags(k.map(Kind::is_solid)), "{k:?}");
             assert_eq!(
@@ -939,6 +934,12 @@ mod tests {
         }
     }
 
+    /// `add_batch` sums a particle's pairs as the scalar terms added one by one, picked by
+    /// kind (boundary pairs into the external parts, liquid ones into the viscous part and
+    /// the diffusion), over a batch that does not fill its last four lanes: to rounding
+    /// (the lanes hold partial sums): 1e-14 of the sum of magnitudes. Either order of seven
+    /// terms is within 6 eps = 6.7e-16 of that sum from the exact one, so the two within
+    /// 1.4e-15; the bar leaves a factor 7.
     #[test]
     fn batch_sums_equal_the_pairs_added_one_by_one() {
         let mut seed = 5u64;
