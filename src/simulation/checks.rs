@@ -32,6 +32,38 @@ pub(super) struct StateTests {
     pub(super) spray: bool,
 }
 
+/// The state of one particle that the end-of-step tests read.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ParticleState {
+    pub(super) kind: Kind,
+    pub(super) x: DVec2,
+    pub(super) v: DVec2,
+    pub(super) rho: f64,
+    /// The rates of the last evaluation.
+    pub(super) acc: DVec2,
+    pub(super) drho: f64,
+    /// Deviatoric stress (zero for a particle without solid state).
+    pub(super) stress: SymTensor,
+}
+
+/// A density that is finite and positive.
+#[inline]
+pub(super) fn density_ok(rho: f64) -> bool {
+    rho.is_finite() && rho > 0.0
+}
+
+/// Finite rates of the last evaluation.
+#[inline]
+pub(super) fn rates_finite(acc: DVec2, drho: f64) -> bool {
+    acc.is_finite() && drho.is_finite()
+}
+
+/// A finite stress tensor.
+#[inline]
+pub(super) fn stress_finite(s: &SymTensor) -> bool {
+    s.rr.is_finite() && s.zz.is_finite() && s.rz.is_finite() && s.tt.is_finite()
+}
+
 /// Relative narrowing of the density band in the screen (`StateTests::may_offend`): far above
 /// the rounding of rho / rho_ref (1.1e-16) and of the band's products (2.2e-16), far below
 /// any band a case sets.
@@ -65,24 +97,14 @@ impl StateTests {
     /// a density that is not finite and positive or out of the band, or a position outside
     /// the domain. (Non-short-circuit: every test is evaluated, no branch per test.)
     #[inline]
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn offends(
-        &self,
-        k: Kind,
-        x: DVec2,
-        v: DVec2,
-        rho: f64,
-        acc: DVec2,
-        drho: f64,
-        s: &SymTensor,
-    ) -> bool {
-        !x.is_finite()
-            | !v.is_finite()
-            | !(rho.is_finite() && rho > 0.0)
-            | self.out_of_band(k, rho)
-            | !(acc.is_finite() && drho.is_finite())
-            | !(s.rr.is_finite() && s.zz.is_finite() && s.rz.is_finite() && s.tt.is_finite())
-            | self.outside(x)
+    pub(super) fn offends(&self, p: &ParticleState) -> bool {
+        !p.x.is_finite()
+            | !p.v.is_finite()
+            | !density_ok(p.rho)
+            | self.out_of_band(p.kind, p.rho)
+            | !rates_finite(p.acc, p.drho)
+            | !stress_finite(&p.stress)
+            | self.outside(p.x)
     }
 
     /// The screen of `offends` the second kick applies: false only where `offends` is false
@@ -91,44 +113,28 @@ impl StateTests {
     /// finite terms only flags); a density passes only inside the band narrowed by
     /// `SCREEN_MARGIN`, tested by products, without the division.
     #[inline]
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn may_offend(
-        &self,
-        k: Kind,
-        x: DVec2,
-        v: DVec2,
-        rho: f64,
-        acc: DVec2,
-        drho: f64,
-        s: &SymTensor,
-    ) -> bool {
-        let sum = x.x + x.y + v.x + v.y + rho + acc.x + acc.y + drho + s.rr + s.zz + s.rz + s.tt;
-        let r = self.rho_ref(k);
+    pub(super) fn may_offend(&self, p: &ParticleState) -> bool {
+        let (x, v, acc, s) = (p.x, p.v, p.acc, &p.stress);
+        let sum =
+            x.x + x.y + v.x + v.y + p.rho + acc.x + acc.y + p.drho + s.rr + s.zz + s.rz + s.tt;
+        let r = self.rho_ref(p.kind);
         // surely inside the band: inside the band narrowed by the margin
-        let in_band = rho >= self.band.0 * (1.0 + SCREEN_MARGIN) * r
-            && rho <= self.band.1 * (1.0 - SCREEN_MARGIN) * r;
-        !sum.is_finite() | !(rho > 0.0) | (k.is_dynamic() & !in_band) | self.outside(x)
+        let in_band = p.rho >= self.band.0 * (1.0 + SCREEN_MARGIN) * r
+            && p.rho <= self.band.1 * (1.0 - SCREEN_MARGIN) * r;
+        !sum.is_finite() | !(p.rho > 0.0) | (p.kind.is_dynamic() & !in_band) | self.outside(x)
     }
 
     /// Liquid spray out of the density band (`remove_spray`): a liquid particle at a free
     /// surface (moment eigenvalue `lambda` of the last evaluation below `lambda_surface`)
     /// with a finite state and rho / rho0 outside the band.
     #[inline]
-    pub(super) fn is_spray(
-        &self,
-        k: Kind,
-        x: DVec2,
-        v: DVec2,
-        rho: f64,
-        lambda: f64,
-        lambda_surface: f64,
-    ) -> bool {
+    pub(super) fn is_spray(&self, p: &ParticleState, lambda: f64, lambda_surface: f64) -> bool {
         // the cheap tests first (the conjunction is the same in any order)
-        k == Kind::Fluid && lambda < lambda_surface && {
-            let ratio = rho / self.rho0_liquid;
+        p.kind == Kind::Fluid && lambda < lambda_surface && {
+            let ratio = p.rho / self.rho0_liquid;
             ratio.is_finite()
-                && x.is_finite()
-                && v.is_finite()
+                && p.x.is_finite()
+                && p.v.is_finite()
                 && !(self.band.0..=self.band.1).contains(&ratio)
         }
     }
@@ -250,8 +256,16 @@ mod tests {
                 rz: value(&mut seed, 1e9, &[]),
                 tt: value(&mut seed, 1e9, &[]),
             };
-            let offends = t.offends(k, xs, v, rho, acc, drho, &s);
-            let flagged = t.may_offend(k, xs, v, rho, acc, drho, &s);
+            let p = ParticleState {
+                kind: k,
+                x: xs,
+                v,
+                rho,
+                acc,
+                drho,
+                stress: s,
+            };
+            let (offends, flagged) = (t.offends(&p), t.may_offend(&p));
             assert!(
                 !offends || flagged,
                 "{k:?} x {xs} v {v} rho {rho} acc {acc} drho {drho} s {s:?}"

@@ -23,7 +23,7 @@ mod restart;
 mod solid_pass;
 mod solid_setup;
 
-use checks::{StateTests, StepSummary};
+use checks::{density_ok, rates_finite, stress_finite, ParticleState, StateTests, StepSummary};
 pub use energy::{EnergyLedger, StateEnergy, LEDGER_TERMS};
 use liquid_pairs::{LaneSums, LiquidA, LiquidPairs, LiquidSums};
 use profile::Stage;
@@ -953,12 +953,18 @@ impl Simulation {
                         *rho = rho_eval[i];
                     }
                     // the end-of-step tests on the new state (checks::StepSummary)
-                    let s = st.map_or(SymTensor::default(), |s| *s);
-                    let offends = tests.may_offend(kind[i], x[i], *v, *rho, acc[i], drho[i], &s);
-                    sum.offenders += u32::from(offends);
+                    let state = ParticleState {
+                        kind: kind[i],
+                        x: x[i],
+                        v: *v,
+                        rho: *rho,
+                        acc: acc[i],
+                        drho: drho[i],
+                        stress: st.map_or(SymTensor::default(), |s| *s),
+                    };
+                    sum.offenders += u32::from(tests.may_offend(&state));
                     if tests.spray {
-                        let spray =
-                            tests.is_spray(kind[i], x[i], *v, *rho, lambda[i], FREE_SURFACE_LAMBDA);
+                        let spray = tests.is_spray(&state, lambda[i], FREE_SURFACE_LAMBDA);
                         sum.spray += u32::from(spray);
                     }
                     if kind[i].is_dynamic() {
@@ -1087,12 +1093,16 @@ impl Simulation {
             return;
         }
         let n = self.parts.n_owned;
-        if !(0..n).into_par_iter().any(|i| self.is_spray_out_of_band(i)) {
+        let tests = self.state_tests();
+        if !(0..n)
+            .into_par_iter()
+            .any(|i| self.is_spray_out_of_band(&tests, i))
+        {
             return;
         }
         let mut keep = std::mem::take(&mut self.keep);
         keep.clear();
-        keep.extend((0..n).map(|i| !self.is_spray_out_of_band(i)));
+        keep.extend((0..n).map(|i| !self.is_spray_out_of_band(&tests, i)));
         let mass: f64 = (0..n)
             .filter(|&i| !keep[i])
             .map(|i| self.parts.mass[i])
@@ -1114,16 +1124,22 @@ impl Simulation {
     /// Whether owned particle i is liquid spray out of the density band: a liquid particle
     /// at a free surface (moment eigenvalue of the last evaluation below
     /// `FREE_SURFACE_LAMBDA`) with a finite state and rho / rho0 outside the band.
-    fn is_spray_out_of_band(&self, i: usize) -> bool {
+    fn is_spray_out_of_band(&self, tests: &StateTests, i: usize) -> bool {
+        tests.is_spray(&self.particle_state(i), self.lambda[i], FREE_SURFACE_LAMBDA)
+    }
+
+    /// What the end-of-step tests read of owned particle i (checks::ParticleState).
+    fn particle_state(&self, i: usize) -> ParticleState {
         let p = &self.parts;
-        self.state_tests().is_spray(
-            p.kind[i],
-            p.x[i],
-            p.v[i],
-            p.rho[i],
-            self.lambda[i],
-            FREE_SURFACE_LAMBDA,
-        )
+        ParticleState {
+            kind: p.kind[i],
+            x: p.x[i],
+            v: p.v[i],
+            rho: p.rho[i],
+            acc: self.acc[i],
+            drho: self.drho[i],
+            stress: p.stress_at(i),
+        }
     }
 
     /// The bounds of a sane state (checks::StateTests) of this setup.
@@ -1360,13 +1376,10 @@ impl Simulation {
         let (lo, hi) = (tests.lo, tests.hi);
         let bad_x = |i: usize| !p.x[i].is_finite();
         let bad_v = |i: usize| !p.v[i].is_finite();
-        let bad_rho = |i: usize| !(p.rho[i].is_finite() && p.rho[i] > 0.0);
+        let bad_rho = |i: usize| !density_ok(p.rho[i]);
         let bad_band = |i: usize| tests.out_of_band(p.kind[i], p.rho[i]);
-        let bad_acc = |i: usize| !(self.acc[i].is_finite() && self.drho[i].is_finite());
-        let bad_stress = |i: usize| {
-            let s = p.stress_at(i);
-            !(s.rr.is_finite() && s.zz.is_finite() && s.rz.is_finite() && s.tt.is_finite())
-        };
+        let bad_acc = |i: usize| !rates_finite(self.acc[i], self.drho[i]);
+        let bad_stress = |i: usize| !stress_finite(&p.stress_at(i));
         let outside = |i: usize| tests.outside(p.x[i]);
         // one pass over every test (the common case: nothing is wrong); only a failing state
         // is searched quantity by quantity below. The step applies the same tests in its
@@ -1374,11 +1387,7 @@ impl Simulation {
         let offenders: usize = (0..n)
             .into_par_iter()
             .with_min_len(1024)
-            .map(|i| {
-                let s = p.stress_at(i);
-                let (k, x, v, rho) = (p.kind[i], p.x[i], p.v[i], p.rho[i]);
-                tests.offends(k, x, v, rho, self.acc[i], self.drho[i], &s) as usize
-            })
+            .map(|i| tests.offends(&self.particle_state(i)) as usize)
             .sum();
         if offenders == 0 {
             return self.check_penetration();
@@ -1405,7 +1414,7 @@ impl Simulation {
             let liquid = p.kind[i] == Kind::Fluid;
             let why = match (
                 self.setup.spray_removal > 0.0 && liquid,
-                self.is_spray_out_of_band(i),
+                self.is_spray_out_of_band(&tests, i),
             ) {
                 (false, _) => String::new(),
                 (true, true) => format!(
