@@ -1795,9 +1795,12 @@ impl Simulation {
             &self.c,
         );
         // the cells that hold liquid: a wall whose 5 x 5 cells hold none has no liquid
-        // neighbour, and its sums stay empty without a search (most of a thick tank wall)
-        self.grid
-            .mark_cells(x, |i| kind[i] == Kind::Fluid, &mut self.liquid_cells);
+        // neighbour, and its sums stay empty without a search (most of a thick tank wall);
+        // with L every wall searches (its moments take every neighbour)
+        if !with_l {
+            self.grid
+                .mark_cells(x, |i| kind[i] == Kind::Fluid, &mut self.liquid_cells);
+        }
         let (grid, liquid_cells) = (&self.grid, &self.liquid_cells);
         self.pass1[..n]
             .par_iter_mut()
