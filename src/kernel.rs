@@ -178,21 +178,31 @@ impl KernelEval {
     #[inline(always)]
     pub fn w_and_f_lanes(&self, r2: F4) -> (F4, F4) {
         match self.kernel {
-            Kernel::WendlandC2 => {
-                let q = r2.sqrt() * self.inv_h;
-                let s = 1.0 - 0.5 * q;
-                let s3 = s * s * s;
-                (
-                    q.where_less(2.0, self.w_norm * s3 * s * (1.0 + 2.0 * q)),
-                    q.where_less(2.0, self.f_norm * s3),
-                )
-            }
+            Kernel::WendlandC2 => self.wendland_lanes(r2),
             Kernel::CubicSpline => {
                 let r = r2.sqrt().to_array();
                 let wf = r.map(|r| self.w_and_f(r));
                 (F4::new(wf.map(|p| p.0)), F4::new(wf.map(|p| p.1)))
             }
         }
+    }
+
+    /// `w_and_f_lanes` of the Wendland C2 kernel (for a `KernelEval` of that kernel).
+    #[inline(always)]
+    pub fn wendland_lanes(&self, r2: F4) -> (F4, F4) {
+        debug_assert_eq!(self.kernel, Kernel::WendlandC2);
+        let q = r2.sqrt() * self.inv_h;
+        let s = 1.0 - 0.5 * q;
+        let s3 = s * s * s;
+        (
+            q.where_less(2.0, self.w_norm * s3 * s * (1.0 + 2.0 * q)),
+            q.where_less(2.0, self.f_norm * s3),
+        )
+    }
+
+    /// Which kernel this evaluates.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
     }
 
     /// (W(r), F(r)) with grad W = F x_ab; identical to `Kernel::w` and `Kernel::grad_factor`.

@@ -17,7 +17,7 @@
 
 use super::solid_setup::Coupling;
 use crate::geometry::Geometry;
-use crate::kernel::KernelEval;
+use crate::kernel::{Kernel, KernelEval};
 use crate::lanes::{F4, LANES, M4, V4};
 use crate::material::SymTensor;
 use crate::particles::Kind;
@@ -253,6 +253,40 @@ impl LiquidPairs<'_> {
         lane_sums: &mut LaneSums,
         s: &mut LiquidSums,
     ) {
+        match self.form() {
+            Form::Planar => self.add_batch_as::<{ Form::Planar as u8 }>(a, nb, lane_sums, s),
+            Form::AxisymmetricFlux => {
+                self.add_batch_as::<{ Form::AxisymmetricFlux as u8 }>(a, nb, lane_sums, s)
+            }
+            Form::General => self.add_batch_as::<{ Form::General as u8 }>(a, nb, lane_sums, s),
+        }
+    }
+
+    /// The form of this run's liquid pair terms (`Form`).
+    #[inline(always)]
+    fn form(&self) -> Form {
+        let optional = self.ring || self.corrected || self.adjoint || self.shifting;
+        let plain = self.symmetric
+            && !optional
+            && !(self.eps_xsph > 0.0)
+            && self.ke.kernel() == Kernel::WendlandC2;
+        match (plain, self.geom.is_axisymmetric(), self.flux_hoop) {
+            (true, false, _) => Form::Planar,
+            (true, true, true) => Form::AxisymmetricFlux,
+            _ => Form::General,
+        }
+    }
+
+    /// `add_batch` in the form `FORM` (`Form as u8`).
+    #[inline(always)]
+    fn add_batch_as<const FORM: u8>(
+        &self,
+        a: &LiquidA,
+        nb: &[u32],
+        lane_sums: &mut LaneSums,
+        s: &mut LiquidSums,
+    ) {
+        let on = self.switches::<FORM>();
         for chunk in nb.chunks(LANES) {
             let m = chunk.len();
             let b: [usize; LANES] = std::array::from_fn(|l| chunk[l.min(m - 1)] as usize);
@@ -266,9 +300,9 @@ impl LiquidPairs<'_> {
                 fluid: liquid.and(kinds.fluid),
             };
             lane_sums.add(
-                &self.liquid_lanes(a, &self.gather(b)),
+                &self.liquid_lanes(a, &self.gather(b, on.corrected), on),
                 &mask,
-                self.options(),
+                on,
             );
             if valid.and(kinds.solid) != M4(0) {
                 for &b in chunk {
@@ -281,19 +315,44 @@ impl LiquidPairs<'_> {
         }
     }
 
-    /// The optional lane sums this run has (their terms are +0 otherwise).
+    /// The switches of the liquid pair terms in the form `FORM`: the run's own in the
+    /// general form, constants in the others (so that the compiler drops what they switch
+    /// off).
     #[inline(always)]
-    fn options(&self) -> LaneOptions {
-        LaneOptions {
-            hoop: self.flux_hoop && self.geom.is_axisymmetric(),
-            shifting: self.shifting,
-            xsph: self.eps_xsph > 0.0,
+    fn switches<const FORM: u8>(&self) -> Switches {
+        if FORM == Form::General as u8 {
+            let axisymmetric = self.geom.is_axisymmetric();
+            return Switches {
+                axisymmetric,
+                symmetric: self.symmetric,
+                ring: self.ring && axisymmetric,
+                corrected: self.corrected,
+                corr_div: self.corr_div,
+                adjoint: self.adjoint && axisymmetric,
+                hoop: self.flux_hoop && axisymmetric,
+                shifting: self.shifting,
+                xsph: self.eps_xsph > 0.0,
+                wendland: false,
+            };
+        }
+        let axisymmetric = FORM == Form::AxisymmetricFlux as u8;
+        Switches {
+            axisymmetric,
+            symmetric: true,
+            ring: false,
+            corrected: false,
+            corr_div: self.corr_div,
+            adjoint: false,
+            hoop: axisymmetric,
+            shifting: false,
+            xsph: false,
+            wendland: true,
         }
     }
 
     /// What the liquid pairs with the four particles b read of them.
     #[inline(always)]
-    fn gather(&self, b: [usize; LANES]) -> Lanes {
+    fn gather(&self, b: [usize; LANES], corrected: bool) -> Lanes {
         macro_rules! lanes {
             ($f:expr) => {{
                 let f = $f;
@@ -310,7 +369,7 @@ impl LiquidPairs<'_> {
             c: lanes!(|j: usize| self.c[j]),
             alpha: lanes!(|j: usize| self.alpha[j]),
             grad: V4::from_points(b.map(|j| g[j])),
-            lmat: if self.corrected {
+            lmat: if corrected {
                 [
                     lanes!(|j: usize| self.lmat[j][0]),
                     lanes!(|j: usize| self.lmat[j][1]),
@@ -333,11 +392,15 @@ impl LiquidPairs<'_> {
     /// (physics::diffusion::antuono_psi_dot_x through Geometry::flux_weight). The test
     /// `lanes_equal_the_scalar_pair_terms` holds each lane to the scalar functions.
     #[inline(always)]
-    fn liquid_lanes(&self, a: &LiquidA, d: &Lanes) -> LaneTerms {
-        let axisymmetric = self.geom.is_axisymmetric();
+    fn liquid_lanes(&self, a: &LiquidA, d: &Lanes, on: Switches) -> LaneTerms {
+        let axisymmetric = on.axisymmetric;
         let xab = V4::splat(a.x) - d.xb;
         let r2 = xab.dot(xab);
-        let (wk, f) = self.ke.w_and_f_lanes(r2);
+        let (wk, f) = if on.wendland {
+            self.ke.wendland_lanes(r2)
+        } else {
+            self.ke.w_and_f_lanes(r2)
+        };
         let gw = xab.scale(f * self.g_scale);
         let vab = V4::splat(a.v) - d.vb;
         // Monaghan's viscous pressure rho_bar (-alpha c_bar mu + beta mu^2)
@@ -345,18 +408,18 @@ impl LiquidPairs<'_> {
         let (c_bar, rho_bar) = (0.5 * (a.c + d.c), 0.5 * (a.rho + d.rho));
         let q = rho_bar * (-(0.5 * (a.alpha + d.alpha)) * c_bar * mu + self.beta * mu * mu);
         // ring weights w_b / w_a (Geometry::radius_weight: r in axisymmetric geometry)
-        let wb = if self.ring && axisymmetric {
+        let wb = if on.ring {
             d.xb.x * a.inv_w
         } else {
             F4::splat(1.0)
         };
         let la = a.lmat.map(F4::splat);
-        let force = if self.corrected && self.symmetric {
+        let force = if on.corrected && on.symmetric {
             gw.sym_apply(la).scale(d.area * a.p)
                 + gw.sym_apply(d.lmat).scale(d.area * d.p * wb)
                 + gw.scale(d.area * q)
         } else {
-            let coef = if self.symmetric {
+            let coef = if on.symmetric {
                 a.p + d.p * wb
             } else {
                 d.p - a.p
@@ -365,14 +428,14 @@ impl LiquidPairs<'_> {
         };
         let visc = gw.scale(d.area * q);
         // the continuity pair, with the renormalised gradient under `corrected_divergence`
-        let gwc = if self.corr_div { gw.sym_apply(la) } else { gw };
-        let vab_div = if self.adjoint && axisymmetric {
+        let gwc = if on.corr_div { gw.sym_apply(la) } else { gw };
+        let vab_div = if on.adjoint {
             vab.scale(1.0 + (d.xb.x - a.x.x) * a.inv_r_floored)
         } else {
             vab
         };
         let div = d.area * vab_div.dot(gwc);
-        let (hf, dvr) = if self.flux_hoop && axisymmetric {
+        let (hf, dvr) = if on.hoop {
             // V_b (r_b - r_a) v_b . g and the (dv_r/dr)_a pair term V_b (v_b - v_a)_r g_r
             (
                 d.area * (d.xb.x - a.x.x) * d.vb.dot(gwc),
@@ -385,14 +448,14 @@ impl LiquidPairs<'_> {
         let fv = f * d.area;
         let m = [fv * xab.x * xab.x, fv * xab.x * xab.y, fv * xab.y * xab.y];
         let gr = xab.scale(fv * (d.rho - a.rho));
-        let shift = if self.shifting {
+        let shift = if on.shifting {
             let qw = wk * self.inv_w_dx;
             let q2 = qw * qw;
             xab.scale(fv * (1.0 + 0.2 * q2 * q2))
         } else {
             V4::default()
         };
-        let smooth = if self.eps_xsph > 0.0 {
+        let smooth = if on.xsph {
             vab.scale(d.area * wk)
         } else {
             V4::default()
@@ -450,12 +513,41 @@ struct LaneTerms {
     diff: F4,
 }
 
-/// Which optional lane sums a run has: the flux-form hoop sums, shifting, XSPH.
+/// The forms of the liquid pair terms compiled on their own (`LiquidPairs::form`), each
+/// with the terms of its runs only: the branches on the run's switches then fold away, and
+/// the compiler allocates the registers of the pair loop for those terms alone. Each form
+/// computes bitwise what the general form computes for the same run (tested:
+/// `lanes_equal_the_scalar_pair_terms` runs every form it can).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+#[repr(u8)]
+enum Form {
+    /// Any combination of the switches, tested at run time.
+    General,
+    /// Planar, symmetric pressure pairs, Wendland C2, none of the options but the
+    /// renormalised divergence (`corrected_divergence`, a run-time switch here as in
+    /// `General`): the dam-break.
+    Planar,
+    /// Axisymmetric with the flux-form hoop sums, otherwise as `Planar` (the bubbles).
+    AxisymmetricFlux,
+}
+
+/// Which terms the liquid pairs have (LiquidPairs's switches, in the geometry).
 #[derive(Clone, Copy)]
-struct LaneOptions {
+struct Switches {
+    axisymmetric: bool,
+    symmetric: bool,
+    /// Ring-weighted pressure pairs (axisymmetric only).
+    ring: bool,
+    corrected: bool,
+    corr_div: bool,
+    /// The area-adjoint divergence weights (axisymmetric only).
+    adjoint: bool,
+    /// The flux-form hoop sums (axisymmetric only).
     hoop: bool,
     shifting: bool,
     xsph: bool,
+    /// The kernel is Wendland C2 (its lanes without the match on the kernel).
+    wendland: bool,
 }
 
 /// The lanes of four particles b by kind: solid (`Kind::is_solid`), boundary
@@ -530,7 +622,7 @@ impl LaneSums {
     /// four, the hoop sums, shifting and XSPH when they are off) are not added: adding +0
     /// would not change a sum that starts at +0.
     #[inline(always)]
-    fn add(&mut self, t: &LaneTerms, k: &LaneMask, on: LaneOptions) {
+    fn add(&mut self, t: &LaneTerms, k: &LaneMask, on: Switches) {
         if k.fluid == M4(0b1111) {
             self.add_picked::<true>(t, k, on)
         } else {
@@ -543,7 +635,7 @@ impl LaneSums {
     /// (bitwise), so the terms are added without the selects (the common chunk, inside
     /// the liquid).
     #[inline(always)]
-    fn add_picked<const ALL_FLUID: bool>(&mut self, t: &LaneTerms, k: &LaneMask, on: LaneOptions) {
+    fn add_picked<const ALL_FLUID: bool>(&mut self, t: &LaneTerms, k: &LaneMask, on: Switches) {
         let pick = |x: F4, m: M4| if ALL_FLUID { x } else { x.select(m) };
         let pick_v = |x: V4, m: M4| if ALL_FLUID { x } else { x.select(m) };
         self.force += pick_v(t.force, k.liquid);
@@ -869,23 +961,37 @@ mod tests {
         }
     }
 
+    /// `liquid_lanes` in the form `form`, with its switches.
+    fn lanes_in_form(lp: &LiquidPairs, a: &LiquidA, b: [usize; LANES], form: Form) -> LaneTerms {
+        let on = match form {
+            Form::General => lp.switches::<{ Form::General as u8 }>(),
+            Form::Planar => lp.switches::<{ Form::Planar as u8 }>(),
+            Form::AxisymmetricFlux => lp.switches::<{ Form::AxisymmetricFlux as u8 }>(),
+        };
+        lp.liquid_lanes(a, &lp.gather(b, on.corrected), on)
+    }
+
     /// Every lane of `liquid_lanes` is bitwise the pair's terms from the scalar functions
     /// of physics:: and geometry::, in both geometries, with both kernels, and for every
     /// combination of the numerics' options: the lanes restate the equations, and this holds
-    /// them to it.
+    /// them to it. Each combination is run in the general form and in the form the run
+    /// would take (`LiquidPairs::form`); each special form is taken by some combinations.
     #[test]
     fn lanes_equal_the_scalar_pair_terms() {
         let mut seed = 11u64;
+        let mut taken = [0; 3];
         for (geom, kernel) in [Geometry::Planar, Geometry::Axisymmetric]
             .into_iter()
             .flat_map(|g| [(g, Kernel::WendlandC2), (g, Kernel::CubicSpline)])
         {
-            for flags in 0..256u32 {
+            for (flags, form) in (0..256u32).flat_map(|f| [(f, false), (f, true)]) {
                 let s = scene(&mut seed);
                 let lp = pairs(&s, geom, kernel, flags);
                 let a = particle_a(&s, geom);
                 let b = [1, 2, 3, 4];
-                let t = lp.liquid_lanes(&a, &lp.gather(b));
+                let form = if form { lp.form() } else { Form::General };
+                taken[form as usize] += 1;
+                let t = lanes_in_form(&lp, &a, b, form);
                 for (l, &b) in b.iter().enumerate() {
                     let want = scalar_terms(&lp, &a, b);
                     let got = lane_terms(&t, l);
@@ -893,7 +999,7 @@ mod tests {
                         assert_eq!(
                             got[k].to_bits(),
                             want[k].to_bits(),
-                            "{geom:?} {kernel:?} flags {flags:#b} lane {l} term {k}: {} against {}",
+                            "{geom:?} {kernel:?} flags {flags:#b} {form:?} lane {l} term {k}: {} against {}",
                             got[k],
                             want[k]
                         );
@@ -901,6 +1007,7 @@ mod tests {
                 }
             }
         }
+        assert!(taken.iter().all(|&n| n > 0), "forms taken: {taken:?}");
     }
 
     /// The kind masks built four at once are the lane-by-lane tests of `Kind`, for all
