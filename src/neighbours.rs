@@ -203,11 +203,13 @@ impl CellGrid {
             loop {
                 // the rest of the row, as far as the batch has room
                 let take = (end - next).min(NEIGHBOUR_BATCH - k);
-                for &j in &self.order[next..next + take] {
-                    batch[k] = j;
-                    let d2 = (x - pos[j as usize]).length_squared();
-                    k += usize::from(d2 < r2_max && j as usize != skip);
-                }
+                let row = &self.order[next..next + take];
+                // only the particle's own row of cells can hold it
+                k = if jy == iy {
+                    filter_neighbours::<true>(row, pos, x, r2_max, skip, &mut batch, k)
+                } else {
+                    filter_neighbours::<false>(row, pos, x, r2_max, skip, &mut batch, k)
+                };
                 next += take;
                 if next < end {
                     break;
@@ -260,6 +262,28 @@ impl CellGrid {
             }
         }
     }
+}
+
+/// Appends to `batch[k..]` the candidates j of `row` with |x - pos[j]|^2 < `r2_max` (and,
+/// with `SKIP`, j != `skip`), in order, and returns the new length (the caller leaves
+/// room for the whole row). The test j != skip is made only where it can fail, in the
+/// particle's own row of cells (`SKIP`).
+#[inline(always)]
+fn filter_neighbours<const SKIP: bool>(
+    row: &[u32],
+    pos: &[DVec2],
+    x: DVec2,
+    r2_max: f64,
+    skip: usize,
+    batch: &mut [u32; NEIGHBOUR_BATCH],
+    mut k: usize,
+) -> usize {
+    for &j in row {
+        batch[k] = j;
+        let d2 = (x - pos[j as usize]).length_squared();
+        k += usize::from(d2 < r2_max && (!SKIP || j as usize != skip));
+    }
+    k
 }
 
 #[cfg(test)]
