@@ -773,6 +773,14 @@ impl Simulation {
             .map(
                 |(k, ((((((xc, vc), rhoc), mut stc), vec), rec), mut sec))| {
                     let (mut refl, mut sum) = (0u64, [0.0; 5]);
+                    // the fields every run has, cut to this chunk (as in the second kick)
+                    let r = k * C..k * C + xc.len();
+                    let (drho, kind, acc, mass) = (
+                        &drho[r.clone()],
+                        &kind[r.clone()],
+                        &acc[r.clone()],
+                        &mass[r.clone()],
+                    );
                     for j in 0..xc.len() {
                         let i = k * C + j;
                         let (x, v, rho) = (&mut xc[j], &mut vc[j], &mut rhoc[j]);
@@ -781,15 +789,15 @@ impl Simulation {
                         let se = opt_slot(&mut sec, j);
                         let mut wk = [0.0; 5];
                         if frozen {
-                            *rho = continuity_update(*rho, drho[i], 0.5 * dt);
-                            *re = continuity_update(*rho, drho[i], 0.5 * dt);
+                            *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                            *re = continuity_update(*rho, drho[j], 0.5 * dt);
                             continue;
                         }
-                        match kind[i] {
+                        match kind[j] {
                             Kind::Fluid => {
-                                *v += 0.5 * dt * acc[i];
-                                *rho = continuity_update(*rho, drho[i], 0.5 * dt);
-                                wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[i]);
+                                *v += 0.5 * dt * acc[j];
+                                *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                                wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[j]);
                             }
                             Kind::Solid | Kind::Indenter | Kind::Roller => {
                                 let st = st
@@ -800,15 +808,15 @@ impl Simulation {
                                     // at the start of the step (the other half after the kick)
                                     wk[3] = 0.5
                                         * damage_factor_change(&sd.damage, failing[i])
-                                        * sd.stored_energy(mass[i], *rho, st);
+                                        * sd.stored_energy(mass[j], *rho, st);
                                 }
-                                *v += 0.5 * dt * acc[i];
-                                *rho = continuity_update(*rho, drho[i], 0.5 * dt);
+                                *v += 0.5 * dt * acc[j];
+                                *rho = continuity_update(*rho, drho[j], 0.5 * dt);
                                 *st += dstress[i] * (0.5 * dt);
                                 if let Some(sd) = solid {
                                     let before = v.length_squared();
-                                    sd.constrain(kind[i], *x, v, t_mid);
-                                    wk[1] = 0.5 * mass[i] * (v.length_squared() - before);
+                                    sd.constrain(kind[j], *x, v, t_mid);
+                                    wk[1] = 0.5 * mass[j] * (v.length_squared() - before);
                                 }
                             }
                             Kind::Piston => *v = piston_v,
@@ -816,7 +824,7 @@ impl Simulation {
                             Kind::Wavemaker => {}
                         }
                         let mut xn = *x + dt * (*v + xsph.get(i).copied().unwrap_or_default());
-                        if shift_scale > 0.0 && kind[i] == Kind::Fluid {
+                        if shift_scale > 0.0 && kind[j] == Kind::Fluid {
                             let dr =
                                 shifting_displacement(shift_grad[i], lambda[i], shift_scale, cap);
                             xn += dr;
@@ -824,15 +832,15 @@ impl Simulation {
                             if shift_v {
                                 // kinetic energy of the velocity correction, booked with the shift
                                 let dv = shift_velocity_change(dr, grad_v[i]);
-                                wk[2] += mass[i] * v.dot(dv) + 0.5 * mass[i] * dv.length_squared();
+                                wk[2] += mass[j] * v.dot(dv) + 0.5 * mass[j] * dv.length_squared();
                                 *v += dv;
                             }
                             // its internal energy m p/rho^2 d_rho at the midpoint density (second
                             // order in d_rho <= 1 % rho, and without the powf of the exact e(rho))
                             let mid = *rho + 0.5 * d_rho;
-                            wk[2] += mass[i] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
+                            wk[2] += mass[j] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
                             *rho += d_rho;
-                            wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[i]);
+                            wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[j]);
                         }
                         let reflected = geom.reflect_at_axis(&mut xn, v);
                         if let Some(xp) = slip_plane {
@@ -845,22 +853,22 @@ impl Simulation {
                         refl += reflected as u64;
                         sum = add_entries(sum, wk);
                         // the predictor: the second half kick with the rates of the step's start
-                        if kind[i].is_dynamic() {
-                            *ve = *v + 0.5 * dt * acc[i];
-                            *re = continuity_update(*rho, drho[i], 0.5 * dt);
-                            if let (Kind::Fluid, Some(rc)) = (kind[i], rho_clamp) {
+                        if kind[j].is_dynamic() {
+                            *ve = *v + 0.5 * dt * acc[j];
+                            *re = continuity_update(*rho, drho[j], 0.5 * dt);
+                            if let (Kind::Fluid, Some(rc)) = (kind[j], rho_clamp) {
                                 *re = re.max(rc);
                             }
                             if let (true, Some(sd), Some(se), Some(st)) =
-                                (kind[i].is_solid(), solid, se, st)
+                                (kind[j].is_solid(), solid, se, st)
                             {
-                                sd.constrain(kind[i], *x, ve, t1);
+                                sd.constrain(kind[j], *x, ve, t1);
                                 // predicted trial stress, projected on the yield surface (the
                                 // plastic strain is updated only at the end of the step)
                                 let trial = *st + dstress[i] * (0.5 * dt);
                                 *se = sd.return_map(trial, eps_p[i], dt).s;
                             }
-                        } else if kind[i] != Kind::Wavemaker {
+                        } else if kind[j] != Kind::Wavemaker {
                             *ve = *v;
                         }
                     }
@@ -899,6 +907,18 @@ impl Simulation {
             .enumerate()
             .map(|(k, (((((vc, rhoc), mut stc), mut epc), mut dmgc), mut failc))| {
                 let mut sum = StepSummary::default();
+                // the per-particle fields cut to this chunk: indexed by j < vc.len(), their
+                // bounds tests fold into the loop's own
+                let r = k * C..k * C + vc.len();
+                let (acc, drho, v_eval, rho_eval) =
+                    (&acc[r.clone()], &drho[r.clone()], &v_eval[r.clone()], &rho_eval[r.clone()]);
+                let (kind, x, mass2, c, lambda) = (
+                    &kind[r.clone()],
+                    &x[r.clone()],
+                    &mass2[r.clone()],
+                    &c[r.clone()],
+                    &lambda[r.clone()],
+                );
                 for j in 0..vc.len() {
                     let i = k * C + j;
                     let (v, rho) = (&mut vc[j], &mut rhoc[j]);
@@ -908,19 +928,19 @@ impl Simulation {
                     let failing = opt_slot(&mut failc, j);
                     let mut wk = [0.0; 5];
                     if frozen {
-                        *rho = continuity_update(*rho, drho[i], 0.5 * dt);
-                    } else if kind[i].is_dynamic() {
-                        *v += 0.5 * dt * acc[i];
-                        *rho = continuity_update(*rho, drho[i], 0.5 * dt);
-                        if kind[i] == Kind::Fluid {
-                            wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[i]);
+                        *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                    } else if kind[j].is_dynamic() {
+                        *v += 0.5 * dt * acc[j];
+                        *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                        if kind[j] == Kind::Fluid {
+                            wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[j]);
                         }
                         if let (true, Some(sd), Some(st), Some(ep), Some(dmg), Some(failing)) =
-                            (kind[i].is_solid(), solid, st.as_deref_mut(), ep, dmg, failing)
+                            (kind[j].is_solid(), solid, st.as_deref_mut(), ep, dmg, failing)
                         {
                             let before = v.length_squared();
-                            sd.constrain(kind[i], x[i], v, t1);
-                            wk[1] += 0.5 * mass2[i] * (v.length_squared() - before);
+                            sd.constrain(kind[j], x[j], v, t1);
+                            wk[1] += 0.5 * mass2[j] * (v.length_squared() - before);
                             // Heun (trapezoid) deviatoric update, then the J2 radial return
                             let rr = sd.return_map(*st + dstress[i] * (0.5 * dt), *ep, dt);
                             *st = rr.s;
@@ -930,11 +950,11 @@ impl Simulation {
                             // (mean energy factor over the step)
                             let d_phi = damage_factor_change(&sd.damage, *failing);
                             let phi = sd.damage.energy_factor(*failing) + 0.5 * d_phi;
-                            wk[0] = -phi * mass2[i] / *rho * st.von_mises() * rr.d_eps_p;
+                            wk[0] = -phi * mass2[j] / *rho * st.von_mises() * rr.d_eps_p;
                             if *failing > 0 {
-                                wk[3] += 0.5 * d_phi * sd.stored_energy(mass2[i], *rho, st);
+                                wk[3] += 0.5 * d_phi * sd.stored_energy(mass2[j], *rho, st);
                                 *failing = failing.saturating_add(1);
-                            } else if sd.damage.model != DamageModel::None && kind[i] == Kind::Solid
+                            } else if sd.damage.model != DamageModel::None && kind[j] == Kind::Solid
                             {
                                 let sigma = *st + SymTensor::isotropic(-sd.material.pressure(*rho));
                                 *dmg += sd.damage.model.increment(
@@ -949,26 +969,26 @@ impl Simulation {
                             }
                         }
                     } else {
-                        *v = v_eval[i];
-                        *rho = rho_eval[i];
+                        *v = v_eval[j];
+                        *rho = rho_eval[j];
                     }
                     // the end-of-step tests on the new state (checks::StepSummary)
                     let state = ParticleState {
-                        kind: kind[i],
-                        x: x[i],
+                        kind: kind[j],
+                        x: x[j],
                         v: *v,
                         rho: *rho,
-                        acc: acc[i],
-                        drho: drho[i],
+                        acc: acc[j],
+                        drho: drho[j],
                         stress: st.map_or(SymTensor::default(), |s| *s),
                     };
                     sum.offenders += u32::from(tests.may_offend(&state));
                     if tests.spray {
-                        let spray = tests.is_spray(&state, lambda[i], FREE_SURFACE_LAMBDA);
+                        let spray = tests.is_spray(&state, lambda[j], FREE_SURFACE_LAMBDA);
                         sum.spray += u32::from(spray);
                     }
-                    if kind[i].is_dynamic() {
-                        sum.add_dt_criteria(c[i], *v, acc[i]);
+                    if kind[j].is_dynamic() {
+                        sum.add_dt_criteria(c[j], *v, acc[j]);
                     }
                     sum.work = add_entries(sum.work, wk);
                 }
