@@ -12,3 +12,66 @@ use glam::DVec2;
 pub fn velocity_divergence_pair(area_b: f64, v_ab: DVec2, grad_w: DVec2) -> f64 {
     area_b * v_ab.dot(grad_w)
 }
+
+/// Where `exp_of_small` uses its polynomial: |x| < 2^-10. A step's ln-density change
+/// tau drho/rho is below about 1e-4 in every case this project runs (the CFL limits it), so
+/// the polynomial serves practically every call.
+pub const SMALL_EXPONENT: f64 = 1.0 / 1024.0;
+
+/// exp(x) for the density update's small exponents (Simulation's continuity_update): the
+/// degree-4 Taylor polynomial 1 + x + x^2/2 + x^3/6 + x^4/24 in Horner form where
+/// |x| < 2^-10, the library's exp elsewhere. Its truncation error is below
+/// |x|^5/120 e^|x| < 7.5e-18, a fifteenth of half an ulp of the result (near 1), and the
+/// Horner steps round on terms at most 2^-10 in size, so the value is exp(x) to within
+/// one ulp (tested against the library's exp: `small_exponents_are_exp_to_an_ulp`). It
+/// costs a fifth of a call to glibc's exp, and it is the same on every platform, where
+/// libm's exp need not be.
+#[inline(always)]
+pub fn exp_of_small(x: f64) -> f64 {
+    if x.abs() < SMALL_EXPONENT {
+        const C3: f64 = 1.0 / 6.0;
+        const C4: f64 = 1.0 / 24.0;
+        1.0 + x * (1.0 + x * (0.5 + x * (C3 + x * C4)))
+    } else {
+        x.exp()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The distance of a from b in units in the last place of b (a and b of one sign).
+    fn ulps(a: f64, b: f64) -> u64 {
+        a.to_bits().abs_diff(b.to_bits())
+    }
+
+    /// Over a million exponents spread on |x| < 2^-10 (uniformly, and logarithmically down
+    /// to 1e-20), both signs, the polynomial is the library's exp to within one ulp, and
+    /// equal to it in most cases (both are faithfully rounded, so they may differ only
+    /// where exp(x) lies near a rounding boundary). At and beyond the switch it is the
+    /// library's exp itself.
+    #[test]
+    fn small_exponents_are_exp_to_an_ulp() {
+        let mut seed = 17u64;
+        let (mut equal, mut n) = (0, 0);
+        for k in 0..1_000_000 {
+            let u = crate::random::unit(&mut seed);
+            let m = if k % 2 == 0 {
+                u * SMALL_EXPONENT
+            } else {
+                SMALL_EXPONENT * (1e-17f64).powf(u)
+            };
+            for x in [m, -m] {
+                let (got, want) = (exp_of_small(x), x.exp());
+                assert!(ulps(got, want) <= 1, "x = {x:e}: {got:e} against {want:e}");
+                equal += usize::from(got == want);
+                n += 1;
+            }
+        }
+        assert!(equal as f64 > 0.99 * n as f64, "{equal} of {n} equal");
+        for x in [SMALL_EXPONENT, -SMALL_EXPONENT, 0.01, -0.3, 2.0] {
+            assert_eq!(exp_of_small(x).to_bits(), x.exp().to_bits());
+        }
+    }
+}

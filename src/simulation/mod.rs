@@ -44,6 +44,7 @@ use crate::particles::{
     compact, opt_slot, par_opt_chunks_mut, par_opt_mut, permute, reserve_total, HaloMap, Kind,
     Particles, PermuteScratch,
 };
+use crate::physics::continuity::exp_of_small;
 use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
 use crate::physics::eos::{tension_clamp, Tait};
 use crate::physics::solid::{artificial_stress, Contact};
@@ -2463,10 +2464,13 @@ fn damage_factor_change(damage: &DamageSpec, failing: u16) -> f64 {
 /// Density after a (half) step tau of the continuity equation, integrated in ln rho:
 /// rho exp(tau drho/rho). Exact for the -rho div v part over the step, second-order
 /// equivalent to rho + tau drho, and never negative: a particle close to the axis with a
-/// large hoop strain rate v_r/r cannot be driven through zero density in one step.
+/// large hoop strain rate v_r/r cannot be driven through zero density in one step. The
+/// exponential of the step's small exponent by physics::continuity::exp_of_small (within
+/// an ulp of exp; 5.9 % of a dam-break step went to glibc's exp, three calls per liquid
+/// particle).
 #[inline]
 fn continuity_update(rho: f64, drho: f64, tau: f64) -> f64 {
-    rho * (tau * drho / rho).exp()
+    rho * exp_of_small(tau * drho / rho)
 }
 
 /// Wraps a position into the periodic intervals.
