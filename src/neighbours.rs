@@ -61,12 +61,12 @@ impl CellGrid {
         iy * self.nx + ix
     }
 
+    /// The cell column and row of a position, each floor((x - origin) / cell) clamped into
+    /// [2, n - 3] (a NaN to 2).
     #[inline]
     fn cell_coords(&self, x: DVec2) -> (usize, usize) {
         let f = (x - self.origin) * self.inv_cell;
-        let ix = (f.x.max(0.0) as usize).clamp(2, self.nx - 3);
-        let iy = (f.y.max(0.0) as usize).clamp(2, self.ny - 3);
-        (ix, iy)
+        (clamped_cell(f.x, self.nx), clamped_cell(f.y, self.ny))
     }
 
     /// The range of `order` holding the five cells centred on column ix of row jy (they are
@@ -286,6 +286,16 @@ fn filter_neighbours<const SKIP: bool>(
     k
 }
 
+/// The integer part of the cell coordinate f clamped into [2, n - 3] (n >= 5), a NaN to 2:
+/// the clamp made on f before the conversion, so the conversion's saturation never acts
+/// (half the instructions of clamping the converted value; the same index for every f,
+/// NaN and infinities included: `cells_clamp_as_before`).
+#[inline(always)]
+fn clamped_cell(f: f64, n: usize) -> usize {
+    // f64::max returns the non-NaN operand: a NaN becomes 2
+    f.max(2.0).min((n - 3) as f64) as usize
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -346,6 +356,36 @@ mod tests {
             }
         }
         assert!(marked > 50 && clear > 50, "{marked} marked, {clear} clear");
+    }
+
+    /// `clamped_cell` is the index the grid took before (the converted value clamped), for
+    /// random coordinates around and far outside the grid, the cells' edges, NaN and both
+    /// infinities.
+    #[test]
+    fn cells_clamp_as_before() {
+        let before = |f: f64, n: usize| (f.max(0.0) as usize).clamp(2, n - 3);
+        let mut seed = 9u64;
+        let mut fs: Vec<f64> = vec![
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            0.0,
+            1e300,
+            -1e300,
+        ];
+        for k in -3..40 {
+            let e = f64::from(k);
+            fs.extend([e, e.next_up(), e.next_down()]);
+        }
+        for _ in 0..100_000 {
+            fs.push((rng(&mut seed) - 0.2) * 60.0);
+        }
+        for n in [5, 6, 17, 40] {
+            for &f in &fs {
+                assert_eq!(clamped_cell(f, n), before(f, n), "f = {f:e}, n = {n}");
+            }
+        }
     }
 
     /// The batches hold exactly the neighbours of the filtered candidate visit, in its
