@@ -63,7 +63,7 @@ impl CellGrid {
 
     /// The cell column and row of a position, each floor((x - origin) / cell) clamped into
     /// [2, n - 3] (a NaN to 2).
-    #[inline]
+    #[inline(always)]
     fn cell_coords(&self, x: DVec2) -> (usize, usize) {
         let f = (x - self.origin) * self.inv_cell;
         (clamped_cell(f.x, self.nx), clamped_cell(f.y, self.ny))
@@ -244,11 +244,14 @@ impl CellGrid {
     #[inline]
     pub fn block_is_marked(&self, marks: &[u64], x: DVec2) -> bool {
         let (ix, iy) = self.cell_coords(x);
-        let bit = |c: usize| marks[c / 64] >> (c % 64) & 1 != 0;
-        (iy - 2..=iy + 2).any(|jy| {
-            let c0 = jy * self.nx + ix - 2;
-            (c0..c0 + 5).any(bit)
-        })
+        // the five bits of a row of cells c0..c0 + 5 at once, from one word or, where they
+        // straddle two (c0 % 64 > 59), from both
+        let row_marked = |c0: usize| {
+            let (w, s) = (c0 / 64, c0 % 64);
+            let high = if s > 59 { marks[w + 1] << (64 - s) } else { 0 };
+            (marks[w] >> s | high) & 0x1f != 0
+        };
+        (iy - 2..=iy + 2).any(|jy| row_marked(jy * self.nx + ix - 2))
     }
 
     /// Calls `f(j)` for every particle j in the 5 x 5 cells around x (a superset of the
@@ -356,6 +359,27 @@ mod tests {
             }
         }
         assert!(marked > 50 && clear > 50, "{marked} marked, {clear} clear");
+        // every single marked cell against every block: the rows' bits taken five at a
+        // time (also where they straddle two words) mark exactly the 5 x 5 blocks that hold
+        // the cell
+        let (nx, ny) = (grid.nx, grid.ny);
+        let mut marks = vec![0u64; (nx * ny).div_ceil(64)];
+        for c in 0..nx * ny {
+            marks[c / 64] = 1 << (c % 64);
+            let (cx, cy) = (c % nx, c / nx);
+            for iy in 2..ny - 2 {
+                for ix in 2..nx - 2 {
+                    let xc = grid.origin + DVec2::new(ix as f64 + 0.5, iy as f64 + 0.5) * grid.cell;
+                    let want = cx.abs_diff(ix) <= 2 && cy.abs_diff(iy) <= 2;
+                    assert_eq!(
+                        grid.block_is_marked(&marks, xc),
+                        want,
+                        "cell {c}, block ({ix}, {iy})"
+                    );
+                }
+            }
+            marks[c / 64] = 0;
+        }
     }
 
     /// `clamped_cell` is the index the grid took before (the converted value clamped), for
