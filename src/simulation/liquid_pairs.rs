@@ -32,19 +32,9 @@ use glam::DVec2;
 
 /// Read-only view of the evaluation fields and the numerics that the liquid pair terms need.
 pub(super) struct LiquidPairs<'a> {
-    pub(super) x: &'a [DVec2],
-    pub(super) v: &'a [DVec2],
-    pub(super) kind: &'a [Kind],
-    pub(super) rho: &'a [f64],
-    pub(super) p: &'a [f64],
-    pub(super) area: &'a [f64],
-    pub(super) c: &'a [f64],
-    pub(super) alpha: &'a [f64],
+    /// The fields read of a neighbour b.
+    pub(super) b: PairFields<'a>,
     pub(super) mass: &'a [f64],
-    /// Renormalised density gradients of the last evaluation, kg/m^4.
-    pub(super) grad: &'a [DVec2],
-    /// Renormalisation matrices of the last evaluation (xx, xy, yy).
-    pub(super) lmat: &'a [[f64; 3]],
     pub(super) sigma: &'a [SymTensor],
     pub(super) snormal: &'a [DVec2],
     pub(super) p_ext: &'a [f64],
@@ -152,12 +142,12 @@ impl LiquidPairs<'_> {
     /// continuity pair, hoop sums, moments and shifting gradient as for a liquid b.
     #[inline(never)]
     fn solid_pair(&self, a: &LiquidA, b: usize) -> SolidPairTerms {
-        let (xb, v_b) = (self.x[b], self.v[b]);
+        let (xb, v_b) = (self.b.x[b], self.b.v[b]);
         let xab = a.x - xb;
         let r2 = xab.length_squared();
         let (wk, f) = self.ke.w_and_f(r2.sqrt());
         let gw = xab * (f * self.g_scale);
-        let vb = self.area[b];
+        let vb = self.b.area[b];
         let vab = a.v - v_b;
         let pb = coupling_pressure(
             self.coupling,
@@ -170,9 +160,9 @@ impl LiquidPairs<'_> {
             normal_approach(vab, self.snormal[b], xab),
             r2,
             self.h,
-            0.5 * (a.c + self.c[b]),
-            0.5 * (a.rho + self.rho[b]),
-            0.5 * (a.alpha + self.alpha[b]),
+            0.5 * (a.c + self.b.c[b]),
+            0.5 * (a.rho + self.b.rho[b]),
+            0.5 * (a.alpha + self.b.alpha[b]),
             self.beta,
         );
         let mut t = SolidPairTerms {
@@ -186,7 +176,7 @@ impl LiquidPairs<'_> {
                 1.0
             };
             t.force = sym_apply(a.lmat, gw) * (vb * a.p)
-                + sym_apply(self.lmat[b], gw) * (vb * pb * wb)
+                + sym_apply(self.b.lmat[b], gw) * (vb * pb * wb)
                 + gw * (vb * q);
         } else {
             let coef = interface_coefficient(self.pressure_coefficient(a, xb, pb));
@@ -287,7 +277,7 @@ impl LiquidPairs<'_> {
         s: &mut LiquidSums,
     ) {
         let on = self.switches::<FORM>();
-        let fields = self.fields(on.corrected);
+        let fields = self.b.cut(on.corrected);
         for chunk in nb.chunks(LANES) {
             let m = chunk.len();
             let b: [usize; LANES] = std::array::from_fn(|l| chunk[l.min(m - 1)] as usize);
@@ -308,7 +298,7 @@ impl LiquidPairs<'_> {
             if valid.and(kinds.solid) != M4(0) {
                 for &b in chunk {
                     let b = b as usize;
-                    if self.kind[b].is_solid() {
+                    if self.b.kind[b].is_solid() {
                         s.add_solid_pair(&self.solid_pair(a, b));
                     }
                 }
@@ -350,13 +340,32 @@ impl LiquidPairs<'_> {
             wendland: true,
         }
     }
+}
 
-    /// The fields the liquid lanes read of b, each cut to the particle count: an index
-    /// is then tested once against that count for all of them (the compiler merges the
-    /// identical bounds tests of the fields; -40 of the 413 instructions of a chunk of
-    /// four pairs in the planar form).
+/// The evaluation fields the liquid pairs read of a neighbour b.
+pub(super) struct PairFields<'a> {
+    pub(super) x: &'a [DVec2],
+    pub(super) v: &'a [DVec2],
+    pub(super) kind: &'a [Kind],
+    pub(super) rho: &'a [f64],
+    pub(super) p: &'a [f64],
+    pub(super) area: &'a [f64],
+    pub(super) c: &'a [f64],
+    pub(super) alpha: &'a [f64],
+    /// Renormalised density gradients of the last evaluation, kg/m^4.
+    pub(super) grad: &'a [DVec2],
+    /// Renormalisation matrices of the last evaluation (xx, xy, yy).
+    pub(super) lmat: &'a [[f64; 3]],
+}
+
+impl PairFields<'_> {
+    /// These fields, each cut to the particle count (`lmat` to none without
+    /// `kernel_correction`): an index is then tested once against that count for all of
+    /// them (the compiler merges the identical bounds tests; -40 of the 413 instructions of
+    /// a chunk of four pairs in the planar form). Made per batch, where the compiler sees
+    /// the cuts.
     #[inline(always)]
-    fn fields(&self, corrected: bool) -> PairFields<'_> {
+    fn cut(&self, corrected: bool) -> PairFields<'_> {
         let n = self.x.len();
         PairFields {
             x: &self.x[..n],
@@ -371,24 +380,7 @@ impl LiquidPairs<'_> {
             lmat: if corrected { &self.lmat[..n] } else { &[] },
         }
     }
-}
 
-/// The fields of b that the liquid lanes read, all of one length (`LiquidPairs::fields`;
-/// `lmat` empty without `kernel_correction`).
-struct PairFields<'a> {
-    x: &'a [DVec2],
-    v: &'a [DVec2],
-    kind: &'a [Kind],
-    rho: &'a [f64],
-    p: &'a [f64],
-    area: &'a [f64],
-    c: &'a [f64],
-    alpha: &'a [f64],
-    grad: &'a [DVec2],
-    lmat: &'a [[f64; 3]],
-}
-
-impl PairFields<'_> {
     /// What the liquid pairs with the four particles b read of them.
     #[inline(always)]
     fn gather(&self, b: [usize; LANES], corrected: bool) -> Lanes {
@@ -834,28 +826,28 @@ mod tests {
     /// The liquid pair terms of a and b from the scalar functions (physics::, geometry::),
     /// in the order `liquid_lanes` computes them.
     fn scalar_terms(lp: &LiquidPairs, a: &LiquidA, b: usize) -> [f64; 19] {
-        let xab = a.x - lp.x[b];
+        let xab = a.x - lp.b.x[b];
         let r2 = xab.length_squared();
         let (wk, f) = lp.ke.w_and_f(r2.sqrt());
         let gw = xab * (f * lp.g_scale);
-        let (vb, vab, pb, rb) = (lp.area[b], a.v - lp.v[b], lp.p[b], lp.rho[b]);
+        let (vb, vab, pb, rb) = (lp.b.area[b], a.v - lp.b.v[b], lp.b.p[b], lp.b.rho[b]);
         let q = monaghan_viscous_pressure(
             vab.dot(xab),
             r2,
             lp.h,
-            0.5 * (a.c + lp.c[b]),
+            0.5 * (a.c + lp.b.c[b]),
             0.5 * (a.rho + rb),
-            0.5 * (a.alpha + lp.alpha[b]),
+            0.5 * (a.alpha + lp.b.alpha[b]),
             lp.beta,
         );
         let wb = if lp.ring {
-            lp.geom.radius_weight(lp.x[b]) * a.inv_w
+            lp.geom.radius_weight(lp.b.x[b]) * a.inv_w
         } else {
             1.0
         };
         let force = if lp.corrected && lp.symmetric {
             sym_apply(a.lmat, gw) * (vb * a.p)
-                + sym_apply(lp.lmat[b], gw) * (vb * pb * wb)
+                + sym_apply(lp.b.lmat[b], gw) * (vb * pb * wb)
                 + gw * (vb * q)
         } else {
             let coef = if lp.symmetric {
@@ -874,14 +866,14 @@ mod tests {
         let vab_div = if lp.adjoint {
             vab * lp
                 .geom
-                .adjoint_divergence_weight(a.x, lp.x[b], a.inv_r_floored)
+                .adjoint_divergence_weight(a.x, lp.b.x[b], a.inv_r_floored)
         } else {
             vab
         };
         let div = velocity_divergence_pair(vb, vab_div, gwc);
         let (hf, dvr) = if lp.flux_hoop {
             (
-                lp.geom.hoop_flux_pair(vb, a.x.x, lp.x[b], lp.v[b], gwc),
+                lp.geom.hoop_flux_pair(vb, a.x.x, lp.b.x[b], lp.b.v[b], gwc),
                 -vb * (vab.x * gwc.x),
             )
         } else {
@@ -901,8 +893,8 @@ mod tests {
         } else {
             DVec2::ZERO
         };
-        let fw = lp.geom.flux_weight(a.inv_r_abs, lp.x[b]);
-        let diff = vb * fw * f * antuono_psi_dot_x(a.rho, rb, a.grad, lp.grad[b], xab);
+        let fw = lp.geom.flux_weight(a.inv_r_abs, lp.b.x[b]);
+        let diff = vb * fw * f * antuono_psi_dot_x(a.rho, rb, a.grad, lp.b.grad[b], xab);
         [
             force.x,
             force.y,
@@ -952,17 +944,19 @@ mod tests {
     fn pairs<'a>(s: &'a Scene, geom: Geometry, kernel: Kernel, flags: u32) -> LiquidPairs<'a> {
         let on = |k: u32| flags & (1 << k) != 0;
         LiquidPairs {
-            x: &s.x,
-            v: &s.v,
-            kind: &s.kind,
-            rho: &s.rho,
-            p: &s.p,
-            area: &s.area,
-            c: &s.c,
-            alpha: &s.alpha,
+            b: PairFields {
+                x: &s.x,
+                v: &s.v,
+                kind: &s.kind,
+                rho: &s.rho,
+                p: &s.p,
+                area: &s.area,
+                c: &s.c,
+                alpha: &s.alpha,
+                grad: &s.grad,
+                lmat: &s.lmat,
+            },
             mass: &s.mass,
-            grad: &s.grad,
-            lmat: &s.lmat,
             sigma: &[],
             snormal: &[],
             p_ext: &[],
@@ -1009,7 +1003,7 @@ mod tests {
             Form::Planar => lp.switches::<{ Form::Planar as u8 }>(),
             Form::AxisymmetricFlux => lp.switches::<{ Form::AxisymmetricFlux as u8 }>(),
         };
-        lp.liquid_lanes(a, &lp.fields(on.corrected).gather(b, on.corrected), on)
+        lp.liquid_lanes(a, &lp.b.cut(on.corrected).gather(b, on.corrected), on)
     }
 
     /// Every lane of `liquid_lanes` is bitwise the pair's terms from the scalar functions
@@ -1102,7 +1096,7 @@ mod tests {
             let (mut want, mut scale) = ([0.0; 8], [0.0; 8]);
             for &b in &nb {
                 let t = scalar_terms(&lp, &a, b as usize);
-                let boundary = lp.kind[b as usize].is_boundary();
+                let boundary = lp.b.kind[b as usize].is_boundary();
                 let parts = [
                     t[0],
                     if boundary { t[0] } else { 0.0 },

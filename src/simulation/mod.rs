@@ -25,7 +25,7 @@ mod solid_setup;
 
 use checks::{density_ok, rates_finite, stress_finite, ParticleState, StateTests, StepSummary};
 pub use energy::{EnergyLedger, StateEnergy, LEDGER_TERMS};
-use liquid_pairs::{LaneSums, LiquidA, LiquidPairs, LiquidSums};
+use liquid_pairs::{LaneSums, LiquidA, LiquidPairs, LiquidSums, PairFields};
 use profile::Stage;
 use solid_pass::SolidPairs;
 pub use solid_setup::{
@@ -2088,17 +2088,19 @@ impl Simulation {
         }
         let mass = &self.parts.mass;
         let liquid_pairs = LiquidPairs {
-            x,
-            v,
-            kind,
-            rho,
-            p,
-            area,
-            c,
-            alpha,
+            b: PairFields {
+                x,
+                v,
+                kind,
+                rho,
+                p,
+                area,
+                c,
+                alpha,
+                grad,
+                lmat,
+            },
             mass,
-            grad,
-            lmat,
             sigma,
             snormal,
             p_ext,
