@@ -13,9 +13,11 @@ pub fn velocity_divergence_pair(area_b: f64, v_ab: DVec2, grad_w: DVec2) -> f64 
     area_b * v_ab.dot(grad_w)
 }
 
-/// Where `exp_of_small` uses its polynomial: |x| < 2^-10. A step's ln-density change
-/// tau drho/rho is below about 1e-4 in every case this project runs (the CFL limits it), so
-/// the polynomial serves practically every call.
+/// Where `exp_of_small` uses its polynomial: |x| < 2^-10. The half step's ln-density
+/// change tau drho/rho is smaller in 99 % of the calls or more (counted over whole coarse
+/// runs: wavemaker bubble 99.0 %, bubble near the wall 99.94 %, repeated collapses
+/// 99.97 %, dam-break 99.88 %; the largest |x| seen, 0.056, near the wall's jet impact):
+/// the rest take the library's exp.
 pub const SMALL_EXPONENT: f64 = 1.0 / 1024.0;
 
 /// exp(x) for the density update's small exponents (Simulation's continuity_update): the
@@ -24,8 +26,8 @@ pub const SMALL_EXPONENT: f64 = 1.0 / 1024.0;
 /// |x|^5/120 e^|x| < 7.5e-18, a fifteenth of half an ulp of the result (near 1), and the
 /// Horner steps round on terms at most 2^-10 in size, so the value is exp(x) to within
 /// one ulp (tested against the library's exp: `small_exponents_are_exp_to_an_ulp`). It
-/// costs a fifth of a call to glibc's exp, and it is the same on every platform, where
-/// libm's exp need not be.
+/// takes about a fifth of the instructions of a call to glibc's exp, and it gives the
+/// same value on every platform, where libm's exp need not.
 #[inline(always)]
 pub fn exp_of_small(x: f64) -> f64 {
     if x.abs() < SMALL_EXPONENT {

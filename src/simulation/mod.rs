@@ -774,7 +774,9 @@ impl Simulation {
             .map(
                 |(k, ((((((xc, vc), rhoc), mut stc), vec), rec), mut sec))| {
                     let (mut refl, mut sum) = (0u64, [0.0; 5]);
-                    // the fields every run has, cut to this chunk (as in the second kick)
+                    // the fields every run has, cut to this chunk (as in the second kick) and
+                    // indexed by j; the optional ones stay whole, indexed by i = k C + j (a
+                    // chunk-cut field indexed by i past the first chunk fails its bounds test)
                     let r = k * C..k * C + xc.len();
                     let (drho, kind, acc, mass) = (
                         &drho[r.clone()],
