@@ -23,6 +23,9 @@ pub struct CellGrid {
     cell: f64,
     nx: usize,
     ny: usize,
+    /// The largest cell column and row a position is clamped to, (nx - 3, ny - 3), as f64
+    /// (converted once here rather than at every lookup).
+    last_cell: DVec2,
     /// start[c]..start[c+1] indexes `order` for cell c (length nx*ny + 1).
     start: Vec<u32>,
     /// Particle indices sorted by cell (stable: increasing index inside a cell).
@@ -41,6 +44,14 @@ impl CellGrid {
         self.origin = lo - DVec2::splat(2.0 * cell);
         self.nx = (ext.x * self.inv_cell).ceil() as usize + 5;
         self.ny = (ext.y * self.inv_cell).ceil() as usize + 5;
+        // cell coordinates go through u32 (clamped_cell)
+        assert!(
+            self.nx <= u32::MAX as usize && self.ny <= u32::MAX as usize,
+            "a grid of {} x {} cells",
+            self.nx,
+            self.ny
+        );
+        self.last_cell = DVec2::new((self.nx - 3) as f64, (self.ny - 3) as f64);
     }
 
     /// Heap bytes held by the grid's buffers.
@@ -66,7 +77,10 @@ impl CellGrid {
     #[inline(always)]
     fn cell_coords(&self, x: DVec2) -> (usize, usize) {
         let f = (x - self.origin) * self.inv_cell;
-        (clamped_cell(f.x, self.nx), clamped_cell(f.y, self.ny))
+        (
+            clamped_cell(f.x, self.last_cell.x),
+            clamped_cell(f.y, self.last_cell.y),
+        )
     }
 
     /// The range of `order` holding the five cells centred on column ix of row jy (they are
@@ -289,14 +303,16 @@ fn filter_neighbours<const SKIP: bool>(
     k
 }
 
-/// The integer part of the cell coordinate f clamped into [2, n - 3] (n >= 5), a NaN to 2:
-/// the clamp made on f before the conversion, so the conversion's saturation never acts
-/// (half the instructions of clamping the converted value; the same index for every f,
-/// NaN and infinities included: `cells_clamp_as_before`).
+/// The integer part of the cell coordinate f clamped into [2, hi] (hi = n - 3 >= 2, an
+/// integer below 2^32), a NaN to 2: the clamp made on f before the conversion, so the
+/// conversion's saturation never acts, and the conversion made to u32, whose saturating
+/// form is a third of the instructions of usize's (no unsigned 64-bit conversion on x86-64
+/// before AVX-512); the bound hi comes converted from the grid. The same index for every f
+/// as clamping the converted value, NaN and infinities included: `cells_clamp_as_before`.
 #[inline(always)]
-fn clamped_cell(f: f64, n: usize) -> usize {
+fn clamped_cell(f: f64, hi: f64) -> usize {
     // f64::max returns the non-NaN operand: a NaN becomes 2
-    f.max(2.0).min((n - 3) as f64) as usize
+    f.max(2.0).min(hi) as u32 as usize
 }
 
 #[cfg(test)]
@@ -407,7 +423,11 @@ mod tests {
         }
         for n in [5, 6, 17, 40] {
             for &f in &fs {
-                assert_eq!(clamped_cell(f, n), before(f, n), "f = {f:e}, n = {n}");
+                assert_eq!(
+                    clamped_cell(f, (n - 3) as f64),
+                    before(f, n),
+                    "f = {f:e}, n = {n}"
+                );
             }
         }
     }
