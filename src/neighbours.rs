@@ -193,8 +193,10 @@ impl CellGrid {
     /// in the order of `for_each_candidate`, in batches of up to `NEIGHBOUR_BATCH`
     /// indices, so that the caller can compute their pair terms several at a time.
     ///
-    /// The candidates go into the batch without a branch (the distance test moves the
-    /// write cursor); `f` has one call site, so that its body is inlined here.
+    /// The candidates are those of `candidate_rows` (the 5 x 5 cells less the corner cells
+    /// out of reach: no neighbour is lost and the order is kept). They go into the batch
+    /// without a branch (the distance test moves the write cursor); `f` has one call site,
+    /// so that its body is inlined here.
     #[inline(always)]
     pub fn for_each_neighbour_batch(
         &self,
@@ -205,39 +207,73 @@ impl CellGrid {
         mut f: impl FnMut(&[u32]),
     ) {
         let mut batch = [0u32; NEIGHBOUR_BATCH];
-        let (ix, iy) = self.cell_coords(x);
-        // the candidates are the five rows of five cells; `next..end` is what is left of
-        // the current row's range of `order`
-        let mut jy = iy - 2;
-        let row = self.five_cells(ix, jy);
-        let (mut next, mut end) = (row.start, row.end);
-        let mut done = false;
-        while !done {
-            let mut k = 0;
+        let mut k = 0;
+        for (row, range) in self.candidate_rows(x, r2_max).into_iter().enumerate() {
+            let mut next = range.start;
             loop {
-                // the rest of the row, as far as the batch has room
-                let take = (end - next).min(NEIGHBOUR_BATCH - k);
-                let row = &self.order[next..next + take];
-                // only the particle's own row of cells can hold it
-                k = if jy == iy {
-                    filter_neighbours::<true>(row, pos, x, r2_max, skip, &mut batch, k)
+                // the rest of the row, as far as the batch has room for its candidates
+                let take = (range.end - next).min(NEIGHBOUR_BATCH - k);
+                let cands = &self.order[next..next + take];
+                // only the particle's own row of cells (the middle one) can hold it
+                k = if row == 2 {
+                    filter_neighbours::<true>(cands, pos, x, r2_max, skip, &mut batch, k)
                 } else {
-                    filter_neighbours::<false>(row, pos, x, r2_max, skip, &mut batch, k)
+                    filter_neighbours::<false>(cands, pos, x, r2_max, skip, &mut batch, k)
                 };
                 next += take;
-                if next < end {
+                if next == range.end {
                     break;
                 }
-                if jy == iy + 2 {
-                    done = true;
-                    break;
-                }
-                jy += 1;
-                let row = self.five_cells(ix, jy);
-                (next, end) = (row.start, row.end);
+                // no room left: pass the batch on and go on in this row
+                f(&batch[..k]);
+                k = 0;
             }
-            f(&batch[..k]);
         }
+        f(&batch[..k]);
+    }
+
+    /// The ranges of `order` of the five rows of five cells around x (rows iy - 2 to
+    /// iy + 2), less each corner cell of the outer rows that lies wholly beyond the
+    /// radius sqrt(`r2_max`) of x. A corner of a 5 x 5 block of cells of side h is within
+    /// 2h of a particle in the central cell only where that particle sits in the quarter
+    /// of its cell nearest to it (within the circle of radius 2 about the corner's near
+    /// vertex: 31.5 % of the cell's area), so on average 2.7 of the four corners go: 11 %
+    /// of the candidates, at 1.69 particles per cell (h = 1.3 dx).
+    ///
+    /// The test is made in cell coordinates f = (x - origin) / cell: a particle in corner
+    /// column ix + 2 has f_x >= ix + 2, so it is at least (ix + 2 - f.x) cells away in x
+    /// (likewise for the other sides); a particle clamped into an edge cell lies beyond
+    /// that cell's outer side, farther still. The cut is made only where the gap exceeds
+    /// the radius by a relative 1e-9, far above the rounding of f (a few ulps of the cell
+    /// count) and of the filter's distance, so a cut cell never holds a neighbour
+    /// (tested: `neighbour_batches_are_the_filtered_candidates_in_order`).
+    #[inline(always)]
+    fn candidate_rows(&self, x: DVec2, r2_max: f64) -> [std::ops::Range<usize>; 5] {
+        let f = (x - self.origin) * self.inv_cell;
+        let (ix, iy) = (
+            clamped_cell(f.x, self.last_cell.x),
+            clamped_cell(f.y, self.last_cell.y),
+        );
+        let reach2 = r2_max * (self.inv_cell * self.inv_cell) * (1.0 + 1e-9);
+        let (ox, oy) = (f.x - ix as f64, f.y - iy as f64);
+        // the gaps in x to the left and right corner columns, in y to the lower and upper
+        // corner rows (cells)
+        let (left, right) = ((ox + 1.0).max(0.0), (2.0 - ox).max(0.0));
+        let (below, above) = ((oy + 1.0).max(0.0), (2.0 - oy).max(0.0));
+        let out = |gx: f64, gy: f64| usize::from(gx * gx + gy * gy > reach2);
+        // row jy's cells from ix - 2 + cut_left to ix + 2 - cut_right (one bounds test)
+        let range = |jy: usize, cut_left: usize, cut_right: usize| {
+            let c = jy * self.nx + ix - 2;
+            let s = &self.start[c..c + 6];
+            s[cut_left] as usize..s[5 - cut_right] as usize
+        };
+        [
+            range(iy - 2, out(left, below), out(right, below)),
+            range(iy - 1, 0, 0),
+            range(iy, 0, 0),
+            range(iy + 1, 0, 0),
+            range(iy + 2, out(left, above), out(right, above)),
+        ]
     }
 
     /// Sets `marks` to one bit per cell, set where the cell holds a particle i (of the
@@ -469,6 +505,74 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The corner cells that `candidate_rows` cuts hold no particle within the radius, also
+    /// for particles on the cells' edges and at the radius exactly (a lattice of the cell's
+    /// side, queried from lattice points shifted by a quarter, a half and by 1e-12 cells),
+    /// and the share cut over random queries is the geometric 68.5 % (1 - 0.315: the part
+    /// of a cell within 2 cells of the far corner's near vertex), within 3 %: a gap formula
+    /// that cut too little or too much fails it.
+    #[test]
+    fn corner_cuts_drop_only_cells_out_of_reach() {
+        let radius = 0.1;
+        let cell = 0.5 * radius;
+        let mut x = Vec::new();
+        for i in 0..40 {
+            for j in 0..40 {
+                x.push(DVec2::new(i as f64 * cell, j as f64 * cell));
+            }
+        }
+        let mut seed = 5u64;
+        x.extend((0..3000).map(|_| DVec2::new(rng(&mut seed), rng(&mut seed)) * 39.0 * cell));
+        let mut g = CellGrid::default();
+        g.set_bounds(DVec2::ZERO, DVec2::splat(39.0 * cell), radius);
+        g.build(&x);
+        let r2 = radius * radius;
+        let mut queries: Vec<DVec2> = Vec::new();
+        for i in 4..36 {
+            for j in 4..36 {
+                for (a, b) in [(0.0, 0.0), (0.25, 0.5), (0.5, 0.5), (1e-12, -1e-12)] {
+                    queries.push(DVec2::new(i as f64 + a, j as f64 + b) * cell);
+                }
+            }
+        }
+        let random = queries.len();
+        queries.extend((0..4000).map(|_| {
+            (DVec2::new(rng(&mut seed), rng(&mut seed)) * 30.0 + DVec2::splat(4.0)) * cell
+        }));
+        let (mut cut, mut corners) = (0, 0);
+        for (q, &xq) in queries.iter().enumerate() {
+            let rows = g.candidate_rows(xq, r2);
+            let (ix, iy) = g.cell_coords(xq);
+            for (row, jy) in [(0, iy - 2), (4, iy + 2)] {
+                let full = g.five_cells(ix, jy);
+                let left = g.cell_range(jy * g.nx + ix - 2);
+                let right = g.cell_range(jy * g.nx + ix + 2);
+                let kept = rows[row].clone();
+                for (part, gone) in [
+                    (&left, kept.start > full.start),
+                    (&right, kept.end < full.end),
+                ] {
+                    if gone {
+                        for &j in &g.order()[part.clone()] {
+                            let d2 = (xq - x[j as usize]).length_squared();
+                            assert!(d2 >= r2, "query {xq}: a cut cell holds a neighbour");
+                        }
+                    }
+                    if q >= random {
+                        corners += 1;
+                        cut += usize::from(gone);
+                    }
+                }
+                assert!(kept.start >= full.start && kept.end <= full.end);
+            }
+            for (row, jy) in rows[1..4].iter().zip(iy - 1..) {
+                assert_eq!(*row, g.five_cells(ix, jy));
+            }
+        }
+        let share = cut as f64 / corners as f64;
+        assert!((share - 0.685).abs() < 0.03, "cut share {share}");
     }
 
     /// The half candidate sets visit every pair within the radius exactly once.
