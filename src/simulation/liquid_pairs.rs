@@ -76,11 +76,12 @@ pub(super) struct LiquidA {
     pub(super) alpha: f64,
     pub(super) grad: DVec2,
     pub(super) lmat: [f64; 3],
-    /// 1 / |r_a| (flux weights of the diffusion).
+    /// 1 / |r_a| (flux weights of the diffusion; read in axisymmetric geometry only).
     pub(super) inv_r_abs: f64,
-    /// 1 / w(x_a) (ring weights).
+    /// 1 / w(x_a) (ring weights; read with `ring` only).
     pub(super) inv_w: f64,
-    /// 1 / max(r_a, adjoint floor) (area-adjoint divergence weights).
+    /// 1 / max(r_a, adjoint floor) (area-adjoint divergence weights; read with `adjoint`
+    /// only).
     pub(super) inv_r_floored: f64,
 }
 

@@ -2184,9 +2184,23 @@ impl Simulation {
                 alpha: alpha[a],
                 grad: grad[a],
                 lmat: lmat[a],
-                inv_r_abs: 1.0 / xa.x.abs(),
-                inv_w: 1.0 / geom.radius_weight(xa),
-                inv_r_floored: 1.0 / xa.x.max(adjoint_floor),
+                // the three inverses only where a term reads them (three divisions per
+                // particle otherwise spent for nothing in the planar and flux forms)
+                inv_r_abs: if geom.is_axisymmetric() {
+                    1.0 / xa.x.abs()
+                } else {
+                    1.0
+                },
+                inv_w: if ring {
+                    1.0 / geom.radius_weight(xa)
+                } else {
+                    1.0
+                },
+                inv_r_floored: if adjoint {
+                    1.0 / xa.x.max(adjoint_floor)
+                } else {
+                    1.0
+                },
             };
             let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
             grid.for_each_neighbour_batch(x, xa, a, s2, |batch| {
