@@ -106,6 +106,7 @@ struct SolidPairTerms {
 
 /// Particle a's pair sums in the force pass.
 #[derive(Clone, Copy, Default)]
+#[cfg_attr(test, derive(Debug))]
 pub(super) struct LiquidSums {
     /// sum_b V_b (coefficient) grad W.
     pub(super) force: DVec2,
@@ -250,6 +251,17 @@ impl LiquidPairs<'_> {
                 self.add_batch_as::<{ Form::AxisymmetricFlux as u8 }>(a, nb, lane_sums, s)
             }
             Form::General => self.add_batch_as::<{ Form::General as u8 }>(a, nb, lane_sums, s),
+        }
+    }
+
+    /// Makes `lane_sums` zero for a new particle a in this run's form (`LaneSums::clear`).
+    pub(super) fn clear_lanes(&self, lane_sums: &mut LaneSums) {
+        match self.form() {
+            Form::Planar => lane_sums.clear(self.switches::<{ Form::Planar as u8 }>()),
+            Form::AxisymmetricFlux => {
+                lane_sums.clear(self.switches::<{ Form::AxisymmetricFlux as u8 }>())
+            }
+            Form::General => lane_sums.clear(self.switches::<{ Form::General as u8 }>()),
         }
     }
 
@@ -650,6 +662,34 @@ pub(super) struct LaneSums {
 }
 
 impl LaneSums {
+    /// Sets to zero the sums that the switches `on` let `add` write: the others are
+    /// never written in this run and stay the zeros of `LaneSums::default`, so one
+    /// `LaneSums` serves particle after particle, each starting from zeros exactly as a
+    /// new one would (bitwise the same sums), without the 704-byte fill of a new one per
+    /// particle (a memset call: 2 % of the dam-break step's time).
+    #[inline(always)]
+    fn clear(&mut self, on: Switches) {
+        let (z, zv) = (F4::default(), V4::default());
+        (self.force, self.f_visc, self.f_ext, self.gr) = (zv, zv, zv, zv);
+        (self.div, self.div_ext, self.diff, self.m) = (z, z, z, [z; 3]);
+        if on.hoop {
+            (self.hf, self.dvr, self.hf_ext, self.dvr_ext) = (z, z, z, z);
+        }
+        if on.shifting {
+            self.shift = zv;
+        }
+        if on.xsph {
+            self.smooth = zv;
+        }
+        debug_assert!(
+            [self.hf, self.dvr, self.hf_ext, self.dvr_ext]
+                .iter()
+                .chain(&[self.shift.x, self.shift.y, self.smooth.x, self.smooth.y])
+                .all(|l| l.to_array() == [0.0; LANES]),
+            "a lane sum outside the run's switches was written"
+        );
+    }
+
     /// Adds four pairs' terms, picked by b's kind: boundary pairs count towards the
     /// external work, the others towards the viscous; only liquid b's diffuse and smooth. Terms that
     /// are +0 in every lane (the boundary shares without a boundary neighbour among the
@@ -1083,6 +1123,39 @@ mod tests {
     /// (the lanes hold partial sums): 1e-14 of the sum of magnitudes. Either order of seven
     /// terms is within 6 eps = 6.7e-16 of that sum from the exact one, so the two within
     /// 1.4e-15; the bar leaves a factor 7.
+    /// Lane sums cleared by `clear_lanes` after another particle's pairs give bitwise the
+    /// sums of new ones, in every geometry, kernel and combination of switches: the clear
+    /// zeroes every sum the run's form writes (a sum left out fails it).
+    #[test]
+    fn cleared_lane_sums_equal_new_ones() {
+        let mut seed = 17u64;
+        for (geom, kernel) in [Geometry::Planar, Geometry::Axisymmetric]
+            .into_iter()
+            .flat_map(|g| [(g, Kernel::WendlandC2), (g, Kernel::CubicSpline)])
+        {
+            for flags in 0..256u32 {
+                let s = scene(&mut seed);
+                let lp = pairs(&s, geom, kernel, flags);
+                let a = particle_a(&s, geom);
+                let nb: Vec<u32> = (1..8).collect();
+                let sums_of = |lanes: &mut LaneSums| {
+                    let mut sums = LiquidSums::default();
+                    lp.add_batch(&a, &nb, lanes, &mut sums);
+                    format!("{:?}", sums.with_lanes(lanes))
+                };
+                let new = sums_of(&mut LaneSums::default());
+                let mut used = LaneSums::default();
+                lp.add_batch(&a, &[7, 3, 5, 2, 6], &mut used, &mut LiquidSums::default());
+                lp.clear_lanes(&mut used);
+                assert_eq!(
+                    sums_of(&mut used),
+                    new,
+                    "{geom:?} {kernel:?} flags {flags:#b}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn batch_sums_equal_the_pairs_added_one_by_one() {
         let mut seed = 5u64;

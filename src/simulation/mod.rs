@@ -2127,6 +2127,7 @@ impl Simulation {
         #[allow(clippy::type_complexity)]
         let particle = |pow_sum: [f64; 5],
                         a: usize,
+                        lanes: &mut LaneSums,
                         (acc_a, drho_a, xsph_a, next_a, divv_a): (
             &mut DVec2,
             &mut f64,
@@ -2202,9 +2203,10 @@ impl Simulation {
                     1.0
                 },
             };
-            let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
+            liquid_pairs.clear_lanes(lanes);
+            let mut sums = LiquidSums::default();
             grid.for_each_neighbour_batch(x, xa, a, s2, |batch| {
-                liquid_pairs.add_batch(&la, batch, &mut lanes, &mut sums)
+                liquid_pairs.add_batch(&la, batch, lanes, &mut sums)
             });
             let LiquidSums {
                 force,
@@ -2223,7 +2225,7 @@ impl Simulation {
                 gc,
                 acc_contact,
                 u_contact,
-            } = sums.with_lanes(&lanes);
+            } = sums.with_lanes(lanes);
             let mut acc = -force / ra + g + acc_contact;
             if ring {
                 acc += geom.hoop_pressure_acceleration(xa, pa, ra);
@@ -2309,10 +2311,13 @@ impl Simulation {
                     mut shift,
                 ) = chunks;
                 let mut pow_sum = [0.0; 5];
+                // one set of lane sums for the chunk, cleared per particle
+                let mut lanes = LaneSums::default();
                 for j in 0..acc.len() {
                     pow_sum = particle(
                         pow_sum,
                         k * C + j,
+                        &mut lanes,
                         (
                             &mut acc[j],
                             &mut drho[j],
