@@ -30,6 +30,11 @@ pub struct CellGrid {
     start: Vec<u32>,
     /// Particle indices sorted by cell (stable: increasing index inside a cell).
     order: Vec<u32>,
+    /// The positions in the same order (`sorted_x[k]` is the position of particle
+    /// `order[k]`): the neighbour filter reads a row's candidates' positions as one
+    /// contiguous slice, without a load that waits for the index and without a bounds
+    /// test per candidate (16 bytes per particle).
+    sorted_x: Vec<DVec2>,
 }
 
 impl CellGrid {
@@ -57,6 +62,7 @@ impl CellGrid {
     /// Heap bytes held by the grid's buffers.
     pub fn heap_bytes(&self) -> usize {
         4 * (self.start.capacity() + self.order.capacity())
+            + std::mem::size_of::<DVec2>() * self.sorted_x.capacity()
     }
 
     /// Number of cells.
@@ -116,6 +122,14 @@ impl CellGrid {
             cursor[*slot as usize] = i as u32;
             *slot += 1;
         }
+        // the positions gathered in that order (written once each, no fill first)
+        if self.sorted_x.capacity() < x.len() {
+            // freed before the larger one is taken: the two are never held at once
+            self.sorted_x = Vec::new();
+        }
+        self.sorted_x.clear();
+        self.sorted_x.reserve_exact(x.len());
+        self.sorted_x.extend(cursor.iter().map(|&i| x[i as usize]));
         // restore starts: start[c] now holds the end of cell c == start of c+1
         self.start.copy_within(0..nc, 1);
         self.start[0] = 0;
@@ -189,9 +203,10 @@ impl CellGrid {
         }
     }
 
-    /// Calls `f(batch)` with the neighbours j != `skip` of x (|x - pos[j]|^2 < `r2_max`),
-    /// in the order of `for_each_candidate`, in batches of up to `NEIGHBOUR_BATCH`
-    /// indices, so that the caller can compute their pair terms several at a time.
+    /// Calls `f(batch)` with the neighbours j != `skip` of x (|x - x_j|^2 < `r2_max`, x_j
+    /// the positions the grid was built with), in the order of `for_each_candidate`, in
+    /// batches of up to `NEIGHBOUR_BATCH` indices, so that the caller can compute their
+    /// pair terms several at a time.
     ///
     /// The candidates are those of `candidate_rows` (the 5 x 5 cells less the corner cells
     /// out of reach: no neighbour is lost and the order is kept). They go into the batch
@@ -200,7 +215,6 @@ impl CellGrid {
     #[inline(always)]
     pub fn for_each_neighbour_batch(
         &self,
-        pos: &[DVec2],
         x: DVec2,
         skip: usize,
         r2_max: f64,
@@ -214,6 +228,7 @@ impl CellGrid {
                 // the rest of the row, as far as the batch has room for its candidates
                 let take = (range.end - next).min(NEIGHBOUR_BATCH - k);
                 let cands = &self.order[next..next + take];
+                let pos = &self.sorted_x[next..next + take];
                 // only the particle's own row of cells (the middle one) can hold it
                 k = if row == 2 {
                     filter_neighbours::<true>(cands, pos, x, r2_max, skip, &mut batch, k)
@@ -317,10 +332,10 @@ impl CellGrid {
     }
 }
 
-/// Appends to `batch[k..]` the candidates j of `row` with |x - pos[j]|^2 < `r2_max` (and,
-/// with `SKIP`, j != `skip`), in order, and returns the new length (the caller leaves
-/// room for the whole row). The test j != skip is made only where it can fail, in the
-/// particle's own row of cells (`SKIP`).
+/// Appends to `batch[k..]` the candidates j = `row[q]` at positions `pos[q]` with
+/// |x - pos[q]|^2 < `r2_max` (and, with `SKIP`, j != `skip`), in order, and returns the new
+/// length (the caller leaves room for the whole row). The test j != skip is made only
+/// where it can fail, in the particle's own row of cells (`SKIP`).
 #[inline(always)]
 fn filter_neighbours<const SKIP: bool>(
     row: &[u32],
@@ -331,9 +346,9 @@ fn filter_neighbours<const SKIP: bool>(
     batch: &mut [u32; NEIGHBOUR_BATCH],
     mut k: usize,
 ) -> usize {
-    for &j in row {
+    for (&j, &xj) in row.iter().zip(pos) {
         batch[k] = j;
-        let d2 = (x - pos[j as usize]).length_squared();
+        let d2 = (x - xj).length_squared();
         k += usize::from(d2 < r2_max && (!SKIP || j as usize != skip));
     }
     k
@@ -491,7 +506,7 @@ mod tests {
                     }
                 });
                 let mut got = Vec::new();
-                g.for_each_neighbour_batch(&x, x[i], i, r2, |b| {
+                g.for_each_neighbour_batch(x[i], i, r2, |b| {
                     assert!(b.len() <= NEIGHBOUR_BATCH);
                     got.extend_from_slice(b);
                 });

@@ -2205,7 +2205,7 @@ impl Simulation {
             };
             liquid_pairs.clear_lanes(lanes);
             let mut sums = LiquidSums::default();
-            grid.for_each_neighbour_batch(x, xa, a, s2, |batch| {
+            grid.for_each_neighbour_batch(xa, a, s2, |batch| {
                 liquid_pairs.add_batch(&la, batch, lanes, &mut sums)
             });
             let LiquidSums {
