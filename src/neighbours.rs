@@ -291,6 +291,24 @@ impl CellGrid {
         ]
     }
 
+    /// Calls `f(j, x - x_j, |x - x_j|^2)` for every particle j with |x - x_j|^2 < `r2_max`
+    /// (x_j the positions the grid was built with; x itself included where it is one of
+    /// them), in the order of `for_each_candidate`: the candidates of `candidate_rows`,
+    /// their positions read in cell order (`sorted_x`).
+    #[inline(always)]
+    pub fn for_each_neighbour(&self, x: DVec2, r2_max: f64, mut f: impl FnMut(usize, DVec2, f64)) {
+        for range in self.candidate_rows(x, r2_max) {
+            let (cands, pos) = (&self.order[range.clone()], &self.sorted_x[range]);
+            for (&j, &xj) in cands.iter().zip(pos) {
+                let xab = x - xj;
+                let r2 = xab.length_squared();
+                if r2 < r2_max {
+                    f(j as usize, xab, r2);
+                }
+            }
+        }
+    }
+
     /// Sets `marks` to one bit per cell, set where the cell holds a particle i (of the
     /// positions the grid was built with) with `mark(i)`.
     pub fn mark_cells(&self, x: &[DVec2], mark: impl Fn(usize) -> bool, marks: &mut Vec<u64>) {
@@ -485,7 +503,8 @@ mod tests {
 
     /// The batches hold exactly the neighbours of the filtered candidate visit, in its
     /// order, split into batches of at most NEIGHBOUR_BATCH: also where a particle has
-    /// several times that many neighbours (a dense random set).
+    /// several times that many neighbours (a dense random set); `for_each_neighbour`
+    /// visits the same neighbours in the same order, with their offsets and distances.
     #[test]
     fn neighbour_batches_are_the_filtered_candidates_in_order() {
         let mut seed = 3u64;
@@ -511,6 +530,14 @@ mod tests {
                     got.extend_from_slice(b);
                 });
                 assert_eq!(got, want, "particle {i}");
+                let mut each = Vec::new();
+                g.for_each_neighbour(x[i], r2, |j, xab, d2| {
+                    assert_eq!((xab, d2), (x[i] - x[j], (x[i] - x[j]).length_squared()));
+                    if j != i {
+                        each.push(j as u32);
+                    }
+                });
+                assert_eq!(each, want, "particle {i}, one by one");
                 most = most.max(want.len());
             }
             if radius > 0.1 {

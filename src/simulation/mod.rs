@@ -1839,10 +1839,8 @@ impl Simulation {
                         let mut m = [0.0; 3];
                         let search = with_l || grid.block_is_marked(liquid_cells, xa);
                         if search {
-                            grid.for_each_candidate(xa, |b| {
-                                let xab = xa - x[b];
-                                let r2 = xab.length_squared();
-                                if r2 >= s2 || b == a {
+                            grid.for_each_neighbour(xa, s2, |b, xab, r2| {
+                                if b == a {
                                     return;
                                 }
                                 if with_l {
@@ -1873,12 +1871,8 @@ impl Simulation {
                         let nrm = wm.normal(xa);
                         let xs = wm.sample_point(xa, support);
                         let (mut jp, mut sw) = (0.0, 0.0);
-                        grid.for_each_candidate(xs, |b| {
-                            if kind[b] != Kind::Fluid {
-                                return;
-                            }
-                            let r2 = (xs - x[b]).length_squared();
-                            if r2 < s2 {
+                        grid.for_each_neighbour(xs, s2, |b, _, r2| {
+                            if kind[b] == Kind::Fluid {
                                 let w = ke.w_and_f(r2.sqrt()).0 * area[b];
                                 jp += w * (v[b].dot(nrm) + tait.riemann_f_from_sound_speed(c[b]));
                                 sw += w;
@@ -1952,13 +1946,8 @@ impl Simulation {
                 }
                 let xa = x[a];
                 let mut sums = WallSums::default();
-                grid.for_each_candidate(xa, |b| {
-                    if kind[b] != Kind::Fluid {
-                        return;
-                    }
-                    let xab = xa - x[b];
-                    let r2 = xab.length_squared();
-                    if r2 < s2 {
+                grid.for_each_neighbour(xa, s2, |b, xab, r2| {
+                    if kind[b] == Kind::Fluid {
                         sums.add(p[b], rho[b], xab, ke.w_and_f(r2.sqrt()).0);
                     }
                 });
