@@ -4,7 +4,10 @@
 //! in the 5 x 5 block of cells around it (25 cells of side h cover 25 h^2 against 36 h^2 for
 //! 3 x 3 cells of side 2h: a third fewer candidates for the same neighbours). The grid has a
 //! two-cell margin, and the five cells of a row are consecutive in the cell order, so one row
-//! is one contiguous range of `order`.
+//! is one contiguous range of `order`. The positions are kept in the same order
+//! (`sorted_x`), so a row's candidates are filtered from two contiguous slices, and the
+//! corner cells of the outer rows that lie wholly beyond the radius are cut from the rows
+//! (`candidate_rows`: 9.6 % of the candidates at h = 1.3 dx).
 //! Building is a sequential stable counting sort (deterministic; 2-4 % of a step); queries
 //! are read-only and are called from parallel gather loops.
 
