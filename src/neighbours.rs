@@ -125,14 +125,16 @@ impl CellGrid {
             cursor[*slot as usize] = i as u32;
             *slot += 1;
         }
-        // the positions gathered in that order (written once each, no fill first)
+        // the positions gathered in that order (written once each, no fill first; in
+        // parallel: a gather, the same for any thread count)
         if self.sorted_x.capacity() < x.len() {
             // freed before the larger one is taken: the two are never held at once
             self.sorted_x = Vec::new();
         }
         self.sorted_x.clear();
         self.sorted_x.reserve_exact(x.len());
-        self.sorted_x.extend(cursor.iter().map(|&i| x[i as usize]));
+        self.sorted_x
+            .par_extend(cursor.par_iter().with_min_len(4096).map(|&i| x[i as usize]));
         // restore starts: start[c] now holds the end of cell c == start of c+1
         self.start.copy_within(0..nc, 1);
         self.start[0] = 0;
