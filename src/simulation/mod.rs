@@ -1707,9 +1707,36 @@ impl Simulation {
         self.clock.lap(Stage::Sort);
         self.build_halo();
         self.clock.lap(Stage::Halo);
-        self.grid.build(&self.parts.x);
+        // the grid's counting sort is sequential, and the equation of state reads no grid:
+        // it runs beside the sort (the Grid stage's time then holds both)
+        self.size_state_buffers();
+        let solid = self.setup.solid.as_ref();
+        let eos = EquationOfState {
+            parts: &self.parts,
+            rho: &self.rho_eval,
+            s_eval: &self.stress_eval,
+            solid,
+            tait: self.setup.tait,
+            p_min: self.setup.p_min,
+            geom: self.setup.geometry,
+            r_floor: crate::geometry::AXIS_FLOOR_H * self.h,
+            layer_factor: solid.map_or(1.0, |sd| match sd.phase(self.t) {
+                IndentPhase::Releasing(f) => f,
+                IndentPhase::Driving => 1.0,
+                IndentPhase::Released => 0.0,
+            }),
+        };
+        let out = EosFields {
+            p: &mut self.p,
+            c: &mut self.c,
+            area: &mut self.area,
+            sigma: &mut self.sigma,
+            astress: &mut self.astress,
+        };
+        let (grid, x) = (&mut self.grid, &self.parts.x);
+        let ((), clipped) = rayon::join(|| grid.build(x), || eos.apply(out));
+        self.stats.pressure_clippings += clipped;
         self.clock.lap(Stage::Grid);
-        self.equation_of_state();
         self.clock.lap(Stage::EquationOfState);
         self.refresh_halo();
         self.clock.lap(Stage::Halo);
@@ -1723,69 +1750,15 @@ impl Simulation {
         self.stats.force_evaluations += 1;
     }
 
-    /// Pass 0: pressure, sound speed and area of each owned particle.
-    fn equation_of_state(&mut self) {
+    /// Sizes the buffers the equation of state writes to the owned particles.
+    fn size_state_buffers(&mut self) {
         let n = self.parts.n_owned;
-        let tait = self.setup.tait;
-        let p_min = self.setup.p_min;
-        let geom = self.setup.geometry;
-        let r_floor = crate::geometry::AXIS_FLOOR_H * self.h;
         self.c.resize(n, 0.0);
         self.area.resize(n, 0.0);
         if self.solid_buffers {
             self.sigma.resize(n, SymTensor::default());
             self.astress.resize(n, SymTensor::default());
         }
-        let parts = &self.parts;
-        let rho = &self.rho_eval;
-        let (solid, s_eval) = (self.setup.solid.as_ref(), &self.stress_eval);
-        let layer_factor = solid.map_or(1.0, |sd| match sd.phase(self.t) {
-            IndentPhase::Releasing(f) => f,
-            IndentPhase::Driving => 1.0,
-            IndentPhase::Released => 0.0,
-        });
-        let clipped: u64 = self.p[..n]
-            .par_iter_mut()
-            .zip(self.c[..n].par_iter_mut())
-            .zip(self.area[..n].par_iter_mut())
-            .zip(par_opt_mut(&mut self.sigma, n))
-            .zip(par_opt_mut(&mut self.astress, n))
-            .enumerate()
-            .with_min_len(512)
-            .map(|(i, ((((p, c), area), sig), ast))| {
-                let r = rho[i];
-                let kind = parts.kind[i];
-                if let (true, Some(sd), Some(sig), Some(ast)) = (kind.is_solid(), solid, sig, ast) {
-                    let m = &sd.material;
-                    *c = m.longitudinal_speed();
-                    *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
-                    *p = m.pressure(r);
-                    let s = s_eval[i];
-                    let mut total = s + SymTensor::isotropic(-*p);
-                    if kind == Kind::Indenter {
-                        total = total * layer_factor;
-                    }
-                    let failing = parts.failing[i];
-                    if failing > 0 {
-                        total = total * sd.damage.stress_factor(failing);
-                    }
-                    *sig = total;
-                    *ast = artificial_stress(&total, sd.numerics.artificial_stress);
-                    return 0;
-                }
-                *c = tait.sound_speed(r);
-                if kind.is_dynamic() {
-                    *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
-                    let raw = tait.pressure(r);
-                    *p = raw.max(p_min);
-                    (raw < p_min) as u64
-                } else {
-                    *area = parts.area0[i];
-                    0
-                }
-            })
-            .sum();
-        self.stats.pressure_clippings += clipped;
     }
 
     /// Pass 1 (boundary particles only): pressures of walls and pistons (Adami et al. 2012)
@@ -2471,6 +2444,82 @@ fn damage_factor_change(damage: &DamageSpec, failing: u16) -> f64 {
         return 0.0;
     }
     damage.energy_factor(failing.saturating_add(1)) - damage.energy_factor(failing)
+}
+
+/// What the equation of state reads (pass 0): the owned particles, their predicted
+/// densities and stresses, and the run's constants.
+struct EquationOfState<'a> {
+    parts: &'a Particles,
+    rho: &'a [f64],
+    s_eval: &'a [SymTensor],
+    solid: Option<&'a SolidSetup>,
+    tait: Tait,
+    p_min: f64,
+    geom: Geometry,
+    r_floor: f64,
+    layer_factor: f64,
+}
+
+/// What the equation of state writes (sized by `Simulation::size_state_buffers`).
+struct EosFields<'a> {
+    p: &'a mut [f64],
+    c: &'a mut [f64],
+    area: &'a mut [f64],
+    sigma: &'a mut [SymTensor],
+    astress: &'a mut [SymTensor],
+}
+
+impl EquationOfState<'_> {
+    /// Pass 0: pressure, sound speed and area of each owned particle (Tait, or the solid's
+    /// equation of state with its total and artificial stress); returns the number of
+    /// liquid pressures clipped at p_min.
+    fn apply(&self, out: EosFields<'_>) -> u64 {
+        let n = self.parts.n_owned;
+        let (parts, rho, s_eval, solid) = (self.parts, self.rho, self.s_eval, self.solid);
+        let (tait, p_min, geom, r_floor) = (self.tait, self.p_min, self.geom, self.r_floor);
+        let layer_factor = self.layer_factor;
+        out.p[..n]
+            .par_iter_mut()
+            .zip(out.c[..n].par_iter_mut())
+            .zip(out.area[..n].par_iter_mut())
+            .zip(par_opt_mut(out.sigma, n))
+            .zip(par_opt_mut(out.astress, n))
+            .enumerate()
+            .with_min_len(512)
+            .map(|(i, ((((p, c), area), sig), ast))| {
+                let r = rho[i];
+                let kind = parts.kind[i];
+                if let (true, Some(sd), Some(sig), Some(ast)) = (kind.is_solid(), solid, sig, ast) {
+                    let m = &sd.material;
+                    *c = m.longitudinal_speed();
+                    *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
+                    *p = m.pressure(r);
+                    let s = s_eval[i];
+                    let mut total = s + SymTensor::isotropic(-*p);
+                    if kind == Kind::Indenter {
+                        total = total * layer_factor;
+                    }
+                    let failing = parts.failing[i];
+                    if failing > 0 {
+                        total = total * sd.damage.stress_factor(failing);
+                    }
+                    *sig = total;
+                    *ast = artificial_stress(&total, sd.numerics.artificial_stress);
+                    return 0;
+                }
+                *c = tait.sound_speed(r);
+                if kind.is_dynamic() {
+                    *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
+                    let raw = tait.pressure(r);
+                    *p = raw.max(p_min);
+                    (raw < p_min) as u64
+                } else {
+                    *area = parts.area0[i];
+                    0
+                }
+            })
+            .sum()
+    }
 }
 
 /// Density after a (half) step tau of the continuity equation, integrated in ln rho:

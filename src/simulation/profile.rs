@@ -13,9 +13,11 @@ pub enum Stage {
     Sort,
     /// Halo (periodic, axis and slip-plane images) built and refreshed.
     Halo,
-    /// Cell-linked list.
+    /// Cell-linked list, with the equation of state run beside its sequential counting
+    /// sort (the two overlap, so this stage's time holds both).
     Grid,
-    /// Equation of state (pressure, sound speed, area, solid stress).
+    /// Equation of state (pressure, sound speed, area, solid stress): run inside the Grid
+    /// stage since session 16, so only what follows it is booked here (about zero).
     EquationOfState,
     /// Boundary particles' pressures (walls, pistons, wavemaker).
     BoundaryPass,
