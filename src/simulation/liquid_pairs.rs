@@ -254,15 +254,12 @@ impl LiquidPairs<'_> {
         }
     }
 
-    /// Makes `lane_sums` zero for a new particle a in this run's form (`LaneSums::clear`).
+    /// Makes `lane_sums` zero for a new particle a (`LaneSums::clear`). The run's own
+    /// switches (as the general form reads them) say which sums it writes: a special form
+    /// is taken only where its constant switches equal the run's, so they name the same
+    /// sums (tested with every form: `cleared_lane_sums_equal_new_ones`).
     pub(super) fn clear_lanes(&self, lane_sums: &mut LaneSums) {
-        match self.form() {
-            Form::Planar => lane_sums.clear(self.switches::<{ Form::Planar as u8 }>()),
-            Form::AxisymmetricFlux => {
-                lane_sums.clear(self.switches::<{ Form::AxisymmetricFlux as u8 }>())
-            }
-            Form::General => lane_sums.clear(self.switches::<{ Form::General as u8 }>()),
-        }
+        lane_sums.clear(self.switches::<{ Form::General as u8 }>());
     }
 
     /// The form of this run's liquid pair terms (`Form`).
@@ -1117,18 +1114,13 @@ mod tests {
         }
     }
 
-    /// `add_batch` sums a particle's pairs as the scalar terms added one by one, picked by
-    /// kind (boundary pairs into the external parts, liquid ones into the viscous part and
-    /// the diffusion), over a batch that does not fill its last four lanes: to rounding
-    /// (the lanes hold partial sums): 1e-14 of the sum of magnitudes. Either order of seven
-    /// terms is within 6 eps = 6.7e-16 of that sum from the exact one, so the two within
-    /// 1.4e-15; the bar leaves a factor 7.
     /// Lane sums cleared by `clear_lanes` after another particle's pairs give bitwise the
     /// sums of new ones, in every geometry, kernel and combination of switches: the clear
     /// zeroes every sum the run's form writes (a sum left out fails it).
     #[test]
     fn cleared_lane_sums_equal_new_ones() {
         let mut seed = 17u64;
+        let mut taken = [0; 3];
         for (geom, kernel) in [Geometry::Planar, Geometry::Axisymmetric]
             .into_iter()
             .flat_map(|g| [(g, Kernel::WendlandC2), (g, Kernel::CubicSpline)])
@@ -1136,6 +1128,7 @@ mod tests {
             for flags in 0..256u32 {
                 let s = scene(&mut seed);
                 let lp = pairs(&s, geom, kernel, flags);
+                taken[lp.form() as usize] += 1;
                 let a = particle_a(&s, geom);
                 let nb: Vec<u32> = (1..8).collect();
                 let sums_of = |lanes: &mut LaneSums| {
@@ -1154,8 +1147,15 @@ mod tests {
                 );
             }
         }
+        assert!(taken.iter().all(|&n| n > 0), "forms taken: {taken:?}");
     }
 
+    /// `add_batch` sums a particle's pairs as the scalar terms added one by one, picked by
+    /// kind (boundary pairs into the external parts, liquid ones into the viscous part and
+    /// the diffusion), over a batch that does not fill its last four lanes: to rounding
+    /// (the lanes hold partial sums): 1e-14 of the sum of magnitudes. Either order of seven
+    /// terms is within 6 eps = 6.7e-16 of that sum from the exact one, so the two within
+    /// 1.4e-15; the bar leaves a factor 7.
     #[test]
     fn batch_sums_equal_the_pairs_added_one_by_one() {
         let mut seed = 5u64;
