@@ -85,7 +85,18 @@ impl CellGrid {
     /// [2, n - 3] (a NaN to 2).
     #[inline(always)]
     fn cell_coords(&self, x: DVec2) -> (usize, usize) {
-        let f = (x - self.origin) * self.inv_cell;
+        self.cell_of(self.in_cells(x))
+    }
+
+    /// A position in cell units from the grid's origin, (x - origin) / cell.
+    #[inline(always)]
+    fn in_cells(&self, x: DVec2) -> DVec2 {
+        (x - self.origin) * self.inv_cell
+    }
+
+    /// The cell column and row of a position f in cell units (`in_cells`), clamped.
+    #[inline(always)]
+    fn cell_of(&self, f: DVec2) -> (usize, usize) {
         (
             clamped_cell(f.x, self.last_cell.x),
             clamped_cell(f.y, self.last_cell.y),
@@ -258,7 +269,8 @@ impl CellGrid {
     /// 2h of a particle in the central cell only where that particle sits in the quarter
     /// of its cell nearest to it (within the circle of radius 2 about the corner's near
     /// vertex: 31.5 % of the cell's area), so on average 2.7 of the four corners go: 11 %
-    /// of the candidates, at 1.69 particles per cell (h = 1.3 dx).
+    /// of the candidates for uniformly spread particles at 1.69 per cell (h = 1.3 dx;
+    /// counted on the dam-break bench: 9.6 %).
     ///
     /// The test is made in cell coordinates f = (x - origin) / cell: a particle in corner
     /// column ix + 2 has f_x >= ix + 2, so it is at least (ix + 2 - f.x) cells away in x
@@ -266,14 +278,12 @@ impl CellGrid {
     /// that cell's outer side, farther still. The cut is made only where the gap exceeds
     /// the radius by a relative 1e-9, far above the rounding of f (a few ulps of the cell
     /// count) and of the filter's distance, so a cut cell never holds a neighbour
-    /// (tested: `neighbour_batches_are_the_filtered_candidates_in_order`).
+    /// (tested: `corner_cuts_drop_only_cells_out_of_reach`, on cell edges too, and
+    /// `neighbour_batches_are_the_filtered_candidates_in_order`).
     #[inline(always)]
     fn candidate_rows(&self, x: DVec2, r2_max: f64) -> [std::ops::Range<usize>; 5] {
-        let f = (x - self.origin) * self.inv_cell;
-        let (ix, iy) = (
-            clamped_cell(f.x, self.last_cell.x),
-            clamped_cell(f.y, self.last_cell.y),
-        );
+        let f = self.in_cells(x);
+        let (ix, iy) = self.cell_of(f);
         let reach2 = r2_max * (self.inv_cell * self.inv_cell) * (1.0 + 1e-9);
         let (ox, oy) = (f.x - ix as f64, f.y - iy as f64);
         // the gaps in x to the left and right corner columns, in y to the lower and upper
