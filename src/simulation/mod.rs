@@ -2365,10 +2365,8 @@ impl Simulation {
                 }
                 let (xa, va) = (x[a], v[a]);
                 let (mut gx, mut gy) = (DVec2::ZERO, DVec2::ZERO);
-                grid.for_each_candidate(xa, |b| {
-                    let xab = xa - x[b];
-                    let r2 = xab.length_squared();
-                    if r2 >= s2 || b == a || kind[b] != Kind::Fluid {
+                grid.for_each_neighbour(xa, s2, |b, xab, r2| {
+                    if b == a || kind[b] != Kind::Fluid {
                         return;
                     }
                     let gw = xab * (ke.w_and_f(r2.sqrt()).1 * area[b]);

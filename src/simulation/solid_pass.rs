@@ -102,11 +102,9 @@ impl SolidPairs<'_> {
         let mut l = [[0.0; 2]; 2];
         let mut m = [0.0; 3];
         let releasing = self.release.is_some();
-        self.grid.for_each_candidate(xa, |b| {
+        self.grid.for_each_neighbour(xa, self.s2, |b, xab, r2| {
             let kb = self.kind[b];
-            let xab = xa - self.x[b];
-            let r2 = xab.length_squared();
-            if r2 >= self.s2 || b == a || !kb.is_dynamic() {
+            if b == a || !kb.is_dynamic() {
                 return;
             }
             if kb == Kind::Fluid {
