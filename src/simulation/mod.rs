@@ -1710,22 +1710,8 @@ impl Simulation {
         // the grid's counting sort is sequential, and the equation of state reads no grid:
         // it runs beside the sort (the Grid stage's time then holds both)
         self.size_state_buffers();
-        let solid = self.setup.solid.as_ref();
-        let eos = EquationOfState {
-            parts: &self.parts,
-            rho: &self.rho_eval,
-            s_eval: &self.stress_eval,
-            solid,
-            tait: self.setup.tait,
-            p_min: self.setup.p_min,
-            geom: self.setup.geometry,
-            r_floor: crate::geometry::AXIS_FLOOR_H * self.h,
-            layer_factor: solid.map_or(1.0, |sd| match sd.phase(self.t) {
-                IndentPhase::Releasing(f) => f,
-                IndentPhase::Driving => 1.0,
-                IndentPhase::Released => 0.0,
-            }),
-        };
+        let (rho, s_eval) = (&self.rho_eval, &self.stress_eval);
+        let eos = EquationOfState::new(&self.setup, &self.parts, rho, s_eval, self.h, self.t);
         let out = EosFields {
             p: &mut self.p,
             c: &mut self.c,
@@ -1737,7 +1723,6 @@ impl Simulation {
         let ((), clipped) = rayon::join(|| grid.build(x), || eos.apply(out));
         self.stats.pressure_clippings += clipped;
         self.clock.lap(Stage::Grid);
-        self.clock.lap(Stage::EquationOfState);
         self.refresh_halo();
         self.clock.lap(Stage::Halo);
         self.boundary_pass();
@@ -2467,7 +2452,35 @@ struct EosFields<'a> {
     astress: &'a mut [SymTensor],
 }
 
-impl EquationOfState<'_> {
+impl<'a> EquationOfState<'a> {
+    /// The pass's inputs at time t: the predicted densities `rho` and stresses `s_eval`,
+    /// the liquid's and the solid's constants, the indenter layer's release factor.
+    fn new(
+        setup: &'a Setup,
+        parts: &'a Particles,
+        rho: &'a [f64],
+        s_eval: &'a [SymTensor],
+        h: f64,
+        t: f64,
+    ) -> Self {
+        let solid = setup.solid.as_ref();
+        EquationOfState {
+            parts,
+            rho,
+            s_eval,
+            solid,
+            tait: setup.tait,
+            p_min: setup.p_min,
+            geom: setup.geometry,
+            r_floor: crate::geometry::AXIS_FLOOR_H * h,
+            layer_factor: solid.map_or(1.0, |sd| match sd.phase(t) {
+                IndentPhase::Releasing(f) => f,
+                IndentPhase::Driving => 1.0,
+                IndentPhase::Released => 0.0,
+            }),
+        }
+    }
+
     /// Pass 0: pressure, sound speed and area of each owned particle (Tait, or the solid's
     /// equation of state with its total and artificial stress); returns the number of
     /// liquid pressures clipped at p_min.

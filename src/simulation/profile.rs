@@ -16,8 +16,9 @@ pub enum Stage {
     /// Cell-linked list, with the equation of state run beside its sequential counting
     /// sort (the two overlap, so this stage's time holds both).
     Grid,
-    /// Equation of state (pressure, sound speed, area, solid stress): run inside the Grid
-    /// stage since session 16, so only what follows it is booked here (about zero).
+    /// Equation of state (pressure, sound speed, area, solid stress): since session 16 it
+    /// runs inside the Grid stage, and nothing is booked here (0; the stage stays so that
+    /// the bench's profile keeps its keys).
     EquationOfState,
     /// Boundary particles' pressures (walls, pistons, wavemaker).
     BoundaryPass,
