@@ -568,8 +568,9 @@ mod tests {
     /// for particles on the cells' edges and at the radius exactly (a lattice of the cell's
     /// side, queried from lattice points shifted by a quarter, a half and by 1e-12 cells),
     /// and the share cut over random queries is the geometric 68.5 % (1 - 0.315: the part
-    /// of a cell within 2 cells of the far corner's near vertex), within 3 %: a gap formula
-    /// that cut too little or too much fails it.
+    /// of a cell within 2 cells of the far corner's near vertex) within 0.01, 2.7 standard
+    /// errors of the 16,000 corners sampled (0.0037; the seed is fixed, and the code's share
+    /// is 0.686): a gap formula that cuts too little or too much fails it.
     #[test]
     fn corner_cuts_drop_only_cells_out_of_reach() {
         let radius = 0.1;
@@ -629,7 +630,7 @@ mod tests {
             }
         }
         let share = cut as f64 / corners as f64;
-        assert!((share - 0.685).abs() < 0.03, "cut share {share}");
+        assert!((share - 0.685).abs() < 0.01, "cut share {share}");
     }
 
     /// The half candidate sets visit every pair within the radius exactly once.
