@@ -97,6 +97,56 @@ mod imp {
         }
     }
 
+    /// Bit l set where lane l of a < b (clear where either is NaN): `vcmpltpd`, then
+    /// `vmovmskpd`.
+    #[inline(always)]
+    pub fn less_mask(a: Raw, b: Raw) -> u8 {
+        unsafe { _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(a.0, b.0)) as u8 }
+    }
+    /// Bit l set where `a[l] == v`.
+    #[inline(always)]
+    pub fn equal_mask_u32(a: [u32; 4], v: u32) -> u8 {
+        unsafe {
+            let a = _mm_loadu_si128(a.as_ptr().cast());
+            let e = _mm_cmpeq_epi32(a, _mm_set1_epi32(v as i32));
+            _mm_movemask_ps(_mm_castsi128_ps(e)) as u8
+        }
+    }
+    /// The entries of `a` whose bit is set in `mask`, in order, written to `out[..4]`
+    /// (one byte shuffle by the mask's entry of `COMPRESS`, one 16-byte store; the entries
+    /// past the selected ones are left unspecified).
+    #[inline(always)]
+    pub fn compress_u32(a: [u32; 4], mask: u8, out: &mut [u32; 4]) {
+        unsafe {
+            let v = _mm_loadu_si128(a.as_ptr().cast());
+            let c = _mm_loadu_si128(COMPRESS[usize::from(mask & 15)].as_ptr().cast());
+            _mm_storeu_si128(out.as_mut_ptr().cast(), _mm_shuffle_epi8(v, c));
+        }
+    }
+
+    /// Per four-bit mask, the byte shuffle that moves the selected 32-bit entries to the
+    /// front, in order (the rest taken from entry 0: never read).
+    static COMPRESS: [[u8; 16]; 16] = {
+        let mut t = [[0u8; 16]; 16];
+        let mut m = 0;
+        while m < 16 {
+            let (mut slot, mut l) = (0, 0);
+            while l < 4 {
+                if m & (1 << l) != 0 {
+                    let mut b = 0;
+                    while b < 4 {
+                        t[m][4 * slot + b] = (4 * l + b) as u8;
+                        b += 1;
+                    }
+                    slot += 1;
+                }
+                l += 1;
+            }
+            m += 1;
+        }
+        t
+    };
+
     /// All-ones in the lanes whose bit is set, per four-bit mask.
     static MASKS: [[f64; 4]; 16] = {
         let ones = f64::from_bits(u64::MAX);
@@ -189,6 +239,24 @@ mod portable {
         let on = |l: usize| if mask & (1 << l) != 0 { a.0[l] } else { 0.0 };
         Raw([on(0), on(1), on(2), on(3)])
     }
+    #[inline(always)]
+    pub fn less_mask(a: Raw, b: Raw) -> u8 {
+        (0..4).fold(0, |m, l| m | u8::from(a.0[l] < b.0[l]) << l)
+    }
+    #[inline(always)]
+    pub fn equal_mask_u32(a: [u32; 4], v: u32) -> u8 {
+        (0..4).fold(0, |m, l| m | u8::from(a[l] == v) << l)
+    }
+    #[inline(always)]
+    pub fn compress_u32(a: [u32; 4], mask: u8, out: &mut [u32; 4]) {
+        let mut slot = 0;
+        for (l, &x) in a.iter().enumerate() {
+            if mask & (1 << l) != 0 {
+                out[slot] = x;
+                slot += 1;
+            }
+        }
+    }
 }
 
 /// One f64 per lane.
@@ -257,6 +325,12 @@ impl F4 {
         F4(imp::where_less(self.0, imp::splat(bound), then.0))
     }
 
+    /// The lanes where `self` < `o` (none where either is NaN), as a mask.
+    #[inline(always)]
+    pub fn less_mask(self, o: F4) -> M4 {
+        M4(imp::less_mask(self.0, o.0))
+    }
+
     /// The lanes added in the order 0, 1, 2, 3 (deterministic).
     #[inline(always)]
     pub fn sum(self) -> f64 {
@@ -282,6 +356,35 @@ impl M4 {
     #[inline(always)]
     pub fn and_not(self, o: M4) -> M4 {
         M4(self.0 & !o.0)
+    }
+
+    /// The first `n` lanes (all four for n >= 4).
+    #[inline(always)]
+    pub fn first(n: usize) -> M4 {
+        M4(((1u32 << n.min(LANES)) - 1) as u8)
+    }
+
+    /// The lanes l with `a[l] == v`.
+    #[inline(always)]
+    pub fn equal_u32(a: [u32; LANES], v: u32) -> M4 {
+        M4(imp::equal_mask_u32(a, v))
+    }
+
+    /// The number of lanes set.
+    #[inline(always)]
+    pub fn count(self) -> usize {
+        (self.0 & 15).count_ones() as usize
+    }
+
+    /// Writes the entries of `a` in this mask's lanes, in order, to `out[k..]`, and returns
+    /// k plus their number (one shuffle and one store of four entries where the build has
+    /// AVX: `out[k..k + 4]` must exist, and the entries past the selected ones are left
+    /// unspecified).
+    #[inline(always)]
+    pub fn compress_into(self, a: [u32; LANES], out: &mut [u32], k: usize) -> usize {
+        let dst: &mut [u32; LANES] = (&mut out[k..k + LANES]).try_into().expect("four slots");
+        imp::compress_u32(a, self.0, dst);
+        k + self.count()
     }
 }
 
@@ -456,6 +559,47 @@ mod tests {
         let m = M4::from_flags([false, true, true, false]);
         assert_eq!(nan.select(m).to_array()[1], 1.0);
         assert!(nan.select(m).to_array()[2].is_nan());
+    }
+
+    /// The masks and the compress of the neighbour filter: `less_mask` is the scalar `<`
+    /// lane by lane (NaN never less), `first` the leading lanes, `equal_u32` the integer
+    /// test, and `compress_into` writes exactly the selected entries in order, for all 16
+    /// masks, in the active form and the portable one.
+    #[test]
+    fn masks_and_compress_are_the_scalar_selection() {
+        let xs = [1.0, f64::NAN, -0.0, 3.0];
+        let ys = [2.0, 1.0, 0.0, f64::INFINITY];
+        let want = M4::from_flags(std::array::from_fn(|l| xs[l] < ys[l]));
+        assert_eq!(F4::new(xs).less_mask(F4::new(ys)), want);
+        assert_eq!(
+            super::portable::less_mask(super::portable::Raw(xs), super::portable::Raw(ys)),
+            want.0
+        );
+        assert_eq!(want, M4(0b1001));
+        for n in 0..6 {
+            assert_eq!(M4::first(n).count(), n.min(LANES));
+            assert_eq!(M4::first(n), M4::from_flags(std::array::from_fn(|l| l < n)));
+        }
+        let a = [7u32, 9, 7, u32::MAX];
+        assert_eq!(M4::equal_u32(a, 7), M4(0b0101));
+        assert_eq!(M4::equal_u32(a, u32::MAX), M4(0b1000));
+        assert_eq!(super::portable::equal_mask_u32(a, 7), 0b0101);
+        for m in 0..16u8 {
+            let chosen: Vec<u32> = (0..LANES)
+                .filter(|l| m & (1 << l) != 0)
+                .map(|l| a[l])
+                .collect();
+            for k in [0, 3] {
+                let mut out = [0u32; 8];
+                let end = M4(m).compress_into(a, &mut out, k);
+                assert_eq!(end, k + chosen.len(), "mask {m:#06b}");
+                assert_eq!(&out[k..end], &chosen[..], "mask {m:#06b}");
+                assert!(out[..k].iter().all(|&v| v == 0), "nothing before k");
+                let mut p = [0u32; 4];
+                super::portable::compress_u32(a, m, &mut p);
+                assert_eq!(&p[..chosen.len()], &chosen[..]);
+            }
+        }
     }
 
     /// The portable lanes give the active ones' results bit for bit (the AVX lanes where

@@ -5,18 +5,25 @@
 //! 3 x 3 cells of side 2h: a third fewer candidates for the same neighbours). The grid has a
 //! two-cell margin, and the five cells of a row are consecutive in the cell order, so one row
 //! is one contiguous range of `order`. The positions are kept in the same order
-//! (`sorted_x`), so a row's candidates are filtered from two contiguous slices, and the
-//! corner cells of the outer rows that lie wholly beyond the radius are cut from the rows
-//! (`candidate_rows`: 9.6 % of the candidates at h = 1.3 dx).
+//! (`sorted_px`, `sorted_py`), so a row's candidates are filtered from contiguous slices,
+//! four at a time in vector lanes (`filter_neighbours`), and the corner cells of the outer
+//! rows that lie wholly beyond the radius are cut from the rows (`candidate_rows`: 9.6 % of
+//! the candidates at h = 1.3 dx).
 //! Building is a sequential stable counting sort (deterministic; 2-4 % of a step); queries
 //! are read-only and are called from parallel gather loops.
 
+use crate::lanes::{F4, LANES, M4};
 use glam::DVec2;
 use rayon::prelude::*;
 
 /// The largest batch of neighbours `CellGrid::for_each_neighbour_batch` passes at once (a
 /// particle with more takes several batches; the visit order is unchanged).
 pub const NEIGHBOUR_BATCH: usize = 64;
+
+/// Entries past the last particle in `order`, `sorted_px` and `sorted_py`, so that the
+/// filter loads whole groups of four lanes at the end of a row (the lanes past the row
+/// are masked).
+const PAD: usize = LANES - 1;
 
 /// A uniform grid of cells over a bounding box.
 #[derive(Clone, Debug, Default)]
@@ -31,13 +38,15 @@ pub struct CellGrid {
     last_cell: DVec2,
     /// start[c]..start[c+1] indexes `order` for cell c (length nx*ny + 1).
     start: Vec<u32>,
-    /// Particle indices sorted by cell (stable: increasing index inside a cell).
+    /// Particle indices sorted by cell (stable: increasing index inside a cell), and `PAD`
+    /// entries u32::MAX.
     order: Vec<u32>,
-    /// The positions in the same order (`sorted_x[k]` is the position of particle
-    /// `order[k]`): the neighbour filter reads a row's candidates' positions as one
-    /// contiguous slice, without a load that waits for the index and without a bounds
-    /// test per candidate (16 bytes per particle).
-    sorted_x: Vec<DVec2>,
+    /// The positions' x and y in the same order (`sorted_px[k]` is the x of particle
+    /// `order[k]`), and `PAD` zeros: the neighbour filter loads four candidates' x and y
+    /// as two contiguous lane loads, without a load that waits for the index and without
+    /// a bounds test per candidate (16 bytes per particle).
+    sorted_px: Vec<f64>,
+    sorted_py: Vec<f64>,
 }
 
 impl CellGrid {
@@ -65,7 +74,7 @@ impl CellGrid {
     /// Heap bytes held by the grid's buffers.
     pub fn heap_bytes(&self) -> usize {
         4 * (self.start.capacity() + self.order.capacity())
-            + std::mem::size_of::<DVec2>() * self.sorted_x.capacity()
+            + 8 * (self.sorted_px.capacity() + self.sorted_py.capacity())
     }
 
     /// Number of cells.
@@ -126,7 +135,7 @@ impl CellGrid {
             self.start[c + 1] += self.start[c];
         }
         self.order.clear();
-        self.order.resize(x.len(), 0);
+        self.order.resize(x.len() + PAD, u32::MAX);
         // fill with a running cursor per cell, reusing `start` shifted by one
         let mut cursor: Vec<u32> = Vec::new();
         std::mem::swap(&mut cursor, &mut self.order);
@@ -138,14 +147,22 @@ impl CellGrid {
         }
         // the positions gathered in that order (written once each, no fill first; in
         // parallel: a gather, the same for any thread count)
-        if self.sorted_x.capacity() < x.len() {
-            // freed before the larger one is taken: the two are never held at once
-            self.sorted_x = Vec::new();
+        for sorted in [&mut self.sorted_px, &mut self.sorted_py] {
+            if sorted.capacity() < x.len() + PAD {
+                // freed before the larger one is taken: the two are never held at once
+                *sorted = Vec::new();
+            }
+            sorted.clear();
+            sorted.reserve_exact(x.len() + PAD);
         }
-        self.sorted_x.clear();
-        self.sorted_x.reserve_exact(x.len());
-        self.sorted_x
-            .par_extend(cursor.par_iter().with_min_len(4096).map(|&i| x[i as usize]));
+        cursor[..x.len()]
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&i| (x[i as usize].x, x[i as usize].y))
+            .unzip_into_vecs(&mut self.sorted_px, &mut self.sorted_py);
+        for sorted in [&mut self.sorted_px, &mut self.sorted_py] {
+            sorted.extend([0.0; PAD]);
+        }
         // restore starts: start[c] now holds the end of cell c == start of c+1
         self.start.copy_within(0..nc, 1);
         self.start[0] = 0;
@@ -181,12 +198,12 @@ impl CellGrid {
     pub fn sort_permutation(&mut self, x: &[DVec2], perm: &mut Vec<u32>) {
         self.build(x);
         perm.clear();
-        perm.extend_from_slice(&self.order);
+        perm.extend_from_slice(self.order());
     }
 
     /// Particle indices in cell order (the particle at sort position k is `order()[k]`).
     pub fn order(&self) -> &[u32] {
-        &self.order
+        &self.order[..self.order.len().saturating_sub(PAD)]
     }
 
     /// Cells per row and rows of the grid (cell c is in column c % nx of row c / nx).
@@ -236,20 +253,26 @@ impl CellGrid {
         r2_max: f64,
         mut f: impl FnMut(&[u32]),
     ) {
-        let mut batch = [0u32; NEIGHBOUR_BATCH];
+        // room for the filter's last store of four entries past the batch's end
+        let mut batch = [0u32; NEIGHBOUR_BATCH + LANES];
         let mut k = 0;
         for (row, range) in self.candidate_rows(x, r2_max).into_iter().enumerate() {
             let mut next = range.start;
             loop {
                 // the rest of the row, as far as the batch has room for its candidates
                 let take = (range.end - next).min(NEIGHBOUR_BATCH - k);
-                let cands = &self.order[next..next + take];
-                let pos = &self.sorted_x[next..next + take];
+                let lanes = next..next + take.next_multiple_of(LANES);
+                let cands = Candidates {
+                    index: &self.order[lanes.clone()],
+                    px: &self.sorted_px[lanes.clone()],
+                    py: &self.sorted_py[lanes],
+                    len: take,
+                };
                 // only the particle's own row of cells (the middle one) can hold it
                 k = if row == 2 {
-                    filter_neighbours::<true>(cands, pos, x, r2_max, skip, &mut batch, k)
+                    filter_neighbours::<true>(&cands, x, r2_max, skip, &mut batch, k)
                 } else {
-                    filter_neighbours::<false>(cands, pos, x, r2_max, skip, &mut batch, k)
+                    filter_neighbours::<false>(&cands, x, r2_max, skip, &mut batch, k)
                 };
                 next += take;
                 if next == range.end {
@@ -309,13 +332,14 @@ impl CellGrid {
     /// Calls `f(j, x - x_j, |x - x_j|^2)` for every particle j with |x - x_j|^2 < `r2_max`
     /// (x_j the positions the grid was built with; x itself included where it is one of
     /// them), in the order of `for_each_candidate`: the candidates of `candidate_rows`,
-    /// their positions read in cell order (`sorted_x`).
+    /// their positions read in cell order (`sorted_px`, `sorted_py`).
     #[inline(always)]
     pub fn for_each_neighbour(&self, x: DVec2, r2_max: f64, mut f: impl FnMut(usize, DVec2, f64)) {
         for range in self.candidate_rows(x, r2_max) {
-            let (cands, pos) = (&self.order[range.clone()], &self.sorted_x[range]);
-            for (&j, &xj) in cands.iter().zip(pos) {
-                let xab = x - xj;
+            let cands = &self.order[range.clone()];
+            let (px, py) = (&self.sorted_px[range.clone()], &self.sorted_py[range]);
+            for ((&j, &xj), &yj) in cands.iter().zip(px).zip(py) {
+                let xab = x - DVec2::new(xj, yj);
                 let r2 = xab.length_squared();
                 if r2 < r2_max {
                     f(j as usize, xab, r2);
@@ -365,24 +389,46 @@ impl CellGrid {
     }
 }
 
-/// Appends to `batch[k..]` the candidates j = `row[q]` at positions `pos[q]` with
-/// |x - pos[q]|^2 < `r2_max` (and, with `SKIP`, j != `skip`), in order, and returns the new
-/// length (the caller leaves room for the whole row). The test j != skip is made only
-/// where it can fail, in the particle's own row of cells (`SKIP`).
+/// A run of candidates in cell order: `len` of them, each of the three slices holding
+/// `len` rounded up to whole lanes (the lanes past `len` are read and masked).
+struct Candidates<'a> {
+    index: &'a [u32],
+    px: &'a [f64],
+    py: &'a [f64],
+    len: usize,
+}
+
+/// Appends to `batch[k..]` the candidates j = `c.index[q]` at positions (`c.px[q]`,
+/// `c.py[q]`) with |x - x_j|^2 < `r2_max` (and, with `SKIP`, j != `skip`), in order, and
+/// returns the new length (the caller leaves room for all `c.len` and four entries more:
+/// the last store writes four). Four candidates at a time: their squared distances in
+/// lanes, the same operations as glam's `(x - x_j).length_squared()` (dx dx + dy dy, each
+/// exactly rounded), the test a mask, the selected indices moved to the front and stored
+/// at once (`M4::compress_into`). The test j != skip is made only where it can fail, in
+/// the particle's own row of cells (`SKIP`).
 #[inline(always)]
 fn filter_neighbours<const SKIP: bool>(
-    row: &[u32],
-    pos: &[DVec2],
+    c: &Candidates,
     x: DVec2,
     r2_max: f64,
     skip: usize,
-    batch: &mut [u32; NEIGHBOUR_BATCH],
+    batch: &mut [u32; NEIGHBOUR_BATCH + LANES],
     mut k: usize,
 ) -> usize {
-    for (&j, &xj) in row.iter().zip(pos) {
-        batch[k] = j;
-        let d2 = (x - xj).length_squared();
-        k += usize::from(d2 < r2_max && (!SKIP || j as usize != skip));
+    let (xa, ya, bound) = (F4::splat(x.x), F4::splat(x.y), F4::splat(r2_max));
+    let groups = c.index.chunks_exact(LANES).zip(c.px.chunks_exact(LANES));
+    for (g, ((index, px), py)) in groups.zip(c.py.chunks_exact(LANES)).enumerate() {
+        let index: [u32; LANES] = std::array::from_fn(|l| index[l]);
+        let dx = xa - F4::new(std::array::from_fn(|l| px[l]));
+        let dy = ya - F4::new(std::array::from_fn(|l| py[l]));
+        let mut keep = (dx * dx + dy * dy)
+            .less_mask(bound)
+            .and(M4::first(c.len - g * LANES));
+        if SKIP {
+            // skip < 2^32: indices are u32
+            keep = keep.and_not(M4::equal_u32(index, skip as u32));
+        }
+        k = keep.compress_into(index, batch, k);
     }
     k
 }
