@@ -97,6 +97,23 @@ mod imp {
         }
     }
 
+    /// |x - p_l|^2 = dx dx + dy dy for four consecutive points p (two 256-bit loads; the
+    /// unpacks give the lanes in the order 0, 2, 1, 3, and one permute restores it).
+    ///
+    /// SAFETY (beyond the module's): glam's `DVec2` is `repr(C)` of two f64 (x, y), so
+    /// four of them are eight consecutive f64, and the two loads read points 0-1 and 2-3.
+    #[inline(always)]
+    pub fn distances2(x: [f64; 2], p: &[glam::DVec2; 4]) -> Raw {
+        unsafe {
+            let f = p.as_ptr().cast::<f64>();
+            let a = _mm256_loadu_pd(f);
+            let b = _mm256_loadu_pd(f.add(4));
+            let dx = _mm256_sub_pd(_mm256_set1_pd(x[0]), _mm256_unpacklo_pd(a, b));
+            let dy = _mm256_sub_pd(_mm256_set1_pd(x[1]), _mm256_unpackhi_pd(a, b));
+            let d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+            Raw(_mm256_permute4x64_pd::<0b11_01_10_00>(d2))
+        }
+    }
     /// Bit l set where lane l of a < b (clear where either is NaN): `vcmpltpd`, then
     /// `vmovmskpd`.
     #[inline(always)]
@@ -244,6 +261,13 @@ mod portable {
         (0..4).fold(0, |m, l| m | u8::from(a.0[l] < b.0[l]) << l)
     }
     #[inline(always)]
+    pub fn distances2(x: [f64; 2], p: &[glam::DVec2; 4]) -> Raw {
+        Raw(p.map(|q| {
+            let (dx, dy) = (x[0] - q.x, x[1] - q.y);
+            dx * dx + dy * dy
+        }))
+    }
+    #[inline(always)]
     pub fn equal_mask_u32(a: [u32; 4], v: u32) -> u8 {
         (0..4).fold(0, |m, l| m | u8::from(a[l] == v) << l)
     }
@@ -323,6 +347,13 @@ impl F4 {
     #[inline(always)]
     pub fn where_less(self, bound: f64, then: F4) -> F4 {
         F4(imp::where_less(self.0, imp::splat(bound), then.0))
+    }
+
+    /// The squared distances |x - p_l|^2 of x to four consecutive points, lane l for p_l,
+    /// each as glam's `(x - p_l).length_squared()` computes it (dx dx + dy dy).
+    #[inline(always)]
+    pub fn distances2(x: glam::DVec2, p: &[glam::DVec2; LANES]) -> F4 {
+        F4(imp::distances2(x.to_array(), p))
     }
 
     /// The lanes where `self` < `o` (none where either is NaN), as a mask.
@@ -561,7 +592,8 @@ mod tests {
         assert!(nan.select(m).to_array()[2].is_nan());
     }
 
-    /// The masks and the compress of the neighbour filter: `less_mask` is the scalar `<`
+    /// The distances, masks and compress of the neighbour filter: `distances2` is glam's
+    /// `length_squared` lane by lane, `less_mask` the scalar `<`
     /// lane by lane (NaN never less), `first` the leading lanes, `equal_u32` the integer
     /// test, and `compress_into` writes exactly the selected entries in order, for all 16
     /// masks, in the active form and the portable one.
@@ -580,6 +612,16 @@ mod tests {
             assert_eq!(M4::first(n).count(), n.min(LANES));
             assert_eq!(M4::first(n), M4::from_flags(std::array::from_fn(|l| l < n)));
         }
+        // the squared distances of four consecutive points, lane l for point l, bitwise
+        // glam's length_squared (the unpacked order restored), in both forms
+        let x = glam::DVec2::new(0.3, -1.7);
+        let p: [glam::DVec2; 4] = std::array::from_fn(|l| {
+            glam::DVec2::new(1.0 / (l as f64 + 3.0), (l as f64).sqrt() - 0.9)
+        });
+        let want = p.map(|q| (x - q).length_squared().to_bits());
+        assert_eq!(F4::distances2(x, &p).to_array().map(f64::to_bits), want);
+        let portable = super::portable::distances2(x.to_array(), &p);
+        assert_eq!(portable.0.map(f64::to_bits), want);
         let a = [7u32, 9, 7, u32::MAX];
         assert_eq!(M4::equal_u32(a, 7), M4(0b0101));
         assert_eq!(M4::equal_u32(a, u32::MAX), M4(0b1000));

@@ -5,7 +5,7 @@
 //! 3 x 3 cells of side 2h: a third fewer candidates for the same neighbours). The grid has a
 //! two-cell margin, and the five cells of a row are consecutive in the cell order, so one row
 //! is one contiguous range of `order`. The positions are kept in the same order
-//! (`sorted_px`, `sorted_py`), so a row's candidates are filtered from contiguous slices,
+//! (`sorted_x`), so a row's candidates are filtered from two contiguous slices,
 //! four at a time in vector lanes (`filter_neighbours`), and the corner cells of the outer
 //! rows that lie wholly beyond the radius are cut from the rows (`candidate_rows`: 9.6 % of
 //! the candidates at h = 1.3 dx).
@@ -20,7 +20,7 @@ use rayon::prelude::*;
 /// particle with more takes several batches; the visit order is unchanged).
 pub const NEIGHBOUR_BATCH: usize = 64;
 
-/// Entries past the last particle in `order`, `sorted_px` and `sorted_py`, so that the
+/// Entries past the last particle in `order` and `sorted_x`, so that the
 /// filter loads whole groups of four lanes at the end of a row (the lanes past the row
 /// are masked).
 const PAD: usize = LANES - 1;
@@ -41,12 +41,11 @@ pub struct CellGrid {
     /// Particle indices sorted by cell (stable: increasing index inside a cell), and `PAD`
     /// entries u32::MAX.
     order: Vec<u32>,
-    /// The positions' x and y in the same order (`sorted_px[k]` is the x of particle
-    /// `order[k]`), and `PAD` zeros: the neighbour filter loads four candidates' x and y
-    /// as two contiguous lane loads, without a load that waits for the index and without
-    /// a bounds test per candidate (16 bytes per particle).
-    sorted_px: Vec<f64>,
-    sorted_py: Vec<f64>,
+    /// The positions in the same order (`sorted_x[k]` is the position of particle
+    /// `order[k]`), and `PAD` zeros: the neighbour filter loads four candidates'
+    /// positions as two contiguous 32-byte loads, without a load that waits for the index
+    /// and without a bounds test per candidate (16 bytes per particle).
+    sorted_x: Vec<DVec2>,
 }
 
 impl CellGrid {
@@ -74,7 +73,7 @@ impl CellGrid {
     /// Heap bytes held by the grid's buffers.
     pub fn heap_bytes(&self) -> usize {
         4 * (self.start.capacity() + self.order.capacity())
-            + 8 * (self.sorted_px.capacity() + self.sorted_py.capacity())
+            + std::mem::size_of::<DVec2>() * self.sorted_x.capacity()
     }
 
     /// Number of cells.
@@ -147,22 +146,16 @@ impl CellGrid {
         }
         // the positions gathered in that order (written once each, no fill first; in
         // parallel: a gather, the same for any thread count)
-        for sorted in [&mut self.sorted_px, &mut self.sorted_py] {
-            if sorted.capacity() < x.len() + PAD {
-                // freed before the larger one is taken: the two are never held at once
-                *sorted = Vec::new();
-            }
-            sorted.clear();
-            sorted.reserve_exact(x.len() + PAD);
+        if self.sorted_x.capacity() < x.len() + PAD {
+            // freed before the larger one is taken: the two are never held at once
+            self.sorted_x = Vec::new();
         }
-        cursor[..x.len()]
-            .par_iter()
-            .with_min_len(4096)
-            .map(|&i| (x[i as usize].x, x[i as usize].y))
-            .unzip_into_vecs(&mut self.sorted_px, &mut self.sorted_py);
-        for sorted in [&mut self.sorted_px, &mut self.sorted_py] {
-            sorted.extend([0.0; PAD]);
-        }
+        self.sorted_x.clear();
+        self.sorted_x.reserve_exact(x.len() + PAD);
+        let ids = &cursor[..x.len()];
+        self.sorted_x
+            .par_extend(ids.par_iter().with_min_len(4096).map(|&i| x[i as usize]));
+        self.sorted_x.extend([DVec2::ZERO; PAD]);
         // restore starts: start[c] now holds the end of cell c == start of c+1
         self.start.copy_within(0..nc, 1);
         self.start[0] = 0;
@@ -264,8 +257,7 @@ impl CellGrid {
                 let lanes = next..next + take.next_multiple_of(LANES);
                 let cands = Candidates {
                     index: &self.order[lanes.clone()],
-                    px: &self.sorted_px[lanes.clone()],
-                    py: &self.sorted_py[lanes],
+                    pos: &self.sorted_x[lanes],
                     len: take,
                 };
                 // only the particle's own row of cells (the middle one) can hold it
@@ -332,14 +324,13 @@ impl CellGrid {
     /// Calls `f(j, x - x_j, |x - x_j|^2)` for every particle j with |x - x_j|^2 < `r2_max`
     /// (x_j the positions the grid was built with; x itself included where it is one of
     /// them), in the order of `for_each_candidate`: the candidates of `candidate_rows`,
-    /// their positions read in cell order (`sorted_px`, `sorted_py`).
+    /// their positions read in cell order (`sorted_x`).
     #[inline(always)]
     pub fn for_each_neighbour(&self, x: DVec2, r2_max: f64, mut f: impl FnMut(usize, DVec2, f64)) {
         for range in self.candidate_rows(x, r2_max) {
             let cands = &self.order[range.clone()];
-            let (px, py) = (&self.sorted_px[range.clone()], &self.sorted_py[range]);
-            for ((&j, &xj), &yj) in cands.iter().zip(px).zip(py) {
-                let xab = x - DVec2::new(xj, yj);
+            for (&j, &xj) in cands.iter().zip(&self.sorted_x[range]) {
+                let xab = x - xj;
                 let r2 = xab.length_squared();
                 if r2 < r2_max {
                     f(j as usize, xab, r2);
@@ -389,17 +380,16 @@ impl CellGrid {
     }
 }
 
-/// A run of candidates in cell order: `len` of them, each of the three slices holding
-/// `len` rounded up to whole lanes (the lanes past `len` are read and masked).
+/// A run of candidates in cell order: `len` of them, both slices holding `len` rounded up
+/// to whole lanes (the lanes past `len` are read and masked).
 struct Candidates<'a> {
     index: &'a [u32],
-    px: &'a [f64],
-    py: &'a [f64],
+    pos: &'a [DVec2],
     len: usize,
 }
 
-/// Appends to `batch[k..]` the candidates j = `c.index[q]` at positions (`c.px[q]`,
-/// `c.py[q]`) with |x - x_j|^2 < `r2_max` (and, with `SKIP`, j != `skip`), in order, and
+/// Appends to `batch[k..]` the candidates j = `c.index[q]` at positions `c.pos[q]` with
+/// |x - x_j|^2 < `r2_max` (and, with `SKIP`, j != `skip`), in order, and
 /// returns the new length (the caller leaves room for all `c.len` and four entries more:
 /// the last store writes four). Four candidates at a time: their squared distances in
 /// lanes, the same operations as glam's `(x - x_j).length_squared()` (dx dx + dy dy, each
@@ -415,13 +405,12 @@ fn filter_neighbours<const SKIP: bool>(
     batch: &mut [u32; NEIGHBOUR_BATCH + LANES],
     mut k: usize,
 ) -> usize {
-    let (xa, ya, bound) = (F4::splat(x.x), F4::splat(x.y), F4::splat(r2_max));
-    let groups = c.index.chunks_exact(LANES).zip(c.px.chunks_exact(LANES));
-    for (g, ((index, px), py)) in groups.zip(c.py.chunks_exact(LANES)).enumerate() {
+    let bound = F4::splat(r2_max);
+    let groups = c.index.chunks_exact(LANES).zip(c.pos.chunks_exact(LANES));
+    for (g, (index, pos)) in groups.enumerate() {
         let index: [u32; LANES] = std::array::from_fn(|l| index[l]);
-        let dx = xa - F4::new(std::array::from_fn(|l| px[l]));
-        let dy = ya - F4::new(std::array::from_fn(|l| py[l]));
-        let mut keep = (dx * dx + dy * dy)
+        let pos: &[DVec2; LANES] = pos.try_into().expect("whole lanes");
+        let mut keep = F4::distances2(x, pos)
             .less_mask(bound)
             .and(M4::first(c.len - g * LANES));
         if SKIP {
