@@ -25,6 +25,17 @@ pub const NEIGHBOUR_BATCH: usize = 64;
 /// are masked).
 const PAD: usize = LANES - 1;
 
+/// The room a neighbour query's batches are built in (`CellGrid::for_each_neighbour_batch`),
+/// kept by the caller from one query to the next so that none clears one: a batch and
+/// four entries more (the filter's last store writes four).
+pub struct NeighbourBuffer([u32; NEIGHBOUR_BATCH + LANES]);
+
+impl Default for NeighbourBuffer {
+    fn default() -> Self {
+        NeighbourBuffer([0; NEIGHBOUR_BATCH + LANES])
+    }
+}
+
 /// A uniform grid of cells over a bounding box.
 #[derive(Clone, Debug, Default)]
 pub struct CellGrid {
@@ -231,8 +242,8 @@ impl CellGrid {
 
     /// Calls `f(batch)` with the neighbours j != `skip` of x (|x - x_j|^2 < `r2_max`, x_j
     /// the positions the grid was built with), in the order of `for_each_candidate`, in
-    /// batches of up to `NEIGHBOUR_BATCH` indices, so that the caller can compute their
-    /// pair terms several at a time.
+    /// batches of up to `NEIGHBOUR_BATCH` indices (built in `room`), so that the caller can
+    /// compute their pair terms several at a time.
     ///
     /// The candidates are those of `candidate_rows` (the 5 x 5 cells less the corner cells
     /// out of reach: no neighbour is lost and the order is kept). They go into the batch
@@ -244,10 +255,10 @@ impl CellGrid {
         x: DVec2,
         skip: usize,
         r2_max: f64,
+        room: &mut NeighbourBuffer,
         mut f: impl FnMut(&[u32]),
     ) {
-        // room for the filter's last store of four entries past the batch's end
-        let mut batch = [0u32; NEIGHBOUR_BATCH + LANES];
+        let batch = &mut room.0;
         let mut k = 0;
         for (row, range) in self.candidate_rows(x, r2_max).into_iter().enumerate() {
             let mut next = range.start;
@@ -262,9 +273,9 @@ impl CellGrid {
                 };
                 // only the particle's own row of cells (the middle one) can hold it
                 k = if row == 2 {
-                    filter_neighbours::<true>(&cands, x, r2_max, skip, &mut batch, k)
+                    filter_neighbours::<true>(&cands, x, r2_max, skip, batch, k)
                 } else {
-                    filter_neighbours::<false>(&cands, x, r2_max, skip, &mut batch, k)
+                    filter_neighbours::<false>(&cands, x, r2_max, skip, batch, k)
                 };
                 next += take;
                 if next == range.end {
@@ -567,6 +578,8 @@ mod tests {
             g.build(&x);
             let r2 = radius * radius;
             let mut most = 0;
+            // one room for all the queries, as the force pass keeps one per chunk
+            let mut room = NeighbourBuffer::default();
             for i in (0..n).step_by(7) {
                 let mut want = Vec::new();
                 g.for_each_candidate(x[i], |j| {
@@ -575,7 +588,7 @@ mod tests {
                     }
                 });
                 let mut got = Vec::new();
-                g.for_each_neighbour_batch(x[i], i, r2, |b| {
+                g.for_each_neighbour_batch(x[i], i, r2, &mut room, |b| {
                     assert!(b.len() <= NEIGHBOUR_BATCH);
                     got.extend_from_slice(b);
                 });

@@ -39,7 +39,7 @@ use crate::boundary::wavemaker::Wavemaker;
 use crate::geometry::Geometry;
 use crate::kernel::Kernel;
 use crate::material::{DamageModel, SymTensor};
-use crate::neighbours::CellGrid;
+use crate::neighbours::{CellGrid, NeighbourBuffer};
 use crate::particles::{
     compact, opt_slot, par_opt_chunks_mut, par_opt_mut, permute, reserve_total, HaloMap, Kind,
     Particles, PermuteScratch,
@@ -2074,7 +2074,7 @@ impl Simulation {
         #[allow(clippy::type_complexity)]
         let particle = |pow_sum: [f64; 5],
                         a: usize,
-                        lanes: &mut LaneSums,
+                        (lanes, room): (&mut LaneSums, &mut NeighbourBuffer),
                         (acc_a, drho_a, xsph_a, next_a, divv_a): (
             &mut DVec2,
             &mut f64,
@@ -2152,7 +2152,7 @@ impl Simulation {
             };
             liquid_pairs.clear_lanes(lanes);
             let mut sums = LiquidSums::default();
-            grid.for_each_neighbour_batch(xa, a, s2, |batch| {
+            grid.for_each_neighbour_batch(xa, a, s2, room, |batch| {
                 liquid_pairs.add_batch(&la, batch, lanes, &mut sums)
             });
             let LiquidSums {
@@ -2258,13 +2258,14 @@ impl Simulation {
                     mut shift,
                 ) = chunks;
                 let mut pow_sum = [0.0; 5];
-                // one set of lane sums for the chunk, cleared per particle
-                let mut lanes = LaneSums::default();
+                // one set of lane sums for the chunk, cleared per particle, and one room for
+                // the neighbour batches
+                let (mut lanes, mut room) = (LaneSums::default(), NeighbourBuffer::default());
                 for j in 0..acc.len() {
                     pow_sum = particle(
                         pow_sum,
                         k * C + j,
-                        &mut lanes,
+                        (&mut lanes, &mut room),
                         (
                             &mut acc[j],
                             &mut drho[j],
