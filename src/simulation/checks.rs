@@ -285,6 +285,52 @@ mod tests {
 mod step_tests {
     use crate::simulation::Simulation;
 
+    /// The kicks' short path for liquid particles in a lean run (no freeze, shift, XSPH,
+    /// slip plane or periodic wrap) is the general path, operation for operation: the
+    /// same run with a slip plane far outside the domain (it mirrors nothing and reflects
+    /// nothing, but makes the run not lean) ends in bitwise the same state, planar (the
+    /// coarse dam break, 150 steps) and axisymmetric (the coarse clean bubble, 60 steps,
+    /// with the axis reflections of the short path): positions, velocities, densities,
+    /// time and the energy ledger.
+    #[test]
+    fn the_lean_kicks_are_the_general_kicks() {
+        let dam = crate::case::Case::from_toml(
+            include_str!("../../cases/dam_break.toml"),
+            "cases/dam_break.toml",
+        )
+        .unwrap();
+        let bubble = crate::validate::rayleigh_plesset::clean_case(0.095e-3, 60e6).unwrap();
+        for (case, steps) in [(dam, 150), (bubble, 60)] {
+            let run = |plane: Option<f64>| {
+                let built = case.build(Some("coarse"), 2).unwrap();
+                let mut setup = built.setup;
+                setup.slip_plane_x = plane;
+                let mut sim = Simulation::new(setup, built.particles).unwrap();
+                for _ in 0..steps {
+                    sim.step().unwrap();
+                }
+                let n = sim.parts.n_owned;
+                let bits = |v: &[f64]| v.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
+                let xs: Vec<f64> = sim.parts.x[..n].iter().flat_map(|p| [p.x, p.y]).collect();
+                let vs: Vec<f64> = sim.parts.v[..n].iter().flat_map(|p| [p.x, p.y]).collect();
+                // and the energy ledger, whose increments the kicks sum
+                let ledger = format!("{:?}", sim.energy);
+                (
+                    bits(&xs),
+                    bits(&vs),
+                    bits(&sim.parts.rho[..n]),
+                    sim.t.to_bits(),
+                    ledger,
+                )
+            };
+            assert!(
+                run(None) == run(Some(1e3)),
+                "{}: the paths differ",
+                case.name
+            );
+        }
+    }
+
     /// The time step the second kick's summary gives is bitwise the one the scan over every
     /// particle (`stable_dt`) gives, with the same cause, and the state it passed passes the
     /// full `check_finite`: 40 steps of the coarse clean bubble (liquid, walls, the axis).

@@ -761,6 +761,13 @@ impl Simulation {
         // the predicted state for the evaluation at the end of the step, t + dt
         let (stress_eval, eps_p, t1) = (&mut self.stress_eval, &self.parts.eps_p, self.t + dt);
         let (v_eval, rho_eval) = (&mut self.v_eval, &mut self.rho_eval);
+        // a lean run: no freeze, shift, XSPH, slip plane or periodic wrap (its liquid
+        // particles take the short path of the kick)
+        let lean = !frozen
+            && !(shift_scale > 0.0)
+            && xsph.is_empty()
+            && slip_plane.is_none()
+            && periodic.iter().all(Option::is_none);
         const C: usize = LEDGER_CHUNK;
         self.parts.x[..n]
             .par_chunks_mut(C)
@@ -786,6 +793,23 @@ impl Simulation {
                     );
                     for j in 0..xc.len() {
                         let i = k * C + j;
+                        if lean && kind[j] == Kind::Fluid {
+                            // the general path below for a liquid particle in a lean run,
+                            // operation for operation
+                            let (x, v, rho) = (&mut xc[j], &mut vc[j], &mut rhoc[j]);
+                            let mut wk = [0.0; 5];
+                            *v += 0.5 * dt * acc[j];
+                            *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                            wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[j]);
+                            let mut xn = *x + dt * (*v + DVec2::ZERO);
+                            refl += geom.reflect_at_axis(&mut xn, v) as u64;
+                            *x = xn;
+                            sum = add_entries(sum, wk);
+                            vec[j] = *v + 0.5 * dt * acc[j];
+                            let re = continuity_update(*rho, drho[j], 0.5 * dt);
+                            rec[j] = rho_clamp.map_or(re, |rc| re.max(rc));
+                            continue;
+                        }
                         let (x, v, rho) = (&mut xc[j], &mut vc[j], &mut rhoc[j]);
                         let mut st = opt_slot(&mut stc, j);
                         let (ve, re) = (&mut vec[j], &mut rec[j]);
@@ -924,6 +948,32 @@ impl Simulation {
                 );
                 for j in 0..vc.len() {
                     let i = k * C + j;
+                    if lean && kind[j] == Kind::Fluid {
+                        // the general path below for a liquid particle, operation for
+                        // operation
+                        let (v, rho) = (&mut vc[j], &mut rhoc[j]);
+                        let mut wk = [0.0; 5];
+                        *v += 0.5 * dt * acc[j];
+                        *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                        wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[j]);
+                        let state = ParticleState {
+                            kind: Kind::Fluid,
+                            x: x[j],
+                            v: *v,
+                            rho: *rho,
+                            acc: acc[j],
+                            drho: drho[j],
+                            stress: opt_slot(&mut stc, j).map_or(SymTensor::default(), |s| *s),
+                        };
+                        sum.offenders += u32::from(tests.may_offend(&state));
+                        if tests.spray {
+                            let spray = tests.is_spray(&state, lambda[j], FREE_SURFACE_LAMBDA);
+                            sum.spray += u32::from(spray);
+                        }
+                        sum.add_dt_criteria(c[j], *v, acc[j]);
+                        sum.work = add_entries(sum.work, wk);
+                        continue;
+                    }
                     let (v, rho) = (&mut vc[j], &mut rhoc[j]);
                     let mut st = opt_slot(&mut stc, j);
                     let ep = opt_slot(&mut epc, j);
