@@ -798,15 +798,15 @@ impl Simulation {
                             // operation for operation
                             let (x, v, rho) = (&mut xc[j], &mut vc[j], &mut rhoc[j]);
                             let mut wk = [0.0; 5];
-                            *v += 0.5 * dt * acc[j];
-                            *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                            half_kick(v, rho, acc[j], drho[j], dt);
                             wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[j]);
+                            // the XSPH term's + 0 kept: a -0 velocity then gives the same bits
                             let mut xn = *x + dt * (*v + DVec2::ZERO);
                             refl += geom.reflect_at_axis(&mut xn, v) as u64;
                             *x = xn;
                             sum = add_entries(sum, wk);
-                            vec[j] = *v + 0.5 * dt * acc[j];
-                            let re = continuity_update(*rho, drho[j], 0.5 * dt);
+                            let (ve, re) = predicted(*v, *rho, acc[j], drho[j], dt);
+                            vec[j] = ve;
                             rec[j] = rho_clamp.map_or(re, |rc| re.max(rc));
                             continue;
                         }
@@ -822,8 +822,7 @@ impl Simulation {
                         }
                         match kind[j] {
                             Kind::Fluid => {
-                                *v += 0.5 * dt * acc[j];
-                                *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                                half_kick(v, rho, acc[j], drho[j], dt);
                                 wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[j]);
                             }
                             Kind::Solid | Kind::Indenter | Kind::Roller => {
@@ -837,8 +836,7 @@ impl Simulation {
                                         * damage_factor_change(&sd.damage, failing[i])
                                         * sd.stored_energy(mass[j], *rho, st);
                                 }
-                                *v += 0.5 * dt * acc[j];
-                                *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                                half_kick(v, rho, acc[j], drho[j], dt);
                                 *st += dstress[i] * (0.5 * dt);
                                 if let Some(sd) = solid {
                                     let before = v.length_squared();
@@ -881,8 +879,7 @@ impl Simulation {
                         sum = add_entries(sum, wk);
                         // the predictor: the second half kick with the rates of the step's start
                         if kind[j].is_dynamic() {
-                            *ve = *v + 0.5 * dt * acc[j];
-                            *re = continuity_update(*rho, drho[j], 0.5 * dt);
+                            (*ve, *re) = predicted(*v, *rho, acc[j], drho[j], dt);
                             if let (Kind::Fluid, Some(rc)) = (kind[j], rho_clamp) {
                                 *re = re.max(rc);
                             }
@@ -953,8 +950,7 @@ impl Simulation {
                         // operation
                         let (v, rho) = (&mut vc[j], &mut rhoc[j]);
                         let mut wk = [0.0; 5];
-                        *v += 0.5 * dt * acc[j];
-                        *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                        half_kick(v, rho, acc[j], drho[j], dt);
                         wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[j]);
                         let state = ParticleState {
                             kind: Kind::Fluid,
@@ -965,13 +961,7 @@ impl Simulation {
                             drho: drho[j],
                             stress: opt_slot(&mut stc, j).map_or(SymTensor::default(), |s| *s),
                         };
-                        sum.offenders += u32::from(tests.may_offend(&state));
-                        if tests.spray {
-                            let spray = tests.is_spray(&state, lambda[j], FREE_SURFACE_LAMBDA);
-                            sum.spray += u32::from(spray);
-                        }
-                        sum.add_dt_criteria(c[j], *v, acc[j]);
-                        sum.work = add_entries(sum.work, wk);
+                        tally(&tests, &mut sum, &state, lambda[j], c[j], wk);
                         continue;
                     }
                     let (v, rho) = (&mut vc[j], &mut rhoc[j]);
@@ -983,8 +973,7 @@ impl Simulation {
                     if frozen {
                         *rho = continuity_update(*rho, drho[j], 0.5 * dt);
                     } else if kind[j].is_dynamic() {
-                        *v += 0.5 * dt * acc[j];
-                        *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                        half_kick(v, rho, acc[j], drho[j], dt);
                         if kind[j] == Kind::Fluid {
                             wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[j]);
                         }
@@ -1035,15 +1024,7 @@ impl Simulation {
                         drho: drho[j],
                         stress: st.map_or(SymTensor::default(), |s| *s),
                     };
-                    sum.offenders += u32::from(tests.may_offend(&state));
-                    if tests.spray {
-                        let spray = tests.is_spray(&state, lambda[j], FREE_SURFACE_LAMBDA);
-                        sum.spray += u32::from(spray);
-                    }
-                    if kind[j].is_dynamic() {
-                        sum.add_dt_criteria(c[j], *v, acc[j]);
-                    }
-                    sum.work = add_entries(sum.work, wk);
+                    tally(&tests, &mut sum, &state, lambda[j], c[j], wk);
                 }
                 sum
             })
@@ -2709,6 +2690,44 @@ pub fn liquid_gradient_scale(num: Numerics, dx: f64, h: f64) -> f64 {
     } else {
         1.0 / num.kernel.lattice_moment(h, dx)
     }
+}
+
+/// Adds a particle's new state to its chunk's summary: the end-of-step tests
+/// (`StateTests::may_offend`, the spray test where the run removes spray), its time-step
+/// criteria (dynamic particles) and its ledger increments `wk`.
+#[inline(always)]
+fn tally(
+    tests: &StateTests,
+    sum: &mut StepSummary,
+    s: &ParticleState,
+    lambda: f64,
+    c: f64,
+    wk: [f64; 5],
+) {
+    sum.offenders += u32::from(tests.may_offend(s));
+    if tests.spray {
+        sum.spray += u32::from(tests.is_spray(s, lambda, FREE_SURFACE_LAMBDA));
+    }
+    if s.kind.is_dynamic() {
+        sum.add_dt_criteria(c, s.v, s.acc);
+    }
+    sum.work = add_entries(sum.work, wk);
+}
+
+/// The half kick of the KDK leapfrog: velocity and density advanced over dt/2 with the
+/// rates `acc`, `drho` (the density in ln rho: `continuity_update`).
+#[inline(always)]
+fn half_kick(v: &mut DVec2, rho: &mut f64, acc: DVec2, drho: f64, dt: f64) {
+    *v += 0.5 * dt * acc;
+    *rho = continuity_update(*rho, drho, 0.5 * dt);
+}
+
+/// The predictor: velocity and density after the second half kick with the step's
+/// starting rates (`half_kick` of a copy).
+#[inline(always)]
+fn predicted(mut v: DVec2, mut rho: f64, acc: DVec2, drho: f64, dt: f64) -> (DVec2, f64) {
+    half_kick(&mut v, &mut rho, acc, drho, dt);
+    (v, rho)
 }
 
 /// Component-wise sum of two ledger entries.
