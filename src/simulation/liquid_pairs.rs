@@ -1034,6 +1034,13 @@ mod tests {
         }
     }
 
+    /// Both geometries, each with both kernels.
+    fn geometries_and_kernels() -> impl Iterator<Item = (Geometry, Kernel)> {
+        [Geometry::Planar, Geometry::Axisymmetric]
+            .into_iter()
+            .flat_map(|g| [(g, Kernel::WendlandC2), (g, Kernel::CubicSpline)])
+    }
+
     /// `liquid_lanes` in the form `form`, with its switches.
     fn lanes_in_form(lp: &LiquidPairs, a: &LiquidA, b: [usize; LANES], form: Form) -> LaneTerms {
         let on = match form {
@@ -1053,10 +1060,7 @@ mod tests {
     fn lanes_equal_the_scalar_pair_terms() {
         let mut seed = 11u64;
         let mut taken = [0; 3];
-        for (geom, kernel) in [Geometry::Planar, Geometry::Axisymmetric]
-            .into_iter()
-            .flat_map(|g| [(g, Kernel::WendlandC2), (g, Kernel::CubicSpline)])
-        {
+        for (geom, kernel) in geometries_and_kernels() {
             for (flags, form) in (0..256u32).flat_map(|f| [(f, false), (f, true)]) {
                 let s = scene(&mut seed);
                 let lp = pairs(&s, geom, kernel, flags);
@@ -1121,10 +1125,7 @@ mod tests {
     fn cleared_lane_sums_equal_new_ones() {
         let mut seed = 17u64;
         let mut taken = [0; 3];
-        for (geom, kernel) in [Geometry::Planar, Geometry::Axisymmetric]
-            .into_iter()
-            .flat_map(|g| [(g, Kernel::WendlandC2), (g, Kernel::CubicSpline)])
-        {
+        for (geom, kernel) in geometries_and_kernels() {
             for flags in 0..256u32 {
                 let s = scene(&mut seed);
                 let lp = pairs(&s, geom, kernel, flags);

@@ -947,7 +947,9 @@ impl Simulation {
                     let i = k * C + j;
                     if lean && kind[j] == Kind::Fluid {
                         // the general path below for a liquid particle, operation for
-                        // operation
+                        // operation (it would need only `!frozen`; it takes the first
+                        // kick's `lean` so that one test, a run made not lean, holds both
+                        // short paths to the general one)
                         let (v, rho) = (&mut vc[j], &mut rhoc[j]);
                         let mut wk = [0.0; 5];
                         half_kick(v, rho, acc[j], drho[j], dt);
