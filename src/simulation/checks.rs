@@ -115,8 +115,11 @@ impl StateTests {
     #[inline]
     pub(super) fn may_offend(&self, p: &ParticleState) -> bool {
         let (x, v, acc, s) = (p.x, p.v, p.acc, &p.stress);
-        let sum =
-            x.x + x.y + v.x + v.y + p.rho + acc.x + acc.y + p.drho + s.rr + s.zz + s.rz + s.tt;
+        // summed as a tree, not a chain of eleven dependent adds (the screen needs only the
+        // sum's finiteness, which any order keeps but for the overflow it flags)
+        let sum = ((x.x + x.y) + (v.x + v.y))
+            + ((p.rho + p.drho) + (acc.x + acc.y))
+            + ((s.rr + s.zz) + (s.rz + s.tt));
         let r = self.rho_ref(p.kind);
         // surely inside the band: inside the band narrowed by the margin
         let in_band = p.rho >= self.band.0 * (1.0 + SCREEN_MARGIN) * r
