@@ -237,15 +237,19 @@ impl LiquidPairs<'_> {
     /// Adds particle a's pairs with a batch of its neighbours `nb` (in visit order) to its
     /// sums: the liquid pairs four at a time into the lane sums (lanes past the batch's end,
     /// and solid b's, masked out), a solid b's terms computed on their own, in order.
+    /// `form` is this run's (`LiquidPairs::form`), taken once per pass by the caller
+    /// rather than per batch (a fifth of a particle's batch bookkeeping otherwise).
     #[inline(always)]
     pub(super) fn add_batch(
         &self,
+        form: Form,
         a: &LiquidA,
         nb: &[u32],
         lane_sums: &mut LaneSums,
         s: &mut LiquidSums,
     ) {
-        match self.form() {
+        debug_assert_eq!(form, self.form());
+        match form {
             Form::Planar => self.add_batch_as::<{ Form::Planar as u8 }>(a, nb, lane_sums, s),
             Form::AxisymmetricFlux => {
                 self.add_batch_as::<{ Form::AxisymmetricFlux as u8 }>(a, nb, lane_sums, s)
@@ -264,7 +268,7 @@ impl LiquidPairs<'_> {
 
     /// The form of this run's liquid pair terms (`Form`).
     #[inline(always)]
-    fn form(&self) -> Form {
+    pub(super) fn form(&self) -> Form {
         let optional = self.ring || self.corrected || self.adjoint || self.shifting;
         let plain = self.symmetric
             && !optional
@@ -563,7 +567,7 @@ struct LaneTerms {
 /// `lanes_equal_the_scalar_pair_terms` runs every form it can).
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 #[repr(u8)]
-enum Form {
+pub(super) enum Form {
     /// Any combination of the switches, tested at run time.
     General,
     /// Planar, symmetric pressure pairs, Wendland C2, none of the options but the
@@ -1134,12 +1138,18 @@ mod tests {
                 let nb: Vec<u32> = (1..8).collect();
                 let sums_of = |lanes: &mut LaneSums| {
                     let mut sums = LiquidSums::default();
-                    lp.add_batch(&a, &nb, lanes, &mut sums);
+                    lp.add_batch(lp.form(), &a, &nb, lanes, &mut sums);
                     format!("{:?}", sums.with_lanes(lanes))
                 };
                 let new = sums_of(&mut LaneSums::default());
                 let mut used = LaneSums::default();
-                lp.add_batch(&a, &[7, 3, 5, 2, 6], &mut used, &mut LiquidSums::default());
+                lp.add_batch(
+                    lp.form(),
+                    &a,
+                    &[7, 3, 5, 2, 6],
+                    &mut used,
+                    &mut LiquidSums::default(),
+                );
                 lp.clear_lanes(&mut used);
                 assert_eq!(
                     sums_of(&mut used),
@@ -1166,7 +1176,7 @@ mod tests {
             let a = particle_a(&s, geom);
             let nb: Vec<u32> = (1..8).collect();
             let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
-            lp.add_batch(&a, &nb, &mut lanes, &mut sums);
+            lp.add_batch(lp.form(), &a, &nb, &mut lanes, &mut sums);
             let got = sums.with_lanes(&lanes);
             let (mut want, mut scale) = ([0.0; 8], [0.0; 8]);
             for &b in &nb {

@@ -2103,6 +2103,7 @@ impl Simulation {
             contact,
             ke,
         };
+        let form = liquid_pairs.form();
         // the rates of particle a, with its power terms added to pow_sum
         #[allow(clippy::type_complexity)]
         let particle = |pow_sum: [f64; 5],
@@ -2186,7 +2187,7 @@ impl Simulation {
             liquid_pairs.clear_lanes(lanes);
             let mut sums = LiquidSums::default();
             grid.for_each_neighbour_batch(xa, a, s2, room, |batch| {
-                liquid_pairs.add_batch(&la, batch, lanes, &mut sums)
+                liquid_pairs.add_batch(form, &la, batch, lanes, &mut sums)
             });
             let LiquidSums {
                 force,
