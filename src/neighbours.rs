@@ -259,8 +259,32 @@ impl CellGrid {
         mut f: impl FnMut(&[u32]),
     ) {
         let batch = &mut room.0;
+        let rows = self.candidate_rows(x, r2_max);
+        if rows.iter().map(|r| r.len()).sum::<usize>() <= NEIGHBOUR_BATCH {
+            // all the candidates fit one batch (nearly always): each row filtered whole,
+            // without the bookkeeping of a batch passed on in mid-row
+            let whole = |r: &std::ops::Range<usize>| {
+                let lanes = r.start..r.start + r.len().next_multiple_of(LANES);
+                Candidates {
+                    index: &self.order[lanes.clone()],
+                    pos: &self.sorted_x[lanes],
+                    len: r.len(),
+                }
+            };
+            let mut k = 0;
+            for r in &rows[..2] {
+                k = filter_neighbours::<false>(&whole(r), x, r2_max, skip, batch, k);
+            }
+            // only the particle's own row of cells (the middle one) can hold it
+            k = filter_neighbours::<true>(&whole(&rows[2]), x, r2_max, skip, batch, k);
+            for r in &rows[3..] {
+                k = filter_neighbours::<false>(&whole(r), x, r2_max, skip, batch, k);
+            }
+            f(&batch[..k]);
+            return;
+        }
         let mut k = 0;
-        for (row, range) in self.candidate_rows(x, r2_max).into_iter().enumerate() {
+        for (row, range) in rows.into_iter().enumerate() {
             let mut next = range.start;
             loop {
                 // the rest of the row, as far as the batch has room for its candidates
@@ -441,8 +465,14 @@ fn filter_neighbours<const SKIP: bool>(
 /// as clamping the converted value, NaN and infinities included: `cells_clamp_as_before`.
 #[inline(always)]
 fn clamped_cell(f: f64, hi: f64) -> usize {
+    debug_assert!((0.0..=f64::from(u32::MAX)).contains(&hi));
     // f64::max returns the non-NaN operand: a NaN becomes 2
-    f.max(2.0).min(hi) as u32 as usize
+    let clamped = f.max(2.0).min(hi);
+    // SAFETY: `clamped` is finite and in [0, hi], hi in [0, 2^32) (the grid's n - 3,
+    // bounded by `set_bounds`'s assert, or 0 before it; asserted above in debug builds),
+    // so its integer part is a u32: the unchecked conversion (one cvttsd2si, without the
+    // saturating form's range fixups; the same value) is defined here.
+    unsafe { clamped.to_int_unchecked::<u32>() as usize }
 }
 
 #[cfg(test)]
@@ -569,7 +599,9 @@ mod tests {
     #[test]
     fn neighbour_batches_are_the_filtered_candidates_in_order() {
         let mut seed = 3u64;
-        for (n, radius) in [(2000, 0.05), (3000, 0.3)] {
+        // sparse (every particle's candidates fit one batch: the short path), about 64
+        // candidates a particle (either path, particle by particle), dense (several batches)
+        for (n, radius) in [(2000, 0.05), (3000, 0.03), (3000, 0.3)] {
             let x: Vec<DVec2> = (0..n)
                 .map(|_| DVec2::new(rng(&mut seed), rng(&mut seed)))
                 .collect();
