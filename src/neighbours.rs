@@ -247,8 +247,7 @@ impl CellGrid {
     ///
     /// The candidates are those of `candidate_rows` (the 5 x 5 cells less the corner cells
     /// out of reach: no neighbour is lost and the order is kept). They go into the batch
-    /// without a branch (the distance test moves the write cursor); `f` has one call site,
-    /// so that its body is inlined here.
+    /// without a branch (the distance test moves the write cursor).
     #[inline(always)]
     pub fn for_each_neighbour_batch(
         &self,
