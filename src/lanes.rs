@@ -392,7 +392,8 @@ impl M4 {
     /// The first `n` lanes (all four for n >= 4).
     #[inline(always)]
     pub fn first(n: usize) -> M4 {
-        M4(((1u32 << n.min(LANES)) - 1) as u8)
+        const FIRST: [u8; LANES + 1] = [0b0000, 0b0001, 0b0011, 0b0111, 0b1111];
+        M4(FIRST[n.min(LANES)])
     }
 
     /// The lanes l with `a[l] == v`.
