@@ -457,11 +457,12 @@ fn filter_neighbours<const SKIP: bool>(
 }
 
 /// The integer part of the cell coordinate f clamped into [2, hi] (hi = n - 3 >= 2, an
-/// integer below 2^32), a NaN to 2: the clamp made on f before the conversion, so the
-/// conversion's saturation never acts, and the conversion made to u32, whose saturating
-/// form is a third of the instructions of usize's (no unsigned 64-bit conversion on x86-64
-/// before AVX-512); the bound hi comes converted from the grid. The same index for every f
-/// as clamping the converted value, NaN and infinities included: `cells_clamp_as_before`.
+/// integer below 2^32), a NaN to 2: the clamp made on f before the conversion, so that the
+/// conversion needs no saturation, and the conversion made to u32 without one (a single
+/// cvttsd2si; the saturating `as` added range fixups the clamp makes dead: -0.9 % of a
+/// dam-break step's instructions); the bound hi comes converted from the grid. The same
+/// index for every f as clamping the converted value, NaN and infinities included:
+/// `cells_clamp_as_before`.
 #[inline(always)]
 fn clamped_cell(f: f64, hi: f64) -> usize {
     debug_assert!((0.0..=f64::from(u32::MAX)).contains(&hi));

@@ -238,7 +238,8 @@ impl LiquidPairs<'_> {
     /// sums: the liquid pairs four at a time into the lane sums (lanes past the batch's end,
     /// and solid b's, masked out), a solid b's terms computed on their own, in order.
     /// `form` is this run's (`LiquidPairs::form`), taken once per pass by the caller
-    /// rather than per batch (a fifth of a particle's batch bookkeeping otherwise).
+    /// rather than per batch (seven switches tested per batch otherwise: 0.7 % of a
+    /// dam-break step's instructions).
     #[inline(always)]
     pub(super) fn add_batch(
         &self,
