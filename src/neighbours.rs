@@ -259,47 +259,43 @@ impl CellGrid {
     ) {
         let batch = &mut room.0;
         let rows = self.candidate_rows(x, r2_max);
+        // the `len` candidates from sort position `start` of a row filtered into the batch;
+        // only the particle's own row of cells (the middle one, `own`) can hold it
+        let filter_row = |own: bool, start: usize, len: usize, batch: &mut _, k: usize| {
+            let lanes = start..start + len.next_multiple_of(LANES);
+            let cands = Candidates {
+                index: &self.order[lanes.clone()],
+                pos: &self.sorted_x[lanes],
+                len,
+            };
+            if own {
+                filter_neighbours::<true>(&cands, x, r2_max, skip, batch, k)
+            } else {
+                filter_neighbours::<false>(&cands, x, r2_max, skip, batch, k)
+            }
+        };
+        let mut k = 0;
         if rows.iter().map(|r| r.len()).sum::<usize>() <= NEIGHBOUR_BATCH {
             // all the candidates fit one batch (nearly always): each row filtered whole,
-            // without the bookkeeping of a batch passed on in mid-row
-            let whole = |r: &std::ops::Range<usize>| {
-                let lanes = r.start..r.start + r.len().next_multiple_of(LANES);
-                Candidates {
-                    index: &self.order[lanes.clone()],
-                    pos: &self.sorted_x[lanes],
-                    len: r.len(),
-                }
-            };
-            let mut k = 0;
+            // without the bookkeeping of a batch passed on in mid-row, and the self-test
+            // compiled into the middle row's filter only (one loop over the five rows with
+            // the test made per row: +2.5 % of a step's instructions)
             for r in &rows[..2] {
-                k = filter_neighbours::<false>(&whole(r), x, r2_max, skip, batch, k);
+                k = filter_row(false, r.start, r.len(), batch, k);
             }
-            // only the particle's own row of cells (the middle one) can hold it
-            k = filter_neighbours::<true>(&whole(&rows[2]), x, r2_max, skip, batch, k);
+            k = filter_row(true, rows[2].start, rows[2].len(), batch, k);
             for r in &rows[3..] {
-                k = filter_neighbours::<false>(&whole(r), x, r2_max, skip, batch, k);
+                k = filter_row(false, r.start, r.len(), batch, k);
             }
             f(&batch[..k]);
             return;
         }
-        let mut k = 0;
         for (row, range) in rows.into_iter().enumerate() {
             let mut next = range.start;
             loop {
                 // the rest of the row, as far as the batch has room for its candidates
                 let take = (range.end - next).min(NEIGHBOUR_BATCH - k);
-                let lanes = next..next + take.next_multiple_of(LANES);
-                let cands = Candidates {
-                    index: &self.order[lanes.clone()],
-                    pos: &self.sorted_x[lanes],
-                    len: take,
-                };
-                // only the particle's own row of cells (the middle one) can hold it
-                k = if row == 2 {
-                    filter_neighbours::<true>(&cands, x, r2_max, skip, batch, k)
-                } else {
-                    filter_neighbours::<false>(&cands, x, r2_max, skip, batch, k)
-                };
+                k = filter_row(row == 2, next, take, batch, k);
                 next += take;
                 if next == range.end {
                     break;
@@ -601,7 +597,7 @@ mod tests {
         let mut seed = 3u64;
         // sparse (every particle's candidates fit one batch: the short path), about 64
         // candidates a particle (either path, particle by particle), dense (several batches)
-        for (n, radius) in [(2000, 0.05), (3000, 0.03), (3000, 0.3)] {
+        for (n, radius) in [(2000, 0.05), (3000, 0.062), (3000, 0.3)] {
             let x: Vec<DVec2> = (0..n)
                 .map(|_| DVec2::new(rng(&mut seed), rng(&mut seed)))
                 .collect();
@@ -609,10 +605,13 @@ mod tests {
             g.set_bounds(DVec2::ZERO, DVec2::ONE, radius);
             g.build(&x);
             let r2 = radius * radius;
-            let mut most = 0;
+            let (mut most, mut paths) = (0, [0; 2]);
             // one room for all the queries, as the force pass keeps one per chunk
             let mut room = NeighbourBuffer::default();
             for i in (0..n).step_by(7) {
+                // which path the query takes: the short one where its candidates fit one batch
+                let candidates: usize = g.candidate_rows(x[i], r2).iter().map(|r| r.len()).sum();
+                paths[usize::from(candidates > NEIGHBOUR_BATCH)] += 1;
                 let mut want = Vec::new();
                 g.for_each_candidate(x[i], |j| {
                     if j != i && (x[i] - x[j]).length_squared() < r2 {
@@ -641,6 +640,18 @@ mod tests {
                     "the dense set must need several batches"
                 );
             }
+            // the sparse set takes the short path only, the middle one both, the dense one
+            // the general path only
+            let want_paths = match radius {
+                r if r < 0.055 => [true, false],
+                r if r < 0.1 => [true, true],
+                _ => [false, true],
+            };
+            assert_eq!(
+                paths.map(|p| p > 0),
+                want_paths,
+                "radius {radius}: {paths:?}"
+            );
         }
     }
 
