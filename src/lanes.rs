@@ -120,6 +120,40 @@ mod imp {
     pub fn less_mask(a: Raw, b: Raw) -> u8 {
         unsafe { _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(a.0, b.0)) as u8 }
     }
+    /// Bit l set where lane l of a <= b (clear where either is NaN).
+    #[inline(always)]
+    pub fn less_equal_mask(a: Raw, b: Raw) -> u8 {
+        unsafe { _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(a.0, b.0)) as u8 }
+    }
+    /// `vmaxpd`: a where a > b, else b (b also where either is NaN).
+    #[inline(always)]
+    pub fn max(a: Raw, b: Raw) -> Raw {
+        unsafe { Raw(_mm256_max_pd(a.0, b.0)) }
+    }
+    /// Two consecutive points as (x0, y0, x1, y1): one 256-bit load.
+    ///
+    /// SAFETY (beyond the module's): glam's `DVec2` is `repr(C)` of two f64 (x, y), so two
+    /// of them are four consecutive f64.
+    #[inline(always)]
+    pub fn load_points(p: &[glam::DVec2; 2]) -> Raw {
+        unsafe { Raw(_mm256_loadu_pd(p.as_ptr().cast::<f64>())) }
+    }
+    /// The inverse of `load_points`: one 256-bit store (SAFETY as there, the pointer from a
+    /// unique borrow).
+    #[inline(always)]
+    pub fn store_points(r: Raw, p: &mut [glam::DVec2; 2]) {
+        unsafe { _mm256_storeu_pd(p.as_mut_ptr().cast::<f64>(), r.0) }
+    }
+    /// The squared lengths x x + y y of four points held as `load_points` gives them (a:
+    /// points 0, 1; b: points 2, 3), in the order 0, 1, 2, 3: `vhaddpd` of the squares gives
+    /// 0, 2, 1, 3, one permute restores it.
+    #[inline(always)]
+    pub fn point_lengths2(a: Raw, b: Raw) -> Raw {
+        unsafe {
+            let h = _mm256_hadd_pd(_mm256_mul_pd(a.0, a.0), _mm256_mul_pd(b.0, b.0));
+            Raw(_mm256_permute4x64_pd::<0b11_01_10_00>(h))
+        }
+    }
     /// Bit l set where `a[l] == v`.
     #[inline(always)]
     pub fn equal_mask_u32(a: [u32; 4], v: u32) -> u8 {
@@ -261,6 +295,33 @@ mod portable {
         (0..4).fold(0, |m, l| m | u8::from(a.0[l] < b.0[l]) << l)
     }
     #[inline(always)]
+    pub fn less_equal_mask(a: Raw, b: Raw) -> u8 {
+        (0..4).fold(0, |m, l| m | (u8::from(a.0[l] <= b.0[l]) << l))
+    }
+    #[inline(always)]
+    pub fn max(a: Raw, b: Raw) -> Raw {
+        map2(a, b, |x, y| if x > y { x } else { y })
+    }
+    #[inline(always)]
+    pub fn load_points(p: &[glam::DVec2; 2]) -> Raw {
+        Raw([p[0].x, p[0].y, p[1].x, p[1].y])
+    }
+    #[inline(always)]
+    pub fn store_points(r: Raw, p: &mut [glam::DVec2; 2]) {
+        p[0] = glam::DVec2::new(r.0[0], r.0[1]);
+        p[1] = glam::DVec2::new(r.0[2], r.0[3]);
+    }
+    #[inline(always)]
+    pub fn point_lengths2(a: Raw, b: Raw) -> Raw {
+        let q = |x: f64, y: f64| x * x + y * y;
+        Raw([
+            q(a.0[0], a.0[1]),
+            q(a.0[2], a.0[3]),
+            q(b.0[0], b.0[1]),
+            q(b.0[2], b.0[3]),
+        ])
+    }
+    #[inline(always)]
     pub fn distances2(x: [f64; 2], p: &[glam::DVec2; 4]) -> Raw {
         Raw(p.map(|q| {
             let (dx, dy) = (x[0] - q.x, x[1] - q.y);
@@ -362,6 +423,47 @@ impl F4 {
         M4(imp::less_mask(self.0, o.0))
     }
 
+    /// The lanes where `self` <= `o` (none where either is NaN), as a mask.
+    #[inline(always)]
+    pub fn less_equal_mask(self, o: F4) -> M4 {
+        M4(imp::less_equal_mask(self.0, o.0))
+    }
+
+    /// Lane-wise f64::max(self, o) for a `self` that is not NaN (a NaN lane of `o` gives
+    /// `self`, as f64::max does; of two zeros either may come back): `vmaxpd` with the
+    /// operands swapped, so that its NaN rule falls on `o`.
+    #[inline(always)]
+    pub fn max_with(self, o: F4) -> F4 {
+        F4(imp::max(o.0, self.0))
+    }
+
+    /// Two consecutive points as lanes (x0, y0, x1, y1): the flat layout in which a
+    /// component-wise update of `DVec2`s (v += h a) is lane by lane.
+    #[inline(always)]
+    pub fn from_points(p: &[glam::DVec2; 2]) -> F4 {
+        F4(imp::load_points(p))
+    }
+
+    /// The lanes back into two consecutive points (the inverse of `from_points`).
+    #[inline(always)]
+    pub fn store_points(self, p: &mut [glam::DVec2; 2]) {
+        imp::store_points(self.0, p)
+    }
+
+    /// The lengths |p_l| of four points held flat in two `from_points` registers (a: points
+    /// 0, 1; b: points 2, 3), lane l for point l, each as glam's `length` computes it
+    /// (sqrt(x x + y y)).
+    #[inline(always)]
+    pub fn point_lengths(a: F4, b: F4) -> F4 {
+        F4(imp::sqrt(imp::point_lengths2(a.0, b.0)))
+    }
+
+    /// Every lane finite (none NaN or infinite).
+    #[inline(always)]
+    pub fn all_finite(self) -> bool {
+        self.abs().less_mask(F4::splat(f64::INFINITY)) == M4::ALL
+    }
+
     /// The lanes added in the order 0, 1, 2, 3 (deterministic).
     #[inline(always)]
     pub fn sum(self) -> f64 {
@@ -371,6 +473,12 @@ impl F4 {
 }
 
 impl M4 {
+    /// Every lane.
+    pub const ALL: M4 = M4(0b1111);
+
+    /// No lane.
+    pub const NONE: M4 = M4(0);
+
     /// The mask of four flags.
     #[inline(always)]
     pub fn from_flags(f: [bool; LANES]) -> M4 {
@@ -381,6 +489,12 @@ impl M4 {
     #[inline(always)]
     pub fn and(self, o: M4) -> M4 {
         M4(self.0 & o.0)
+    }
+
+    /// Lane-wise or.
+    #[inline(always)]
+    pub fn or(self, o: M4) -> M4 {
+        M4(self.0 | o.0)
     }
 
     /// Lane-wise and-not (self and not o).
@@ -710,5 +824,57 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The flat-point operations of the kicks' four-lane path: `from_points` and
+    /// `store_points` are the two points' components in order (a round trip), and
+    /// `point_lengths` is glam's `length` lane by lane, `max_with` f64::max (a NaN of the
+    /// other operand ignored), `less_equal_mask` the scalar `<=` (NaN never), `all_finite`
+    /// the conjunction of `is_finite`, in the active form and the portable one.
+    #[test]
+    fn flat_points_are_glams_components() {
+        use super::portable as p;
+        let pts = [
+            glam::DVec2::new(0.3, -1.7),
+            glam::DVec2::new(-2.5e-7, 4.0e3),
+            glam::DVec2::new(1.0 / 3.0, 0.0),
+            glam::DVec2::new(-0.0, 7.25),
+        ];
+        let (lo, hi) = (&pts[..2], &pts[2..]);
+        let (a, b) = (
+            F4::from_points(lo.try_into().unwrap()),
+            F4::from_points(hi.try_into().unwrap()),
+        );
+        assert_eq!(
+            a.to_array().map(f64::to_bits),
+            [0.3f64, -1.7, -2.5e-7, 4.0e3].map(f64::to_bits)
+        );
+        let mut back = [glam::DVec2::ZERO; 2];
+        b.store_points(&mut back);
+        assert_eq!(back, [pts[2], pts[3]]);
+        assert_eq!(back[1].x.to_bits(), (-0.0f64).to_bits());
+        let want = pts.map(|q| q.length().to_bits());
+        assert_eq!(F4::point_lengths(a, b).to_array().map(f64::to_bits), want);
+        let (pa, pb) = (
+            p::load_points(lo.try_into().unwrap()),
+            p::load_points(hi.try_into().unwrap()),
+        );
+        assert_eq!(p::sqrt(p::point_lengths2(pa, pb)).0.map(f64::to_bits), want);
+        let mut pback = [glam::DVec2::ZERO; 2];
+        p::store_points(pb, &mut pback);
+        assert_eq!(pback, back);
+        let xs = [1.0, 5.0, -0.5, 3.0];
+        let ys = [2.0, f64::NAN, -0.5, f64::NEG_INFINITY];
+        let (x, y) = (F4::new(xs), F4::new(ys));
+        let max: [f64; 4] = std::array::from_fn(|l| xs[l].max(ys[l]));
+        assert_eq!(x.max_with(y).to_array(), max);
+        assert_eq!(p::max(p::Raw(ys), p::Raw(xs)).0, max);
+        let le = M4::from_flags(std::array::from_fn(|l| xs[l] <= ys[l]));
+        assert_eq!(x.less_equal_mask(y), le);
+        assert_eq!(le, M4(0b0101));
+        assert_eq!(p::less_equal_mask(p::Raw(xs), p::Raw(ys)), le.0);
+        assert!(x.all_finite());
+        assert!(!y.all_finite());
+        assert!(!F4::new([0.0, 0.0, f64::INFINITY, 0.0]).all_finite());
     }
 }

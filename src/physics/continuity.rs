@@ -5,6 +5,7 @@
 //! with areas V_b = m_b/eta_b. Each particle uses its own density (multiphase consistent: the
 //! density is never summed across phases).
 
+use crate::lanes::{F4, M4};
 use glam::DVec2;
 
 /// Pair contribution V_b (v_a - v_b) . grad_a W_ab to -div_2D v (1/s); multiply the sum by rho_a.
@@ -37,6 +38,18 @@ pub fn exp_of_small(x: f64) -> f64 {
     } else {
         x.exp()
     }
+}
+
+/// `exp_of_small` of four exponents, lane by lane, where all four take its polynomial
+/// (|x| < SMALL_EXPONENT): the same Horner steps, so each lane is bitwise the scalar
+/// value; None where any lane needs the library's exp (the caller then takes the scalar
+/// path for all four).
+#[inline(always)]
+pub fn exp_of_small4(x: F4) -> Option<F4> {
+    const C3: f64 = 1.0 / 6.0;
+    const C4: f64 = 1.0 / 24.0;
+    (x.abs().less_mask(F4::splat(SMALL_EXPONENT)) == M4::ALL)
+        .then(|| 1.0 + x * (1.0 + x * (0.5 + x * (C3 + x * C4))))
 }
 
 #[cfg(test)]
@@ -74,6 +87,36 @@ mod tests {
         assert!(equal as f64 > 0.99 * n as f64, "{equal} of {n} equal");
         for x in [SMALL_EXPONENT, -SMALL_EXPONENT, 0.01, -0.3, 2.0] {
             assert_eq!(exp_of_small(x).to_bits(), x.exp().to_bits());
+        }
+    }
+
+    /// The four-lane form is the scalar one bitwise where all four lanes take the
+    /// polynomial, and declines (None) where any lane is at or beyond the switch or NaN.
+    #[test]
+    fn four_lane_exponentials_are_the_scalar_ones() {
+        let mut seed = 5u64;
+        for _ in 0..10_000 {
+            let x: [f64; 4] = std::array::from_fn(|_| {
+                (2.0 * crate::random::unit(&mut seed) - 1.0) * SMALL_EXPONENT
+            });
+            let got = exp_of_small4(F4::new(x)).expect("all small");
+            assert_eq!(
+                got.to_array().map(f64::to_bits),
+                x.map(|v| exp_of_small(v).to_bits())
+            );
+        }
+        for bad in [
+            SMALL_EXPONENT,
+            -SMALL_EXPONENT,
+            0.3,
+            f64::NAN,
+            f64::INFINITY,
+        ] {
+            for l in 0..4 {
+                let mut x = [1e-5; 4];
+                x[l] = bad;
+                assert!(exp_of_small4(F4::new(x)).is_none(), "{bad} in lane {l}");
+            }
         }
     }
 }

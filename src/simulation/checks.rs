@@ -13,6 +13,7 @@
 //! step's answers are bitwise the scans' (tested: `the_step_summary_gives_the_scans_answers`
 //! below).
 
+use crate::lanes::{F4, M4};
 use crate::material::SymTensor;
 use crate::particles::Kind;
 use glam::DVec2;
@@ -120,11 +121,54 @@ impl StateTests {
         let sum = ((x.x + x.y) + (v.x + v.y))
             + ((p.rho + p.drho) + (acc.x + acc.y))
             + ((s.rr + s.zz) + (s.rz + s.tt));
-        let r = self.rho_ref(p.kind);
-        // surely inside the band: inside the band narrowed by the margin
-        let in_band = p.rho >= self.band.0 * (1.0 + SCREEN_MARGIN) * r
-            && p.rho <= self.band.1 * (1.0 - SCREEN_MARGIN) * r;
+        let (lo, hi) = self.screen_band(p.kind);
+        let in_band = p.rho >= lo && p.rho <= hi;
         !sum.is_finite() | !(p.rho > 0.0) | (p.kind.is_dynamic() & !in_band) | self.outside(x)
+    }
+
+    /// The densities (kg/m^3) the screen passes surely inside the band for a particle of
+    /// kind k: the band narrowed by `SCREEN_MARGIN`, times the reference density.
+    #[inline]
+    pub(super) fn screen_band(&self, k: Kind) -> (f64, f64) {
+        let r = self.rho_ref(k);
+        (
+            self.band.0 * (1.0 + SCREEN_MARGIN) * r,
+            self.band.1 * (1.0 - SCREEN_MARGIN) * r,
+        )
+    }
+
+    /// `may_offend` of four liquid particles without solid state at once (the kicks'
+    /// four-lane path, `kick_lanes`), their positions, velocities and accelerations held
+    /// flat (`F4::from_points`: [0] points 0, 1, [1] points 2, 3): false only where
+    /// `may_offend` would pass all four but for an overflow of finite terms (the sums are
+    /// grouped per lane, not as `may_offend`'s tree: conservative all the same, since a NaN
+    /// or an infinity in any term leaves its lane's sum non-finite); true sends the caller
+    /// to `may_offend` particle by particle, which counts.
+    #[inline(always)]
+    pub(super) fn may_offend_liquid4(
+        &self,
+        x: [F4; 2],
+        v: [F4; 2],
+        acc: [F4; 2],
+        rho: F4,
+        drho: F4,
+    ) -> bool {
+        let finite = ((x[0] + v[0]) + acc[0]).all_finite()
+            & ((x[1] + v[1]) + acc[1]).all_finite()
+            & (rho + drho).all_finite();
+        let (lo, hi) = self.screen_band(Kind::Fluid);
+        let in_band = F4::splat(lo)
+            .less_equal_mask(rho)
+            .and(rho.less_equal_mask(F4::splat(hi)));
+        let positive = F4::splat(0.0).less_mask(rho);
+        let (blo, bhi) = (
+            F4::new([self.lo.x, self.lo.y, self.lo.x, self.lo.y]),
+            F4::new([self.hi.x, self.hi.y, self.hi.x, self.hi.y]),
+        );
+        let outside = |p: F4| p.less_mask(blo).or(bhi.less_mask(p));
+        !(finite
+            & (in_band.and(positive) == M4::ALL)
+            & (outside(x[0]).or(outside(x[1])) == M4::NONE))
     }
 
     /// Liquid spray out of the density band (`remove_spray`): a liquid particle at a free
@@ -282,6 +326,79 @@ mod tests {
         }
         assert!(sane > 1000, "{sane} sane states");
     }
+
+    /// The four-lane screen flags every group of four liquid states (without stress) in
+    /// which `offends` fails for one (it may flag more), and passes every group of sane
+    /// states away from the band's edges: 100,000 groups of the random states above, with a
+    /// lane of each group drawn sane in three groups out of four.
+    #[test]
+    fn four_lane_screen_flags_every_offender() {
+        let t = tests();
+        let r = t.rho_ref(Kind::Fluid);
+        let mut seed = 11u64;
+        let (mut flagged_groups, mut clear_groups) = (0usize, 0usize);
+        for _ in 0..100_000 {
+            let sane_group = uniform(&mut seed) < 0.75;
+            let states: [ParticleState; 4] = std::array::from_fn(|_| {
+                let wild = !sane_group && uniform(&mut seed) < 0.5;
+                let pick = |seed: &mut u64, scale: f64, edges: &[f64]| {
+                    if wild {
+                        value(seed, scale, edges)
+                    } else {
+                        (2.0 * uniform(seed) - 1.0) * scale
+                    }
+                };
+                let x = DVec2::new(
+                    pick(&mut seed, 1e-3, &[t.lo.x, t.hi.x]),
+                    pick(&mut seed, 2e-3, &[t.lo.y, t.hi.y]),
+                );
+                let v = DVec2::new(pick(&mut seed, 50.0, &[]), pick(&mut seed, 50.0, &[]));
+                let rho = if wild {
+                    value(&mut seed, 3.0 * r, &[t.band.0 * r, t.band.1 * r, 0.0])
+                } else {
+                    r * (1.0 + 0.3 * (2.0 * uniform(&mut seed) - 1.0))
+                };
+                ParticleState {
+                    kind: Kind::Fluid,
+                    x,
+                    v,
+                    rho,
+                    acc: DVec2::new(pick(&mut seed, 1e9, &[]), pick(&mut seed, 1e9, &[])),
+                    drho: pick(&mut seed, 1e12, &[]),
+                    stress: SymTensor::default(),
+                }
+            });
+            let pts = |f: fn(&ParticleState) -> DVec2| {
+                let p: [DVec2; 4] = std::array::from_fn(|l| f(&states[l]));
+                [
+                    F4::from_points(&[p[0], p[1]]),
+                    F4::from_points(&[p[2], p[3]]),
+                ]
+            };
+            let flagged = t.may_offend_liquid4(
+                pts(|s| s.x),
+                pts(|s| s.v),
+                pts(|s| s.acc),
+                F4::new(std::array::from_fn(|l| states[l].rho)),
+                F4::new(std::array::from_fn(|l| states[l].drho)),
+            );
+            if states.iter().any(|s| t.offends(s)) {
+                assert!(flagged, "{states:?}");
+            }
+            let clear = states.iter().all(|s| {
+                !t.offends(s)
+                    && s.rho > t.band.0 * r * (1.0 + 1e-9)
+                    && s.rho < t.band.1 * r * (1.0 - 1e-9)
+            });
+            if clear {
+                clear_groups += 1;
+                assert!(!flagged, "{states:?} flagged");
+            }
+            flagged_groups += usize::from(flagged);
+        }
+        assert!(clear_groups > 50_000, "{clear_groups} clear groups");
+        assert!(flagged_groups > 10_000, "{flagged_groups} flagged groups");
+    }
 }
 
 #[cfg(test)]
@@ -292,9 +409,12 @@ mod step_tests {
     /// slip plane or periodic wrap) is the general path, operation for operation: the
     /// same run with a slip plane far outside the domain (it mirrors nothing and reflects
     /// nothing, but makes the run not lean) ends in bitwise the same state, planar (the
-    /// coarse dam break, 150 steps) and axisymmetric (the coarse clean bubble, 60 steps,
-    /// with the axis reflections of the short path): positions, velocities, densities,
-    /// time and the energy ledger.
+    /// coarse dam break, 150 steps) and axisymmetric (the coarse clean bubble, 60 steps):
+    /// positions, velocities, densities, time and the energy ledger. This holds the
+    /// four-lane path of `kick_lanes` too, which both runs take for most of their liquid;
+    /// no particle of these runs crosses the axis (no coarse case's does: their
+    /// `axis_reflections` are 0), so that branch is held to the scalar one by
+    /// `kick_lanes`' own tests.
     #[test]
     fn the_lean_kicks_are_the_general_kicks() {
         let dam = crate::case::Case::from_toml(

@@ -16,6 +16,7 @@
 
 mod checks;
 mod energy;
+mod kick_lanes;
 mod liquid_pairs;
 pub mod profile;
 mod pulse_pass;
@@ -25,6 +26,7 @@ mod solid_setup;
 
 use checks::{density_ok, rates_finite, stress_finite, ParticleState, StateTests, StepSummary};
 pub use energy::{EnergyLedger, StateEnergy, LEDGER_TERMS};
+use kick_lanes::{all_liquid, first_kick_liquid4, second_kick_liquid4, LaneMaxima};
 use liquid_pairs::{LaneSums, LiquidA, LiquidPairs, LiquidSums, PairFields};
 use profile::Stage;
 use solid_pass::SolidPairs;
@@ -38,13 +40,14 @@ use crate::boundary::wall::WallSums;
 use crate::boundary::wavemaker::Wavemaker;
 use crate::geometry::Geometry;
 use crate::kernel::Kernel;
+use crate::lanes::{F4, LANES};
 use crate::material::{DamageModel, SymTensor};
 use crate::neighbours::{CellGrid, NeighbourBuffer};
 use crate::particles::{
     compact, opt_slot, par_opt_chunks_mut, par_opt_mut, permute, reserve_total, HaloMap, Kind,
     Particles, PermuteScratch,
 };
-use crate::physics::continuity::exp_of_small;
+use crate::physics::continuity::{exp_of_small, exp_of_small4};
 use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
 use crate::physics::eos::{tension_clamp, Tait};
 use crate::physics::solid::{artificial_stress, Contact};
@@ -768,6 +771,8 @@ impl Simulation {
             && xsph.is_empty()
             && slip_plane.is_none()
             && periodic.iter().all(Option::is_none);
+        // the four-lane path of the lean liquid particles (kick_lanes), without the clamp
+        let four_lanes = lean && rho_clamp.is_none();
         const C: usize = LEDGER_CHUNK;
         self.parts.x[..n]
             .par_chunks_mut(C)
@@ -791,109 +796,133 @@ impl Simulation {
                         &acc[r.clone()],
                         &mass[r.clone()],
                     );
-                    for j in 0..xc.len() {
-                        let i = k * C + j;
-                        if lean && kind[j] == Kind::Fluid {
-                            // the general path below for a liquid particle in a lean run,
-                            // operation for operation
-                            let (x, v, rho) = (&mut xc[j], &mut vc[j], &mut rhoc[j]);
-                            let mut wk = [0.0; 5];
-                            half_kick(v, rho, acc[j], drho[j], dt);
-                            wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[j]);
-                            // the XSPH term's + 0 kept: a -0 velocity then gives the same bits
-                            let mut xn = *x + dt * (*v + DVec2::ZERO);
-                            refl += geom.reflect_at_axis(&mut xn, v) as u64;
-                            *x = xn;
-                            sum = add_entries(sum, wk);
-                            let (ve, re) = predicted(*v, *rho, acc[j], drho[j], dt);
-                            vec[j] = ve;
-                            rec[j] = rho_clamp.map_or(re, |rc| re.max(rc));
+                    for g in (0..xc.len()).step_by(LANES) {
+                        let end = (g + LANES).min(xc.len());
+                        if four_lanes
+                            && all_liquid(&kind[g..end])
+                            && first_kick_liquid4(
+                                geom,
+                                dt,
+                                four(&mut xc[g..]),
+                                four(&mut vc[g..]),
+                                four(&mut rhoc[g..]),
+                                (four_ref(&acc[g..]), four_ref(&drho[g..])),
+                                four(&mut vec[g..]),
+                                four(&mut rec[g..]),
+                            )
+                        {
                             continue;
                         }
-                        let (x, v, rho) = (&mut xc[j], &mut vc[j], &mut rhoc[j]);
-                        let mut st = opt_slot(&mut stc, j);
-                        let (ve, re) = (&mut vec[j], &mut rec[j]);
-                        let se = opt_slot(&mut sec, j);
-                        let mut wk = [0.0; 5];
-                        if frozen {
-                            *rho = continuity_update(*rho, drho[j], 0.5 * dt);
-                            *re = continuity_update(*rho, drho[j], 0.5 * dt);
-                            continue;
-                        }
-                        match kind[j] {
-                            Kind::Fluid => {
+                        for j in g..end {
+                            let i = k * C + j;
+                            if lean && kind[j] == Kind::Fluid {
+                                // the general path below for a liquid particle in a lean run,
+                                // operation for operation
+                                let (x, v, rho) = (&mut xc[j], &mut vc[j], &mut rhoc[j]);
+                                let mut wk = [0.0; 5];
                                 half_kick(v, rho, acc[j], drho[j], dt);
                                 wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[j]);
+                                // the XSPH term's + 0 kept: a -0 velocity then gives the same bits
+                                let mut xn = *x + dt * (*v + DVec2::ZERO);
+                                refl += geom.reflect_at_axis(&mut xn, v) as u64;
+                                *x = xn;
+                                sum = add_entries(sum, wk);
+                                let (ve, re) = predicted(*v, *rho, acc[j], drho[j], dt);
+                                vec[j] = ve;
+                                rec[j] = rho_clamp.map_or(re, |rc| re.max(rc));
+                                continue;
                             }
-                            Kind::Solid | Kind::Indenter | Kind::Roller => {
-                                let st = st
-                                    .as_deref_mut()
-                                    .expect("a solid particle has its solid state");
-                                if let (true, Some(sd)) = (failing[i] > 0, solid) {
-                                    // the ramp's release, trapezoid in the stored energy: the half
-                                    // at the start of the step (the other half after the kick)
-                                    wk[3] = 0.5
-                                        * damage_factor_change(&sd.damage, failing[i])
-                                        * sd.stored_energy(mass[j], *rho, st);
+                            let (x, v, rho) = (&mut xc[j], &mut vc[j], &mut rhoc[j]);
+                            let mut st = opt_slot(&mut stc, j);
+                            let (ve, re) = (&mut vec[j], &mut rec[j]);
+                            let se = opt_slot(&mut sec, j);
+                            let mut wk = [0.0; 5];
+                            if frozen {
+                                *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                                *re = continuity_update(*rho, drho[j], 0.5 * dt);
+                                continue;
+                            }
+                            match kind[j] {
+                                Kind::Fluid => {
+                                    half_kick(v, rho, acc[j], drho[j], dt);
+                                    wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[j]);
                                 }
-                                half_kick(v, rho, acc[j], drho[j], dt);
-                                *st += dstress[i] * (0.5 * dt);
-                                if let Some(sd) = solid {
-                                    let before = v.length_squared();
-                                    sd.constrain(kind[j], *x, v, t_mid);
-                                    wk[1] = 0.5 * mass[j] * (v.length_squared() - before);
+                                Kind::Solid | Kind::Indenter | Kind::Roller => {
+                                    let st = st
+                                        .as_deref_mut()
+                                        .expect("a solid particle has its solid state");
+                                    if let (true, Some(sd)) = (failing[i] > 0, solid) {
+                                        // the ramp's release, trapezoid in the stored energy: the half
+                                        // at the start of the step (the other half after the kick)
+                                        wk[3] = 0.5
+                                            * damage_factor_change(&sd.damage, failing[i])
+                                            * sd.stored_energy(mass[j], *rho, st);
+                                    }
+                                    half_kick(v, rho, acc[j], drho[j], dt);
+                                    *st += dstress[i] * (0.5 * dt);
+                                    if let Some(sd) = solid {
+                                        let before = v.length_squared();
+                                        sd.constrain(kind[j], *x, v, t_mid);
+                                        wk[1] = 0.5 * mass[j] * (v.length_squared() - before);
+                                    }
+                                }
+                                Kind::Piston => *v = piston_v,
+                                Kind::Wall => *v = DVec2::ZERO,
+                                Kind::Wavemaker => {}
+                            }
+                            let mut xn = *x + dt * (*v + xsph.get(i).copied().unwrap_or_default());
+                            if shift_scale > 0.0 && kind[j] == Kind::Fluid {
+                                let dr = shifting_displacement(
+                                    shift_grad[i],
+                                    lambda[i],
+                                    shift_scale,
+                                    cap,
+                                );
+                                xn += dr;
+                                let d_rho = shift_density_correction(dr, grad[i], *rho);
+                                if shift_v {
+                                    // kinetic energy of the velocity correction, booked with the shift
+                                    let dv = shift_velocity_change(dr, grad_v[i]);
+                                    wk[2] +=
+                                        mass[j] * v.dot(dv) + 0.5 * mass[j] * dv.length_squared();
+                                    *v += dv;
+                                }
+                                // its internal energy m p/rho^2 d_rho at the midpoint density (second
+                                // order in d_rho <= 1 % rho, and without the powf of the exact e(rho))
+                                let mid = *rho + 0.5 * d_rho;
+                                wk[2] +=
+                                    mass[j] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
+                                *rho += d_rho;
+                                wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[j]);
+                            }
+                            let reflected = geom.reflect_at_axis(&mut xn, v);
+                            if let Some(xp) = slip_plane {
+                                if xn.x > xp {
+                                    xn.x = 2.0 * xp - xn.x;
+                                    v.x = -v.x;
                                 }
                             }
-                            Kind::Piston => *v = piston_v,
-                            Kind::Wall => *v = DVec2::ZERO,
-                            Kind::Wavemaker => {}
-                        }
-                        let mut xn = *x + dt * (*v + xsph.get(i).copied().unwrap_or_default());
-                        if shift_scale > 0.0 && kind[j] == Kind::Fluid {
-                            let dr =
-                                shifting_displacement(shift_grad[i], lambda[i], shift_scale, cap);
-                            xn += dr;
-                            let d_rho = shift_density_correction(dr, grad[i], *rho);
-                            if shift_v {
-                                // kinetic energy of the velocity correction, booked with the shift
-                                let dv = shift_velocity_change(dr, grad_v[i]);
-                                wk[2] += mass[j] * v.dot(dv) + 0.5 * mass[j] * dv.length_squared();
-                                *v += dv;
+                            *x = wrap_periodic(xn, &periodic);
+                            refl += reflected as u64;
+                            sum = add_entries(sum, wk);
+                            // the predictor: the second half kick with the rates of the step's start
+                            if kind[j].is_dynamic() {
+                                (*ve, *re) = predicted(*v, *rho, acc[j], drho[j], dt);
+                                if let (Kind::Fluid, Some(rc)) = (kind[j], rho_clamp) {
+                                    *re = re.max(rc);
+                                }
+                                if let (true, Some(sd), Some(se), Some(st)) =
+                                    (kind[j].is_solid(), solid, se, st)
+                                {
+                                    sd.constrain(kind[j], *x, ve, t1);
+                                    // predicted trial stress, projected on the yield surface (the
+                                    // plastic strain is updated only at the end of the step)
+                                    let trial = *st + dstress[i] * (0.5 * dt);
+                                    *se = sd.return_map(trial, eps_p[i], dt).s;
+                                }
+                            } else if kind[j] != Kind::Wavemaker {
+                                *ve = *v;
                             }
-                            // its internal energy m p/rho^2 d_rho at the midpoint density (second
-                            // order in d_rho <= 1 % rho, and without the powf of the exact e(rho))
-                            let mid = *rho + 0.5 * d_rho;
-                            wk[2] += mass[j] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
-                            *rho += d_rho;
-                            wk[4] += clamp_tension(rho, rho_clamp, p_min, mass[j]);
-                        }
-                        let reflected = geom.reflect_at_axis(&mut xn, v);
-                        if let Some(xp) = slip_plane {
-                            if xn.x > xp {
-                                xn.x = 2.0 * xp - xn.x;
-                                v.x = -v.x;
-                            }
-                        }
-                        *x = wrap_periodic(xn, &periodic);
-                        refl += reflected as u64;
-                        sum = add_entries(sum, wk);
-                        // the predictor: the second half kick with the rates of the step's start
-                        if kind[j].is_dynamic() {
-                            (*ve, *re) = predicted(*v, *rho, acc[j], drho[j], dt);
-                            if let (Kind::Fluid, Some(rc)) = (kind[j], rho_clamp) {
-                                *re = re.max(rc);
-                            }
-                            if let (true, Some(sd), Some(se), Some(st)) =
-                                (kind[j].is_solid(), solid, se, st)
-                            {
-                                sd.constrain(kind[j], *x, ve, t1);
-                                // predicted trial stress, projected on the yield surface (the
-                                // plastic strain is updated only at the end of the step)
-                                let trial = *st + dstress[i] * (0.5 * dt);
-                                *se = sd.return_map(trial, eps_p[i], dt).s;
-                            }
-                        } else if kind[j] != Kind::Wavemaker {
-                            *ve = *v;
                         }
                     }
                     (refl, sum)
@@ -929,107 +958,149 @@ impl Simulation {
             .zip(par_opt_chunks_mut(&mut self.parts.damage, n, C))
             .zip(par_opt_chunks_mut(&mut self.parts.failing, n, C))
             .enumerate()
-            .map(|(k, (((((vc, rhoc), mut stc), mut epc), mut dmgc), mut failc))| {
-                let mut sum = StepSummary::default();
-                // the per-particle fields cut to this chunk: indexed by j < vc.len(), their
-                // bounds tests fold into the loop's own
-                let r = k * C..k * C + vc.len();
-                let (acc, drho, v_eval, rho_eval) =
-                    (&acc[r.clone()], &drho[r.clone()], &v_eval[r.clone()], &rho_eval[r.clone()]);
-                let (kind, x, mass2, c, lambda) = (
-                    &kind[r.clone()],
-                    &x[r.clone()],
-                    &mass2[r.clone()],
-                    &c[r.clone()],
-                    &lambda[r.clone()],
-                );
-                for j in 0..vc.len() {
-                    let i = k * C + j;
-                    if lean && kind[j] == Kind::Fluid {
-                        // the general path below for a liquid particle, operation for
-                        // operation (it would need only `!frozen`; it takes the first
-                        // kick's `lean` so that one test, a run made not lean, holds both
-                        // short paths to the general one)
-                        let (v, rho) = (&mut vc[j], &mut rhoc[j]);
-                        let mut wk = [0.0; 5];
-                        half_kick(v, rho, acc[j], drho[j], dt);
-                        wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[j]);
-                        let state = ParticleState {
-                            kind: Kind::Fluid,
-                            x: x[j],
-                            v: *v,
-                            rho: *rho,
-                            acc: acc[j],
-                            drho: drho[j],
-                            stress: opt_slot(&mut stc, j).map_or(SymTensor::default(), |s| *s),
-                        };
-                        tally(&tests, &mut sum, &state, lambda[j], c[j], wk);
-                        continue;
-                    }
-                    let (v, rho) = (&mut vc[j], &mut rhoc[j]);
-                    let mut st = opt_slot(&mut stc, j);
-                    let ep = opt_slot(&mut epc, j);
-                    let dmg = opt_slot(&mut dmgc, j);
-                    let failing = opt_slot(&mut failc, j);
-                    let mut wk = [0.0; 5];
-                    if frozen {
-                        *rho = continuity_update(*rho, drho[j], 0.5 * dt);
-                    } else if kind[j].is_dynamic() {
-                        half_kick(v, rho, acc[j], drho[j], dt);
-                        if kind[j] == Kind::Fluid {
-                            wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[j]);
-                        }
-                        if let (true, Some(sd), Some(st), Some(ep), Some(dmg), Some(failing)) =
-                            (kind[j].is_solid(), solid, st.as_deref_mut(), ep, dmg, failing)
+            .map(
+                |(k, (((((vc, rhoc), mut stc), mut epc), mut dmgc), mut failc))| {
+                    let mut sum = StepSummary::default();
+                    // the per-particle fields cut to this chunk: indexed by j < vc.len(), their
+                    // bounds tests fold into the loop's own
+                    let r = k * C..k * C + vc.len();
+                    let (acc, drho, v_eval, rho_eval) = (
+                        &acc[r.clone()],
+                        &drho[r.clone()],
+                        &v_eval[r.clone()],
+                        &rho_eval[r.clone()],
+                    );
+                    let (kind, x, mass2, c, lambda) = (
+                        &kind[r.clone()],
+                        &x[r.clone()],
+                        &mass2[r.clone()],
+                        &c[r.clone()],
+                        &lambda[r.clone()],
+                    );
+                    let mut maxima = LaneMaxima::default();
+                    let lanes_here = four_lanes && stc.is_none();
+                    for g in (0..vc.len()).step_by(LANES) {
+                        let end = (g + LANES).min(vc.len());
+                        if lanes_here
+                            && all_liquid(&kind[g..end])
+                            && second_kick_liquid4(
+                                dt,
+                                four(&mut vc[g..]),
+                                four(&mut rhoc[g..]),
+                                (four_ref(&acc[g..]), four_ref(&drho[g..])),
+                                (four_ref(&x[g..]), four_ref(&c[g..]), four_ref(&lambda[g..])),
+                                &tests,
+                                &mut sum,
+                                &mut maxima,
+                            )
                         {
-                            let before = v.length_squared();
-                            sd.constrain(kind[j], x[j], v, t1);
-                            wk[1] += 0.5 * mass2[j] * (v.length_squared() - before);
-                            // Heun (trapezoid) deviatoric update, then the J2 radial return
-                            let rr = sd.return_map(*st + dstress[i] * (0.5 * dt), *ep, dt);
-                            *st = rr.s;
-                            *ep += rr.d_eps_p;
-                            // plastic work S:d(eps^p) = sigma_eq d(eps_p) per unit volume; of a
-                            // failing particle only the share its stored energy still counts
-                            // (mean energy factor over the step)
-                            let d_phi = damage_factor_change(&sd.damage, *failing);
-                            let phi = sd.damage.energy_factor(*failing) + 0.5 * d_phi;
-                            wk[0] = -phi * mass2[j] / *rho * st.von_mises() * rr.d_eps_p;
-                            if *failing > 0 {
-                                wk[3] += 0.5 * d_phi * sd.stored_energy(mass2[j], *rho, st);
-                                *failing = failing.saturating_add(1);
-                            } else if sd.damage.model != DamageModel::None && kind[j] == Kind::Solid
-                            {
-                                let sigma = *st + SymTensor::isotropic(-sd.material.pressure(*rho));
-                                *dmg += sd.damage.model.increment(
-                                    &sd.material,
-                                    rr.d_eps_p,
-                                    &sigma,
-                                    rr.d_eps_p / dt,
-                                );
-                                if *dmg >= 1.0 {
-                                    *failing = 1;
-                                }
-                            }
+                            continue;
                         }
-                    } else {
-                        *v = v_eval[j];
-                        *rho = rho_eval[j];
+                        for j in g..end {
+                            let i = k * C + j;
+                            if lean && kind[j] == Kind::Fluid {
+                                // the general path below for a liquid particle, operation for
+                                // operation (it would need only `!frozen`; it takes the first
+                                // kick's `lean` so that one test, a run made not lean, holds both
+                                // short paths to the general one)
+                                let (v, rho) = (&mut vc[j], &mut rhoc[j]);
+                                let mut wk = [0.0; 5];
+                                half_kick(v, rho, acc[j], drho[j], dt);
+                                wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[j]);
+                                let state = ParticleState {
+                                    kind: Kind::Fluid,
+                                    x: x[j],
+                                    v: *v,
+                                    rho: *rho,
+                                    acc: acc[j],
+                                    drho: drho[j],
+                                    stress: opt_slot(&mut stc, j)
+                                        .map_or(SymTensor::default(), |s| *s),
+                                };
+                                tally(&tests, &mut sum, &state, lambda[j], c[j], wk);
+                                continue;
+                            }
+                            let (v, rho) = (&mut vc[j], &mut rhoc[j]);
+                            let mut st = opt_slot(&mut stc, j);
+                            let ep = opt_slot(&mut epc, j);
+                            let dmg = opt_slot(&mut dmgc, j);
+                            let failing = opt_slot(&mut failc, j);
+                            let mut wk = [0.0; 5];
+                            if frozen {
+                                *rho = continuity_update(*rho, drho[j], 0.5 * dt);
+                            } else if kind[j].is_dynamic() {
+                                half_kick(v, rho, acc[j], drho[j], dt);
+                                if kind[j] == Kind::Fluid {
+                                    wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[j]);
+                                }
+                                if let (
+                                    true,
+                                    Some(sd),
+                                    Some(st),
+                                    Some(ep),
+                                    Some(dmg),
+                                    Some(failing),
+                                ) = (
+                                    kind[j].is_solid(),
+                                    solid,
+                                    st.as_deref_mut(),
+                                    ep,
+                                    dmg,
+                                    failing,
+                                ) {
+                                    let before = v.length_squared();
+                                    sd.constrain(kind[j], x[j], v, t1);
+                                    wk[1] += 0.5 * mass2[j] * (v.length_squared() - before);
+                                    // Heun (trapezoid) deviatoric update, then the J2 radial return
+                                    let rr = sd.return_map(*st + dstress[i] * (0.5 * dt), *ep, dt);
+                                    *st = rr.s;
+                                    *ep += rr.d_eps_p;
+                                    // plastic work S:d(eps^p) = sigma_eq d(eps_p) per unit volume; of a
+                                    // failing particle only the share its stored energy still counts
+                                    // (mean energy factor over the step)
+                                    let d_phi = damage_factor_change(&sd.damage, *failing);
+                                    let phi = sd.damage.energy_factor(*failing) + 0.5 * d_phi;
+                                    wk[0] = -phi * mass2[j] / *rho * st.von_mises() * rr.d_eps_p;
+                                    if *failing > 0 {
+                                        wk[3] += 0.5 * d_phi * sd.stored_energy(mass2[j], *rho, st);
+                                        *failing = failing.saturating_add(1);
+                                    } else if sd.damage.model != DamageModel::None
+                                        && kind[j] == Kind::Solid
+                                    {
+                                        let sigma =
+                                            *st + SymTensor::isotropic(-sd.material.pressure(*rho));
+                                        *dmg += sd.damage.model.increment(
+                                            &sd.material,
+                                            rr.d_eps_p,
+                                            &sigma,
+                                            rr.d_eps_p / dt,
+                                        );
+                                        if *dmg >= 1.0 {
+                                            *failing = 1;
+                                        }
+                                    }
+                                }
+                            } else {
+                                *v = v_eval[j];
+                                *rho = rho_eval[j];
+                            }
+                            // the end-of-step tests on the new state (checks::StepSummary)
+                            let state = ParticleState {
+                                kind: kind[j],
+                                x: x[j],
+                                v: *v,
+                                rho: *rho,
+                                acc: acc[j],
+                                drho: drho[j],
+                                stress: st.map_or(SymTensor::default(), |s| *s),
+                            };
+                            tally(&tests, &mut sum, &state, lambda[j], c[j], wk);
+                        }
                     }
-                    // the end-of-step tests on the new state (checks::StepSummary)
-                    let state = ParticleState {
-                        kind: kind[j],
-                        x: x[j],
-                        v: *v,
-                        rho: *rho,
-                        acc: acc[j],
-                        drho: drho[j],
-                        stress: st.map_or(SymTensor::default(), |s| *s),
-                    };
-                    tally(&tests, &mut sum, &state, lambda[j], c[j], wk);
-                }
-                sum
-            })
+                    maxima.fold_into(&mut sum);
+                    sum
+                },
+            )
             .collect_into_vec(&mut self.end_chunks);
         let summary = StepSummary::merged(&self.end_chunks);
         increments = add_entries(increments, summary.work);
@@ -2580,6 +2651,13 @@ fn continuity_update(rho: f64, drho: f64, tau: f64) -> f64 {
     rho * exp_of_small(tau * drho / rho)
 }
 
+/// `continuity_update` of four particles, lane by lane (bitwise the scalar update), where
+/// all four exponents take `exp_of_small`'s polynomial; None elsewhere.
+#[inline(always)]
+fn continuity_update4(rho: F4, drho: F4, tau: f64) -> Option<F4> {
+    exp_of_small4(tau * drho / rho).map(|e| rho * e)
+}
+
 /// Wraps a position into the periodic intervals.
 #[inline]
 fn wrap_periodic(mut x: DVec2, periodic: &[Option<(f64, f64)>; 2]) -> DVec2 {
@@ -2731,6 +2809,18 @@ fn half_kick(v: &mut DVec2, rho: &mut f64, acc: DVec2, drho: f64, dt: f64) {
 fn predicted(mut v: DVec2, mut rho: f64, acc: DVec2, drho: f64, dt: f64) -> (DVec2, f64) {
     half_kick(&mut v, &mut rho, acc, drho, dt);
     (v, rho)
+}
+
+/// The four entries of a chunk from its start (a group of `kick_lanes`).
+#[inline(always)]
+fn four<T>(s: &mut [T]) -> &mut [T; LANES] {
+    s.first_chunk_mut().expect("four entries")
+}
+
+/// The four entries of a chunk from its start, read only.
+#[inline(always)]
+fn four_ref<T>(s: &[T]) -> &[T; LANES] {
+    s.first_chunk().expect("four entries")
 }
 
 /// Component-wise sum of two ledger entries.
