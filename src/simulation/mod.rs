@@ -832,6 +832,18 @@ impl Simulation {
                                 rec[j] = rho_clamp.map_or(re, |rc| re.max(rc));
                                 continue;
                             }
+                            if lean && kind[j] == Kind::Wall {
+                                // the general path below for a fixed wall particle, operation for operation
+                                // (its ledger entry, zero, left out: adding +0 to a sum that is never -0
+                                // changes nothing)
+                                let (x, v) = (&mut xc[j], &mut vc[j]);
+                                *v = DVec2::ZERO;
+                                let mut xn = *x + dt * (*v + DVec2::ZERO);
+                                refl += geom.reflect_at_axis(&mut xn, v) as u64;
+                                *x = xn;
+                                vec[j] = *v;
+                                continue;
+                            }
                             let (x, v, rho) = (&mut xc[j], &mut vc[j], &mut rhoc[j]);
                             let mut st = opt_slot(&mut stc, j);
                             let (ve, re) = (&mut vec[j], &mut rec[j]);
@@ -1018,6 +1030,24 @@ impl Simulation {
                                         .map_or(SymTensor::default(), |s| *s),
                                 };
                                 tally(&tests, &mut sum, &state, lambda[j], c[j], wk);
+                                continue;
+                            }
+                            if lean && kind[j] == Kind::Wall {
+                                // the general path below for a fixed wall particle: its tally is the screen
+                                // alone (no spray, no time-step criteria, a zero ledger entry)
+                                let (v, rho) = (&mut vc[j], &mut rhoc[j]);
+                                (*v, *rho) = (v_eval[j], rho_eval[j]);
+                                let state = ParticleState {
+                                    kind: Kind::Wall,
+                                    x: x[j],
+                                    v: *v,
+                                    rho: *rho,
+                                    acc: acc[j],
+                                    drho: drho[j],
+                                    stress: opt_slot(&mut stc, j)
+                                        .map_or(SymTensor::default(), |s| *s),
+                                };
+                                sum.offenders += u32::from(tests.may_offend(&state));
                                 continue;
                             }
                             let (v, rho) = (&mut vc[j], &mut rhoc[j]);
