@@ -75,12 +75,18 @@ pub fn run(
     let n = sim.parts.n_owned;
     let evals0 = sim.stats.force_evaluations;
     sim.clock.reset();
+    // each step's own wall time too: on a shared host, where other work takes the core in
+    // spells, the median step is the machine's speed and the total is what this run got
+    let mut step_seconds = Vec::with_capacity(steps as usize);
     let start = Instant::now();
     for _ in 0..steps {
+        let t0 = Instant::now();
         sim.step()?;
+        step_seconds.push(t0.elapsed().as_secs_f64());
     }
     let seconds = start.elapsed().as_secs_f64();
     let fe = (sim.stats.force_evaluations - evals0) as f64 / steps as f64;
+    let (fastest, median, slowest) = spread(&mut step_seconds);
     let profile: serde_json::Map<String, serde_json::Value> = sim
         .clock
         .stages()
@@ -97,10 +103,38 @@ pub fn run(
         "seconds": seconds,
         "force_evaluations_per_step": fe,
         "particle_updates_per_s": n as f64 * steps as f64 * fe / seconds,
+        "step_seconds": {"min": fastest, "median": median, "max": slowest},
+        "particle_updates_per_s_median_step": n as f64 * fe / median,
         "peak_rss_bytes": peak,
         "peak_rss_bytes_per_particle": peak as f64 / n as f64,
         "buffer_bytes_per_particle": buffers as f64 / n as f64,
         "profile_seconds": profile,
     });
     Ok(line.to_string())
+}
+
+/// The smallest, the median (the mean of the two middle values for an even count) and the
+/// largest of a non-empty set of values (sorted in place).
+fn spread(v: &mut [f64]) -> (f64, f64, f64) {
+    v.sort_by(f64::total_cmp);
+    let k = v.len() / 2;
+    let median = if v.len() % 2 == 1 {
+        v[k]
+    } else {
+        0.5 * (v[k - 1] + v[k])
+    };
+    (v[0], median, v[v.len() - 1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::spread;
+
+    /// The spread of odd and even counts, in any order.
+    #[test]
+    fn spread_is_min_median_max() {
+        assert_eq!(spread(&mut [3.0, 1.0, 2.0]), (1.0, 2.0, 3.0));
+        assert_eq!(spread(&mut [4.0, 1.0, 3.0, 2.0]), (1.0, 2.5, 4.0));
+        assert_eq!(spread(&mut [5.0]), (5.0, 5.0, 5.0));
+    }
 }
