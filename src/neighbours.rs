@@ -139,21 +139,27 @@ impl CellGrid {
         // particle against 4 bytes per particle of memory (0.2 % of a step)
         for &xi in x {
             let c = self.cell_index(xi);
-            self.start[c + 1] += 1;
+            self.start[c] += 1;
         }
-        for c in 0..nc {
-            self.start[c + 1] += self.start[c];
+        // start[c] = the end of cell c in the order (inclusive prefix sums of the counts)
+        for c in 1..nc {
+            self.start[c] += self.start[c - 1];
         }
-        self.order.clear();
-        self.order.resize(x.len() + PAD, u32::MAX);
-        // fill with a running cursor per cell, reusing `start` shifted by one
-        let mut cursor: Vec<u32> = Vec::new();
-        std::mem::swap(&mut cursor, &mut self.order);
-        for (i, &xi) in x.iter().enumerate() {
+        self.start[nc] = x.len() as u32;
+        // the order filled from the back, each cell's end moving down to its start: the
+        // particles of a cell in increasing index (a stable counting sort), and start[c]
+        // left at the start of cell c with no shift of the array. The order keeps its
+        // length between builds of as many positions: every entry but the padding is
+        // written here, and the padding stays u32::MAX.
+        if self.order.len() != x.len() + PAD {
+            self.order.clear();
+            self.order.resize(x.len() + PAD, u32::MAX);
+        }
+        for (i, &xi) in x.iter().enumerate().rev() {
             let c = self.cell_index(xi);
             let slot = &mut self.start[c];
-            cursor[*slot as usize] = i as u32;
-            *slot += 1;
+            *slot -= 1;
+            self.order[*slot as usize] = i as u32;
         }
         // the positions gathered in that order (written once each, no fill first; in
         // parallel: a gather, the same for any thread count)
@@ -163,14 +169,10 @@ impl CellGrid {
         }
         self.sorted_x.clear();
         self.sorted_x.reserve_exact(x.len() + PAD);
-        let ids = &cursor[..x.len()];
+        let ids = &self.order[..x.len()];
         self.sorted_x
             .par_extend(ids.par_iter().with_min_len(4096).map(|&i| x[i as usize]));
         self.sorted_x.extend([DVec2::ZERO; PAD]);
-        // restore starts: start[c] now holds the end of cell c == start of c+1
-        self.start.copy_within(0..nc, 1);
-        self.start[0] = 0;
-        self.order = cursor;
     }
 
     /// Number of positions (after the first) whose cell index is below that of the position
@@ -793,6 +795,21 @@ mod tests {
         assert!(seen.iter().enumerate().all(|(i, &p)| p as usize == i));
         let cells: Vec<usize> = perm.iter().map(|&p| g.cell_index(x[p as usize])).collect();
         assert!(cells.windows(2).all(|w| w[0] <= w[1]));
+        // stable: a cell's particles in increasing index
+        let mut stable = perm.windows(2).zip(cells.windows(2));
+        assert!(stable.all(|(p, c)| c[0] < c[1] || p[0] < p[1]));
+        // a build over as many other positions (the order's length kept) is a fresh
+        // grid's build, cell ranges, order and padding alike
+        let y: Vec<DVec2> = (0..1000)
+            .map(|_| DVec2::new(rng(&mut seed), rng(&mut seed)))
+            .collect();
+        g.build(&y);
+        let mut fresh = CellGrid::default();
+        fresh.set_bounds(DVec2::ZERO, DVec2::ONE, 0.2);
+        fresh.build(&y);
+        assert_eq!((&g.start, &g.order), (&fresh.start, &fresh.order));
+        assert!(g.order[1000..].iter().all(|&k| k == u32::MAX));
+        assert_eq!(g.cell_range(g.n_cells() - 1).end, 1000);
         let sorted: Vec<DVec2> = perm.iter().map(|&p| x[p as usize]).collect();
         assert_eq!(g.cell_order_breaks(&sorted), 0);
         // random order: about half of the neighbours in memory are out of cell order
