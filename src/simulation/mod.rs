@@ -989,6 +989,20 @@ impl Simulation {
                         &c[r.clone()],
                         &lambda[r.clone()],
                     );
+                    // the end-of-step state of particle j, of kind k (checks::StepSummary's
+                    // tests read it)
+                    let state_of =
+                        |k: Kind, j: usize, v: DVec2, rho: f64, stress: Option<&SymTensor>| {
+                            ParticleState {
+                                kind: k,
+                                x: x[j],
+                                v,
+                                rho,
+                                acc: acc[j],
+                                drho: drho[j],
+                                stress: stress.copied().unwrap_or_default(),
+                            }
+                        };
                     let mut maxima = LaneMaxima::default();
                     let lanes_here = four_lanes && stc.is_none();
                     for g in (0..vc.len()).step_by(LANES) {
@@ -1019,16 +1033,13 @@ impl Simulation {
                                 let mut wk = [0.0; 5];
                                 half_kick(v, rho, acc[j], drho[j], dt);
                                 wk[4] += clamp_tension(rho, rho_clamp, p_min, mass2[j]);
-                                let state = ParticleState {
-                                    kind: Kind::Fluid,
-                                    x: x[j],
-                                    v: *v,
-                                    rho: *rho,
-                                    acc: acc[j],
-                                    drho: drho[j],
-                                    stress: opt_slot(&mut stc, j)
-                                        .map_or(SymTensor::default(), |s| *s),
-                                };
+                                let state = state_of(
+                                    Kind::Fluid,
+                                    j,
+                                    *v,
+                                    *rho,
+                                    opt_slot(&mut stc, j).as_deref(),
+                                );
                                 tally(&tests, &mut sum, &state, lambda[j], c[j], wk);
                                 continue;
                             }
@@ -1037,16 +1048,13 @@ impl Simulation {
                                 // alone (no spray, no time-step criteria, a zero ledger entry)
                                 let (v, rho) = (&mut vc[j], &mut rhoc[j]);
                                 (*v, *rho) = (v_eval[j], rho_eval[j]);
-                                let state = ParticleState {
-                                    kind: Kind::Wall,
-                                    x: x[j],
-                                    v: *v,
-                                    rho: *rho,
-                                    acc: acc[j],
-                                    drho: drho[j],
-                                    stress: opt_slot(&mut stc, j)
-                                        .map_or(SymTensor::default(), |s| *s),
-                                };
+                                let state = state_of(
+                                    Kind::Wall,
+                                    j,
+                                    *v,
+                                    *rho,
+                                    opt_slot(&mut stc, j).as_deref(),
+                                );
                                 sum.offenders += u32::from(tests.may_offend(&state));
                                 continue;
                             }
@@ -1115,15 +1123,7 @@ impl Simulation {
                                 *rho = rho_eval[j];
                             }
                             // the end-of-step tests on the new state (checks::StepSummary)
-                            let state = ParticleState {
-                                kind: kind[j],
-                                x: x[j],
-                                v: *v,
-                                rho: *rho,
-                                acc: acc[j],
-                                drho: drho[j],
-                                stress: st.map_or(SymTensor::default(), |s| *s),
-                            };
+                            let state = state_of(kind[j], j, *v, *rho, st.as_deref());
                             tally(&tests, &mut sum, &state, lambda[j], c[j], wk);
                         }
                     }
