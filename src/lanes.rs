@@ -1,7 +1,7 @@
 //! Four-lane f64 arithmetic for the pair loops: `F4` holds one quantity of four pairs and
 //! every operation acts lane by lane.
 //!
-//! Where the build targets AVX (the repository's `.cargo/config.toml` builds for the native
+//! Where the build targets AVX2 (the repository's `.cargo/config.toml` builds for the native
 //! CPU), `F4` is one 256-bit register and each operation one AVX instruction; elsewhere it
 //! is four f64 and each operation four scalar ones. Stable Rust has no portable SIMD type,
 //! and the compiler did not pack plain four-element arrays into vector registers for the
@@ -14,14 +14,20 @@ use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssi
 /// The number of lanes.
 pub const LANES: usize = 4;
 
-#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx",
+    target_feature = "avx2"
+))]
 mod imp {
     //! AVX: one `__m256d` per `F4`.
     //!
-    //! SAFETY (every `unsafe` block below): these intrinsics need AVX, and this module is
-    //! compiled only when the build's target has it (`cfg(target_feature = "avx")`), so the
-    //! CPU the binary is built for executes them; loads and stores go through Rust arrays of
-    //! exactly four f64.
+    //! SAFETY (every `unsafe` block below): these intrinsics need AVX, and two of them
+    //! (`_mm256_permute4x64_pd`, in `distances2` and `point_lengths2`) AVX2; this module is
+    //! compiled only when the build's target has both (`cfg(target_feature = "avx",
+    //! target_feature = "avx2")`: an AVX-only CPU, as the first AVX generations, takes the
+    //! portable lanes), so the CPU the binary is built for executes them; loads and stores go
+    //! through Rust arrays of exactly four f64.
     use std::arch::x86_64::*;
 
     #[derive(Clone, Copy, Debug)]
@@ -217,12 +223,23 @@ mod imp {
     };
 }
 
-#[cfg(not(all(target_arch = "x86_64", target_feature = "avx")))]
+#[cfg(not(all(
+    target_arch = "x86_64",
+    target_feature = "avx",
+    target_feature = "avx2"
+)))]
 use portable as imp;
 
 /// Portable: four f64, each operation lane by lane (compiled everywhere, so that the tests
 /// hold it to the AVX form where the build has AVX).
-#[cfg_attr(all(target_arch = "x86_64", target_feature = "avx"), allow(dead_code))]
+#[cfg_attr(
+    all(
+        target_arch = "x86_64",
+        target_feature = "avx",
+        target_feature = "avx2"
+    ),
+    allow(dead_code)
+)]
 mod portable {
     #[derive(Clone, Copy, Debug)]
     pub struct Raw(pub [f64; 4]);
