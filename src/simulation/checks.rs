@@ -409,9 +409,11 @@ mod step_tests {
     /// slip plane or periodic wrap) is the general path, operation for operation: the
     /// same run with a slip plane far outside the domain (it mirrors nothing and reflects
     /// nothing, but makes the run not lean) ends in bitwise the same state, planar (the
-    /// coarse dam break, 150 steps) and axisymmetric (the coarse clean bubble, 60 steps):
+    /// coarse dam break, 150 steps) and axisymmetric (the coarse clean bubble, 60 steps, and
+    /// the coarse bubble near the wall, 40 steps, with the tension clamp and a solid):
     /// positions, velocities, densities, time and the energy ledger. This holds the
-    /// four-lane path of `kick_lanes` too, which both runs take for most of their liquid;
+    /// four-lane path of `kick_lanes` too, which the first two runs take for most of their
+    /// liquid;
     /// no particle of these runs crosses the axis (no coarse case's does: their
     /// `axis_reflections` are 0), so that branch is held to the scalar one by
     /// `kick_lanes`' own tests.
@@ -423,7 +425,14 @@ mod step_tests {
         )
         .unwrap();
         let bubble = crate::validate::rayleigh_plesset::clean_case(0.095e-3, 60e6).unwrap();
-        for (case, steps) in [(dam, 150), (bubble, 60)] {
+        // the coupled case: tension clamp and solid state (the short paths' clamp, beside
+        // solid particles; the four-lane path does not serve the clamp)
+        let near_wall = crate::case::Case::from_toml(
+            include_str!("../../cases/bubble_near_wall.toml"),
+            "cases/bubble_near_wall.toml",
+        )
+        .unwrap();
+        for (case, steps) in [(dam, 150), (bubble, 60), (near_wall, 40)] {
             let run = |plane: Option<f64>| {
                 let built = case.build(Some("coarse"), 2).unwrap();
                 let mut setup = built.setup;
