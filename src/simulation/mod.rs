@@ -833,9 +833,9 @@ impl Simulation {
                                 continue;
                             }
                             if lean && kind[j] == Kind::Wall {
-                                // the general path below for a fixed wall particle, operation for operation
-                                // (its ledger entry, zero, left out: adding +0 to a sum that is never -0
-                                // changes nothing)
+                                // the general path below for a fixed wall particle, operation for
+                                // operation (its ledger entry, zero, left out: adding +0 to a sum
+                                // that is never -0 changes nothing)
                                 let (x, v) = (&mut xc[j], &mut vc[j]);
                                 *v = DVec2::ZERO;
                                 let mut xn = *x + dt * (*v + DVec2::ZERO);
@@ -864,8 +864,9 @@ impl Simulation {
                                         .as_deref_mut()
                                         .expect("a solid particle has its solid state");
                                     if let (true, Some(sd)) = (failing[i] > 0, solid) {
-                                        // the ramp's release, trapezoid in the stored energy: the half
-                                        // at the start of the step (the other half after the kick)
+                                        // the ramp's release, trapezoid in the stored energy: the
+                                        // half at the start of the step (the other half after the
+                                        // kick)
                                         wk[3] = 0.5
                                             * damage_factor_change(&sd.damage, failing[i])
                                             * sd.stored_energy(mass[j], *rho, st);
@@ -893,14 +894,16 @@ impl Simulation {
                                 xn += dr;
                                 let d_rho = shift_density_correction(dr, grad[i], *rho);
                                 if shift_v {
-                                    // kinetic energy of the velocity correction, booked with the shift
+                                    // kinetic energy of the velocity correction, booked with the
+                                    // shift
                                     let dv = shift_velocity_change(dr, grad_v[i]);
                                     wk[2] +=
                                         mass[j] * v.dot(dv) + 0.5 * mass[j] * dv.length_squared();
                                     *v += dv;
                                 }
-                                // its internal energy m p/rho^2 d_rho at the midpoint density (second
-                                // order in d_rho <= 1 % rho, and without the powf of the exact e(rho))
+                                // its internal energy m p/rho^2 d_rho at the midpoint density
+                                // (second order in d_rho <= 1 % rho, and without the powf of the
+                                // exact e(rho))
                                 let mid = *rho + 0.5 * d_rho;
                                 wk[2] +=
                                     mass[j] * tait.pressure(mid).max(p_min) / (mid * mid) * d_rho;
@@ -917,7 +920,8 @@ impl Simulation {
                             *x = wrap_periodic(xn, &periodic);
                             refl += reflected as u64;
                             sum = add_entries(sum, wk);
-                            // the predictor: the second half kick with the rates of the step's start
+                            // the predictor: the second half kick with the rates of the step's
+                            // start
                             if kind[j].is_dynamic() {
                                 (*ve, *re) = predicted(*v, *rho, acc[j], drho[j], dt);
                                 if let (Kind::Fluid, Some(rc)) = (kind[j], rho_clamp) {
@@ -989,12 +993,12 @@ impl Simulation {
                         &c[r.clone()],
                         &lambda[r.clone()],
                     );
-                    // the end-of-step state of particle j, of kind k (checks::StepSummary's
+                    // the end-of-step state of particle j, of kind `of` (checks::StepSummary's
                     // tests read it)
                     let state_of =
-                        |k: Kind, j: usize, v: DVec2, rho: f64, stress: Option<&SymTensor>| {
+                        |of: Kind, j: usize, v: DVec2, rho: f64, stress: Option<&SymTensor>| {
                             ParticleState {
-                                kind: k,
+                                kind: of,
                                 x: x[j],
                                 v,
                                 rho,
@@ -1044,8 +1048,9 @@ impl Simulation {
                                 continue;
                             }
                             if lean && kind[j] == Kind::Wall {
-                                // the general path below for a fixed wall particle: its tally is the screen
-                                // alone (no spray, no time-step criteria, a zero ledger entry)
+                                // the general path below for a fixed wall particle: its tally is
+                                // the screen alone (no spray, no time-step criteria, a zero ledger
+                                // entry)
                                 let (v, rho) = (&mut vc[j], &mut rhoc[j]);
                                 (*v, *rho) = (v_eval[j], rho_eval[j]);
                                 let state = state_of(
@@ -1093,9 +1098,9 @@ impl Simulation {
                                     let rr = sd.return_map(*st + dstress[i] * (0.5 * dt), *ep, dt);
                                     *st = rr.s;
                                     *ep += rr.d_eps_p;
-                                    // plastic work S:d(eps^p) = sigma_eq d(eps_p) per unit volume; of a
-                                    // failing particle only the share its stored energy still counts
-                                    // (mean energy factor over the step)
+                                    // plastic work S:d(eps^p) = sigma_eq d(eps_p) per unit volume;
+                                    // of a failing particle only the share its stored energy still
+                                    // counts (mean energy factor over the step)
                                     let d_phi = damage_factor_change(&sd.damage, *failing);
                                     let phi = sd.damage.energy_factor(*failing) + 0.5 * d_phi;
                                     wk[0] = -phi * mass2[j] / *rho * st.von_mises() * rr.d_eps_p;
