@@ -7,6 +7,7 @@
 
 use crate::lanes::{F4, M4};
 use glam::DVec2;
+use std::ops::{Add, Mul};
 
 /// Pair contribution V_b (v_a - v_b) . grad_a W_ab to -div_2D v (1/s); multiply the sum by rho_a.
 #[inline(always)]
@@ -32,24 +33,33 @@ pub const SMALL_EXPONENT: f64 = 1.0 / 1024.0;
 #[inline(always)]
 pub fn exp_of_small(x: f64) -> f64 {
     if x.abs() < SMALL_EXPONENT {
-        const C3: f64 = 1.0 / 6.0;
-        const C4: f64 = 1.0 / 24.0;
-        1.0 + x * (1.0 + x * (0.5 + x * (C3 + x * C4)))
+        taylor4(x)
     } else {
         x.exp()
     }
 }
 
 /// `exp_of_small` of four exponents, lane by lane, where all four take its polynomial
-/// (|x| < SMALL_EXPONENT): the same Horner steps, so each lane is bitwise the scalar
-/// value; None where any lane needs the library's exp (the caller then takes the scalar
-/// path for all four).
+/// (|x| < SMALL_EXPONENT): the same Horner steps (one `taylor4` for both), so each lane is
+/// bitwise the scalar value; None where any lane needs the library's exp (the caller then
+/// takes the scalar path for all four).
 #[inline(always)]
 pub fn exp_of_small4(x: F4) -> Option<F4> {
+    (x.abs().less_mask(F4::splat(SMALL_EXPONENT)) == M4::ALL).then(|| taylor4(x))
+}
+
+/// The degree-4 Taylor polynomial of exp in Horner form, 1 + x (1 + x (1/2 + x (1/6 +
+/// x/24))), for one value or four lanes: one sequence of operations, so the lanes and the
+/// scalar round alike.
+#[inline(always)]
+fn taylor4<T>(x: T) -> T
+where
+    T: Copy + Mul<T, Output = T> + Mul<f64, Output = T>,
+    f64: Add<T, Output = T>,
+{
     const C3: f64 = 1.0 / 6.0;
     const C4: f64 = 1.0 / 24.0;
-    (x.abs().less_mask(F4::splat(SMALL_EXPONENT)) == M4::ALL)
-        .then(|| 1.0 + x * (1.0 + x * (0.5 + x * (C3 + x * C4))))
+    1.0 + x * (1.0 + x * (0.5 + x * (C3 + x * C4)))
 }
 
 #[cfg(test)]
