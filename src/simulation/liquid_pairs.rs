@@ -40,6 +40,9 @@ pub(super) struct LiquidPairs<'a> {
     pub(super) p_ext: &'a [f64],
     pub(super) geom: Geometry,
     pub(super) h: f64,
+    /// 0.01 h^2, the softening of the viscous pressure's denominator
+    /// (physics::viscosity), computed once per pass as there: (0.01 h) h.
+    pub(super) eta2: f64,
     pub(super) beta: f64,
     /// Factor on grad W (simulation::liquid_gradient_scale).
     pub(super) g_scale: f64,
@@ -452,7 +455,7 @@ impl LiquidPairs<'_> {
         let gw = xab.scale(f * self.g_scale);
         let vab = V4::splat(a.v) - d.vb;
         // Monaghan's viscous pressure rho_bar (-alpha c_bar mu + beta mu^2)
-        let mu = self.h * vab.dot(xab).min_with(0.0) / (r2 + 0.01 * self.h * self.h);
+        let mu = self.h * vab.dot(xab).min_with(0.0) / (r2 + self.eta2);
         let (c_bar, rho_bar) = (0.5 * (a.c + d.c), 0.5 * (a.rho + d.rho));
         let q = rho_bar * (-(0.5 * (a.alpha + d.alpha)) * c_bar * mu + self.beta * mu * mu);
         // ring weights w_b / w_a (Geometry::radius_weight: r in axisymmetric geometry)
@@ -1005,6 +1008,7 @@ mod tests {
             p_ext: &[],
             geom,
             h: s.h,
+            eta2: 0.01 * s.h * s.h,
             beta: if on(7) { 2.0 } else { 0.0 },
             g_scale: if on(6) { 1.0 } else { 1.0 / 1.07 },
             symmetric: !on(0),

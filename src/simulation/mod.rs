@@ -2194,6 +2194,7 @@ impl Simulation {
             p_ext,
             geom,
             h,
+            eta2: 0.01 * h * h,
             beta,
             g_scale,
             symmetric,
