@@ -160,6 +160,23 @@ mod imp {
             Raw(_mm256_permute4x64_pd::<0b11_01_10_00>(h))
         }
     }
+    /// Lane k: the lanes of the k-th of a, b, c, d added in order, ((x0 + x1) + x2) + x3,
+    /// for all four at once: a 4 x 4 transpose (four unpacks, four 128-bit permutes), then
+    /// three vertical adds.
+    #[inline(always)]
+    pub fn sums4(a: Raw, b: Raw, c: Raw, d: Raw) -> Raw {
+        unsafe {
+            // (a0, b0, a2, b2), (a1, b1, a3, b3), and the same of c and d
+            let (ab0, ab1) = (_mm256_unpacklo_pd(a.0, b.0), _mm256_unpackhi_pd(a.0, b.0));
+            let (cd0, cd1) = (_mm256_unpacklo_pd(c.0, d.0), _mm256_unpackhi_pd(c.0, d.0));
+            // lane l of each of a, b, c, d: (a_l, b_l, c_l, d_l)
+            let l0 = _mm256_permute2f128_pd::<0x20>(ab0, cd0);
+            let l1 = _mm256_permute2f128_pd::<0x20>(ab1, cd1);
+            let l2 = _mm256_permute2f128_pd::<0x31>(ab0, cd0);
+            let l3 = _mm256_permute2f128_pd::<0x31>(ab1, cd1);
+            Raw(_mm256_add_pd(_mm256_add_pd(_mm256_add_pd(l0, l1), l2), l3))
+        }
+    }
     /// Bit l set where `a[l] == v`.
     #[inline(always)]
     pub fn equal_mask_u32(a: [u32; 4], v: u32) -> u8 {
@@ -346,6 +363,11 @@ mod portable {
         }))
     }
     #[inline(always)]
+    pub fn sums4(a: Raw, b: Raw, c: Raw, d: Raw) -> Raw {
+        let s = |x: Raw| x.0[0] + x.0[1] + x.0[2] + x.0[3];
+        Raw([s(a), s(b), s(c), s(d)])
+    }
+    #[inline(always)]
     pub fn equal_mask_u32(a: [u32; 4], v: u32) -> u8 {
         (0..4).fold(0, |m, l| m | u8::from(a[l] == v) << l)
     }
@@ -486,6 +508,13 @@ impl F4 {
     pub fn sum(self) -> f64 {
         let a = self.to_array();
         a[0] + a[1] + a[2] + a[3]
+    }
+
+    /// The `sum` of each of four, lane k for `v[k]` (bitwise each one's `sum`): one
+    /// transpose and three adds for the four rather than a horizontal sum each.
+    #[inline(always)]
+    pub fn sums4(v: [F4; LANES]) -> F4 {
+        F4(imp::sums4(v[0].0, v[1].0, v[2].0, v[3].0))
     }
 }
 
@@ -841,6 +870,66 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// `F4::sums4` is each vector's `sum` (lanes added in order), bitwise, in the active
+    /// form and the portable one: on values where the order of the adds shows (large and
+    /// small magnitudes, cancellations, signed zeros, infinities, NaN).
+    #[test]
+    fn four_sums_are_each_ones_sum() {
+        let mut seed = 21u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            match seed >> 59 {
+                0 => f64::NAN,
+                1 => 0.0,
+                2 => -0.0,
+                3 => f64::INFINITY,
+                4 => f64::NEG_INFINITY,
+                5..=12 => u * 1e16,
+                _ => u,
+            }
+        };
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        let (mut order_shows, mut neg_zero) = (0, 0);
+        // a sum of -0 (all four lanes -0) and of two opposite infinities (NaN) among them
+        let chosen = [
+            [-0.0; 4],
+            [f64::INFINITY, 1.0, f64::NEG_INFINITY, 2.0],
+            [1e16, 1.0, -1e16, 1.0],
+            [0.1, 0.2, 0.3, -0.6],
+        ];
+        for trial in 0..20000 {
+            let mut v: [[f64; 4]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
+            if trial == 0 {
+                v = chosen;
+            }
+            let got = F4::sums4(v.map(F4::new)).to_array();
+            let raw = v.map(super::portable::Raw);
+            let portable = super::portable::sums4(raw[0], raw[1], raw[2], raw[3]).0;
+            for k in 0..LANES {
+                let want = F4::new(v[k]).sum();
+                assert!(
+                    same(got[k], want),
+                    "{:?}: {} against {}",
+                    v[k],
+                    got[k],
+                    want
+                );
+                assert!(same(portable[k], want), "portable {:?}", v[k]);
+                // the test can tell the order: another association gives other bits
+                let other = (v[k][0] + v[k][1]) + (v[k][2] + v[k][3]);
+                order_shows += usize::from(!same(other, want));
+                neg_zero += usize::from(want == 0.0 && want.is_sign_negative());
+            }
+        }
+        assert!(
+            order_shows > 1000 && neg_zero > 0,
+            "{order_shows} {neg_zero}"
+        );
     }
 
     /// The flat-point operations of the kicks' four-lane path: `from_points` and

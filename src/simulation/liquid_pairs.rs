@@ -752,20 +752,27 @@ impl LiquidSums {
     /// order 0, 1, 2, 3 (deterministic).
     #[inline(always)]
     pub(super) fn with_lanes(self, l: &LaneSums) -> LiquidSums {
+        // the lane sums four at a time (F4::sums4, bitwise each one's F4::sum)
+        let [fx, fy, vx, vy] = F4::sums4([l.force.x, l.force.y, l.f_visc.x, l.f_visc.y]).to_array();
+        let [ex, ey, div, div_ext] = F4::sums4([l.f_ext.x, l.f_ext.y, l.div, l.div_ext]).to_array();
+        let [hf, dvr, hf_ext, dvr_ext] = F4::sums4([l.hf, l.dvr, l.hf_ext, l.dvr_ext]).to_array();
+        let [diff, sx, sy, m0] = F4::sums4([l.diff, l.smooth.x, l.smooth.y, l.m[0]]).to_array();
+        let [m1, m2, gx, gy] = F4::sums4([l.m[1], l.m[2], l.gr.x, l.gr.y]).to_array();
+        let v = |x: f64, y: f64| DVec2::new(x, y);
         LiquidSums {
-            force: l.force.sum() + self.force,
-            f_visc: l.f_visc.sum() + self.f_visc,
-            f_ext: l.f_ext.sum() + self.f_ext,
-            div: l.div.sum() + self.div,
-            div_ext: l.div_ext.sum() + self.div_ext,
-            hflux: l.hf.sum() + self.hflux,
-            dvr: l.dvr.sum() + self.dvr,
-            hflux_ext: l.hf_ext.sum() + self.hflux_ext,
-            dvr_ext: l.dvr_ext.sum() + self.dvr_ext,
-            diff: l.diff.sum() + self.diff,
-            smooth: l.smooth.sum() + self.smooth,
-            m: [0, 1, 2].map(|k| l.m[k].sum() + self.m[k]),
-            gr: l.gr.sum() + self.gr,
+            force: v(fx, fy) + self.force,
+            f_visc: v(vx, vy) + self.f_visc,
+            f_ext: v(ex, ey) + self.f_ext,
+            div: div + self.div,
+            div_ext: div_ext + self.div_ext,
+            hflux: hf + self.hflux,
+            dvr: dvr + self.dvr,
+            hflux_ext: hf_ext + self.hflux_ext,
+            dvr_ext: dvr_ext + self.dvr_ext,
+            diff: diff + self.diff,
+            smooth: v(sx, sy) + self.smooth,
+            m: [m0 + self.m[0], m1 + self.m[1], m2 + self.m[2]],
+            gr: v(gx, gy) + self.gr,
             gc: l.shift.sum() + self.gc,
             acc_contact: self.acc_contact,
             u_contact: self.u_contact,
