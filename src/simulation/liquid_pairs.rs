@@ -748,10 +748,10 @@ impl LaneSums {
 }
 
 impl LiquidSums {
-    /// These sums (the solid pairs') plus the liquid pairs' lane sums, the lanes added in
-    /// order 0, 1, 2, 3 (deterministic).
+    /// The liquid pairs' lane sums alone, the lanes added in order 0, 1, 2, 3
+    /// (deterministic): a particle's total where it has no solid neighbour.
     #[inline(always)]
-    pub(super) fn with_lanes(self, l: &LaneSums) -> LiquidSums {
+    pub(super) fn of_lanes(l: &LaneSums) -> LiquidSums {
         // the lane sums four at a time (F4::sums4, bitwise each one's F4::sum)
         let [fx, fy, vx, vy] = F4::sums4([l.force.x, l.force.y, l.f_visc.x, l.f_visc.y]).to_array();
         let [ex, ey, div, div_ext] = F4::sums4([l.f_ext.x, l.f_ext.y, l.div, l.div_ext]).to_array();
@@ -760,20 +760,48 @@ impl LiquidSums {
         let [m1, m2, gx, gy] = F4::sums4([l.m[1], l.m[2], l.gr.x, l.gr.y]).to_array();
         let v = |x: f64, y: f64| DVec2::new(x, y);
         LiquidSums {
-            force: v(fx, fy) + self.force,
-            f_visc: v(vx, vy) + self.f_visc,
-            f_ext: v(ex, ey) + self.f_ext,
-            div: div + self.div,
-            div_ext: div_ext + self.div_ext,
-            hflux: hf + self.hflux,
-            dvr: dvr + self.dvr,
-            hflux_ext: hf_ext + self.hflux_ext,
-            dvr_ext: dvr_ext + self.dvr_ext,
-            diff: diff + self.diff,
-            smooth: v(sx, sy) + self.smooth,
-            m: [m0 + self.m[0], m1 + self.m[1], m2 + self.m[2]],
-            gr: v(gx, gy) + self.gr,
-            gc: l.shift.sum() + self.gc,
+            force: v(fx, fy),
+            f_visc: v(vx, vy),
+            f_ext: v(ex, ey),
+            div,
+            div_ext,
+            hflux: hf,
+            dvr,
+            hflux_ext: hf_ext,
+            dvr_ext,
+            diff,
+            smooth: v(sx, sy),
+            m: [m0, m1, m2],
+            gr: v(gx, gy),
+            gc: l.shift.sum(),
+            acc_contact: DVec2::ZERO,
+            u_contact: 0.0,
+        }
+    }
+
+    /// These sums (the solid pairs') plus the liquid pairs' lane sums (`of_lanes`), each
+    /// lane total on the left. Where no solid pair was added (all of these +0), the result
+    /// is bitwise `of_lanes`: a lane total is never -0 (each lane starts at +0, and a sum
+    /// in round-to-nearest is -0 only where both terms are), so adding +0 leaves it as it
+    /// is; the force pass takes `of_lanes` alone in runs without a solid particle.
+    #[inline(always)]
+    pub(super) fn with_lanes(self, l: &LaneSums) -> LiquidSums {
+        let t = LiquidSums::of_lanes(l);
+        LiquidSums {
+            force: t.force + self.force,
+            f_visc: t.f_visc + self.f_visc,
+            f_ext: t.f_ext + self.f_ext,
+            div: t.div + self.div,
+            div_ext: t.div_ext + self.div_ext,
+            hflux: t.hflux + self.hflux,
+            dvr: t.dvr + self.dvr,
+            hflux_ext: t.hflux_ext + self.hflux_ext,
+            dvr_ext: t.dvr_ext + self.dvr_ext,
+            diff: t.diff + self.diff,
+            smooth: t.smooth + self.smooth,
+            m: [0, 1, 2].map(|k| t.m[k] + self.m[k]),
+            gr: t.gr + self.gr,
+            gc: t.gc + self.gc,
             acc_contact: self.acc_contact,
             u_contact: self.u_contact,
         }
@@ -1228,5 +1256,97 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Without solid pairs the total the force pass takes in runs without a solid
+    /// particle (`LiquidSums::of_lanes`) and the general one (`with_lanes`) are bitwise
+    /// each lane sum's `F4::sum` plus the zero solid sum, as the total was computed before
+    /// `of_lanes`: on batches of random lengths in both geometries and every kernel, with
+    /// sums that are exactly zero (those a form never writes) among them, field by field
+    /// to the bit (two fields swapped in `of_lanes` fail it).
+    #[test]
+    fn solid_free_totals_are_the_lane_totals() {
+        let mut seed = 17u64;
+        let bits = |t: &LiquidSums| {
+            let v = |d: DVec2| [d.x.to_bits(), d.y.to_bits()];
+            let mut b = Vec::new();
+            for d in [
+                t.force,
+                t.f_visc,
+                t.f_ext,
+                t.smooth,
+                t.gr,
+                t.gc,
+                t.acc_contact,
+            ] {
+                b.extend(v(d));
+            }
+            for x in [
+                t.div,
+                t.div_ext,
+                t.hflux,
+                t.dvr,
+                t.hflux_ext,
+                t.dvr_ext,
+                t.diff,
+            ] {
+                b.push(x.to_bits());
+            }
+            b.extend(t.m.map(f64::to_bits));
+            b.push(t.u_contact.to_bits());
+            b
+        };
+        let (mut zeros, mut compared) = (0, 0);
+        for (geom, kernel) in geometries_and_kernels() {
+            for trial in 0..40 {
+                let s = scene(&mut seed);
+                let lp = pairs(&s, geom, kernel, 0b0010_1000);
+                let a = particle_a(&s, geom);
+                let len = 1 + trial % 7;
+                let nb: Vec<u32> = (1..=len as u32).collect();
+                if nb.iter().any(|&b| lp.b.kind[b as usize].is_solid()) {
+                    continue;
+                }
+                let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
+                lp.add_batch(lp.form(), &a, &nb, &mut lanes, &mut sums);
+                let l = &lanes;
+                let z = LiquidSums::default();
+                let want = LiquidSums {
+                    force: l.force.sum() + z.force,
+                    f_visc: l.f_visc.sum() + z.f_visc,
+                    f_ext: l.f_ext.sum() + z.f_ext,
+                    div: l.div.sum() + z.div,
+                    div_ext: l.div_ext.sum() + z.div_ext,
+                    hflux: l.hf.sum() + z.hflux,
+                    dvr: l.dvr.sum() + z.dvr,
+                    hflux_ext: l.hf_ext.sum() + z.hflux_ext,
+                    dvr_ext: l.dvr_ext.sum() + z.dvr_ext,
+                    diff: l.diff.sum() + z.diff,
+                    smooth: l.smooth.sum() + z.smooth,
+                    m: [0, 1, 2].map(|k| l.m[k].sum() + z.m[k]),
+                    gr: l.gr.sum() + z.gr,
+                    gc: l.shift.sum() + z.gc,
+                    acc_contact: z.acc_contact,
+                    u_contact: z.u_contact,
+                };
+                let (alone, with) = (LiquidSums::of_lanes(&lanes), sums.with_lanes(&lanes));
+                assert_eq!(
+                    bits(&alone),
+                    bits(&want),
+                    "{geom:?} {kernel:?} trial {trial}"
+                );
+                assert_eq!(
+                    bits(&with),
+                    bits(&want),
+                    "{geom:?} {kernel:?} trial {trial}"
+                );
+                zeros += bits(&alone).iter().filter(|&&b| b == 0).count();
+                compared += 1;
+            }
+        }
+        assert!(
+            compared > 100 && zeros > 0,
+            "{compared} batches, {zeros} zero sums"
+        );
     }
 }

@@ -2211,6 +2211,8 @@ impl Simulation {
             ke,
         };
         let form = liquid_pairs.form();
+        // no solid particle in the run (its buffers exist whenever one does)
+        let solid_free = !self.solid_buffers;
         // the rates of particle a, with its power terms added to pow_sum
         #[allow(clippy::type_complexity)]
         let particle = |pow_sum: [f64; 5],
@@ -2313,7 +2315,12 @@ impl Simulation {
                 gc,
                 acc_contact,
                 u_contact,
-            } = sums.with_lanes(lanes);
+            } = if solid_free {
+                // no solid pair was added: bitwise the same total (LiquidSums::with_lanes)
+                LiquidSums::of_lanes(lanes)
+            } else {
+                sums.with_lanes(lanes)
+            };
             let mut acc = -force / ra + g + acc_contact;
             if ring {
                 acc += geom.hoop_pressure_acceleration(xa, pa, ra);
