@@ -525,6 +525,12 @@ impl M4 {
     /// No lane.
     pub const NONE: M4 = M4(0);
 
+    /// The mask of the low four bits of `b` (lane l = bit l).
+    #[inline(always)]
+    pub fn from_bits(b: u8) -> M4 {
+        M4(b & 15)
+    }
+
     /// The mask of four flags.
     #[inline(always)]
     pub fn from_flags(f: [bool; LANES]) -> M4 {
@@ -769,6 +775,7 @@ mod tests {
             want.0
         );
         assert_eq!(want, M4(0b1001));
+        assert_eq!(M4::from_bits(0b1_0110), M4(0b0110));
         for n in 0..6 {
             assert_eq!(M4::first(n).count(), n.min(LANES));
             assert_eq!(M4::first(n), M4::from_flags(std::array::from_fn(|l| l < n)));
