@@ -200,7 +200,7 @@ mod imp {
 
     /// Per four-bit mask, the byte shuffle that moves the selected 32-bit entries to the
     /// front, in order (the rest taken from entry 0: never read).
-    static COMPRESS: [[u8; 16]; 16] = {
+    const COMPRESS: [[u8; 16]; 16] = {
         let mut t = [[0u8; 16]; 16];
         let mut m = 0;
         while m < 16 {

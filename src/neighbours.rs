@@ -265,13 +265,17 @@ impl CellGrid {
     ) {
         let batch = &mut room.0;
         let rows = self.candidate_rows(x, r2_max);
+        // the order and the positions cut to one length, so that a row's two slices take
+        // one bounds test (they have the same length: `build`)
+        let order = &self.order[..];
+        let sorted_x = &self.sorted_x[..order.len()];
         // the `len` candidates from sort position `start` of a row filtered into the batch;
         // only the particle's own row of cells (the middle one, `own`) can hold it
         let filter_row = |own: bool, start: usize, len: usize, batch: &mut _, k: usize| {
             let lanes = start..start + len.next_multiple_of(LANES);
             let cands = Candidates {
-                index: &self.order[lanes.clone()],
-                pos: &self.sorted_x[lanes],
+                index: &order[lanes.clone()],
+                pos: &sorted_x[lanes],
                 len,
             };
             if own {
@@ -446,7 +450,8 @@ fn filter_neighbours<const SKIP: bool>(
     // the valid lanes of each group without a table look-up (-1.0 % of a step's
     // instructions against M4::first per group)
     debug_assert!(c.len <= NEIGHBOUR_BATCH && NEIGHBOUR_BATCH <= 64);
-    let mut valid = u64::MAX.checked_shr(64 - c.len as u32).unwrap_or(0);
+    // (len 0: no group is read; the shift by 64 wraps to 0)
+    let mut valid = u64::MAX.wrapping_shr(64 - c.len as u32);
     let groups = c.index.chunks_exact(LANES).zip(c.pos.chunks_exact(LANES));
     for (index, pos) in groups {
         let index: [u32; LANES] = std::array::from_fn(|l| index[l]);
