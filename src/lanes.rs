@@ -199,9 +199,10 @@ mod imp {
     }
 
     /// Per four-bit mask, the byte shuffle that moves the selected 32-bit entries to the
-    /// front, in order (the rest taken from entry 0: never read).
+    /// front, in order, the slots after them filled with entry 0 (whole: so that every
+    /// slot holds one of the four entries; `M4::compress_into`).
     const COMPRESS: [[u8; 16]; 16] = {
-        let mut t = [[0u8; 16]; 16];
+        let mut t = [[0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3]; 16];
         let mut m = 0;
         while m < 16 {
             let (mut slot, mut l) = (0, 0);
@@ -576,8 +577,9 @@ impl M4 {
 
     /// Writes the entries of `a` in this mask's lanes, in order, to `out[k..]`, and returns
     /// k plus their number (one shuffle and one store of four entries where the build has
-    /// AVX: `out[k..k + 4]` must exist, and the entries past the selected ones are left
-    /// unspecified).
+    /// AVX: `out[k..k + 4]` must exist). The entries of `out[k..k + 4]` past the selected
+    /// ones become `a[0]` (AVX) or stay as they were (portable): either way each holds a
+    /// value that was in `a` or in `out` before.
     #[inline(always)]
     pub fn compress_into(self, a: [u32; LANES], out: &mut [u32], k: usize) -> usize {
         let dst: &mut [u32; LANES] = (&mut out[k..k + LANES]).try_into().expect("four slots");

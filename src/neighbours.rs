@@ -246,10 +246,14 @@ impl CellGrid {
         }
     }
 
-    /// Calls `f(batch)` with the neighbours j != `skip` of x (|x - x_j|^2 < `r2_max`, x_j
-    /// the positions the grid was built with), in the order of `for_each_candidate`, in
+    /// Calls `f(batch, len)` with the neighbours j != `skip` of x (|x - x_j|^2 < `r2_max`,
+    /// x_j the positions the grid was built with), in the order of `for_each_candidate`, in
     /// batches of up to `NEIGHBOUR_BATCH` indices (built in `room`), so that the caller can
-    /// compute their pair terms several at a time.
+    /// compute their pair terms several at a time: the batch's `len` neighbours are
+    /// `batch[..len]`, and `batch` runs on to whole groups of four (`len` rounded up) with
+    /// indices of particles of the grid (from earlier groups, or the room's initial zeros:
+    /// `M4::compress_into` writes nothing else), so that the caller can read its last group
+    /// of four whole and mask the lanes past `len`.
     ///
     /// The candidates are those of `candidate_rows` (the 5 x 5 cells less the corner cells
     /// out of reach: no neighbour is lost and the order is kept). They go into the batch
@@ -261,7 +265,7 @@ impl CellGrid {
         skip: usize,
         r2_max: f64,
         room: &mut NeighbourBuffer,
-        mut f: impl FnMut(&[u32]),
+        mut f: impl FnMut(&[u32], usize),
     ) {
         let batch = &mut room.0;
         let rows = self.candidate_rows(x, r2_max);
@@ -297,7 +301,7 @@ impl CellGrid {
             for r in &rows[3..] {
                 k = filter_row(false, r.start, r.len(), batch, k);
             }
-            f(&batch[..k]);
+            f(&batch[..k.next_multiple_of(LANES)], k);
             return;
         }
         for (row, range) in rows.into_iter().enumerate() {
@@ -311,11 +315,11 @@ impl CellGrid {
                     break;
                 }
                 // no room left: pass the batch on and go on in this row
-                f(&batch[..k]);
+                f(&batch[..k.next_multiple_of(LANES)], k);
                 k = 0;
             }
         }
-        f(&batch[..k]);
+        f(&batch[..k.next_multiple_of(LANES)], k);
     }
 
     /// The ranges of `order` of the five rows of five cells around x (rows iy - 2 to
@@ -636,9 +640,11 @@ mod tests {
                     }
                 });
                 let mut got = Vec::new();
-                g.for_each_neighbour_batch(x[i], i, r2, &mut room, |b| {
-                    assert!(b.len() <= NEIGHBOUR_BATCH);
-                    got.extend_from_slice(b);
+                g.for_each_neighbour_batch(x[i], i, r2, &mut room, |b, len| {
+                    assert!(len <= NEIGHBOUR_BATCH && b.len() == len.next_multiple_of(LANES));
+                    // the entries past len are indices of particles of the grid
+                    assert!(b.iter().all(|&j| (j as usize) < n));
+                    got.extend_from_slice(&b[..len]);
                 });
                 assert_eq!(got, want, "particle {i}");
                 let mut each = Vec::new();

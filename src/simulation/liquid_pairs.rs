@@ -249,16 +249,18 @@ impl LiquidPairs<'_> {
         form: Form,
         a: &LiquidA,
         nb: &[u32],
+        len: usize,
         lane_sums: &mut LaneSums,
         s: &mut LiquidSums,
     ) {
         debug_assert_eq!(form, self.form());
+        debug_assert_eq!(nb.len(), len.next_multiple_of(LANES));
         match form {
-            Form::Planar => self.add_batch_as::<{ Form::Planar as u8 }>(a, nb, lane_sums, s),
+            Form::Planar => self.add_batch_as::<{ Form::Planar as u8 }>(a, nb, len, lane_sums, s),
             Form::AxisymmetricFlux => {
-                self.add_batch_as::<{ Form::AxisymmetricFlux as u8 }>(a, nb, lane_sums, s)
+                self.add_batch_as::<{ Form::AxisymmetricFlux as u8 }>(a, nb, len, lane_sums, s)
             }
-            Form::General => self.add_batch_as::<{ Form::General as u8 }>(a, nb, lane_sums, s),
+            Form::General => self.add_batch_as::<{ Form::General as u8 }>(a, nb, len, lane_sums, s),
         }
     }
 
@@ -291,16 +293,22 @@ impl LiquidPairs<'_> {
         &self,
         a: &LiquidA,
         nb: &[u32],
+        len: usize,
         lane_sums: &mut LaneSums,
         s: &mut LiquidSums,
     ) {
         let on = self.switches::<FORM>();
         let fields = self.b.cut(on.corrected);
-        for chunk in nb.chunks(LANES) {
-            let m = chunk.len();
-            let b: [usize; LANES] = std::array::from_fn(|l| chunk[l.min(m - 1)] as usize);
+        // one bit per neighbour of the batch, four taken per group; the lanes past `len`
+        // hold indices of other particles (`CellGrid::for_each_neighbour_batch`), computed
+        // and masked out (a batch of no neighbour has no group)
+        debug_assert!(len <= 64);
+        let mut in_batch = u64::MAX.wrapping_shr(64 - len as u32);
+        for chunk in nb.chunks_exact(LANES) {
+            let b: [usize; LANES] = std::array::from_fn(|l| chunk[l] as usize);
             let kinds = KindLanes::of(b.map(|b| fields.kind[b]));
-            let valid = M4((1u8 << m) - 1);
+            let valid = M4::from_bits(in_batch as u8);
+            in_batch >>= LANES;
             let liquid = valid.and_not(kinds.solid);
             let mask = LaneMask {
                 liquid,
@@ -313,10 +321,10 @@ impl LiquidPairs<'_> {
                 &mask,
                 on,
             );
-            if valid.and(kinds.solid) != M4(0) {
-                for &b in chunk {
-                    let b = b as usize;
-                    if self.b.kind[b].is_solid() {
+            let solid = valid.and(kinds.solid);
+            if solid != M4(0) {
+                for (l, &b) in b.iter().enumerate() {
+                    if solid.0 & (1 << l) != 0 {
                         s.add_solid_pair(&self.solid_pair(a, b));
                     }
                 }
@@ -839,6 +847,14 @@ mod tests {
     use crate::physics::viscosity::monaghan_viscous_pressure;
 
     /// Deterministic numbers in [-0.5, 0.5) (crate::random).
+    /// A batch `nb` run on to whole groups of four with the index `fill`, as
+    /// `CellGrid::for_each_neighbour_batch` passes it (any particle's index past the batch).
+    fn padded(nb: &[u32], fill: u32) -> Vec<u32> {
+        let mut p = nb.to_vec();
+        p.resize(nb.len().next_multiple_of(LANES), fill);
+        p
+    }
+
     fn rng(seed: &mut u64) -> f64 {
         crate::random::unit(seed) - 0.5
     }
@@ -1178,7 +1194,7 @@ mod tests {
                 let nb: Vec<u32> = (1..8).collect();
                 let sums_of = |lanes: &mut LaneSums| {
                     let mut sums = LiquidSums::default();
-                    lp.add_batch(lp.form(), &a, &nb, lanes, &mut sums);
+                    lp.add_batch(lp.form(), &a, &padded(&nb, 0), nb.len(), lanes, &mut sums);
                     format!("{:?}", sums.with_lanes(lanes))
                 };
                 let new = sums_of(&mut LaneSums::default());
@@ -1186,7 +1202,8 @@ mod tests {
                 lp.add_batch(
                     lp.form(),
                     &a,
-                    &[7, 3, 5, 2, 6],
+                    &padded(&[7, 3, 5, 2, 6], 1),
+                    5,
                     &mut used,
                     &mut LiquidSums::default(),
                 );
@@ -1216,7 +1233,14 @@ mod tests {
             let a = particle_a(&s, geom);
             let nb: Vec<u32> = (1..8).collect();
             let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
-            lp.add_batch(lp.form(), &a, &nb, &mut lanes, &mut sums);
+            lp.add_batch(
+                lp.form(),
+                &a,
+                &padded(&nb, 0),
+                nb.len(),
+                &mut lanes,
+                &mut sums,
+            );
             let got = sums.with_lanes(&lanes);
             let (mut want, mut scale) = ([0.0; 8], [0.0; 8]);
             for &b in &nb {
@@ -1308,7 +1332,7 @@ mod tests {
                     continue;
                 }
                 let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
-                lp.add_batch(lp.form(), &a, &nb, &mut lanes, &mut sums);
+                lp.add_batch(lp.form(), &a, &padded(&nb, 0), len, &mut lanes, &mut sums);
                 let l = &lanes;
                 let z = LiquidSums::default();
                 let want = LiquidSums {
@@ -1348,5 +1372,47 @@ mod tests {
             compared > 100 && zeros > 0,
             "{compared} batches, {zeros} zero sums"
         );
+    }
+
+    /// The lanes past a batch's neighbours leave no trace: whichever particle the last
+    /// group runs on to (particle a itself, at distance zero; a solid particle, whose pair
+    /// would go to the solid sums; a boundary or a liquid one), the sums are bitwise the
+    /// same, for every batch length, geometry, kernel and set of switches (a mask that let
+    /// one lane through fails it).
+    #[test]
+    fn lanes_past_the_batch_leave_no_trace() {
+        let mut seed = 29u64;
+        let mut solid_fills = 0;
+        for (geom, kernel) in geometries_and_kernels() {
+            for flags in (0..256u32).step_by(7) {
+                let mut s = scene(&mut seed);
+                // the last particle solid, outside every batch below (a pair with it would
+                // read the solid fields, which this scene does not have: a panic)
+                let n = s.kind.len() as u32;
+                s.kind[n as usize - 1] = Kind::Solid;
+                let lp = pairs(&s, geom, kernel, flags);
+                let a = particle_a(&s, geom);
+                let solid = (0..n).find(|&j| lp.b.kind[j as usize].is_solid());
+                solid_fills += usize::from(solid.is_some());
+                for len in 1..n as usize - 1 {
+                    let nb: Vec<u32> = (1..=len as u32).collect();
+                    let sums_with = |fill: u32| {
+                        let (mut lanes, mut sums) = (LaneSums::default(), LiquidSums::default());
+                        let batch = padded(&nb, fill);
+                        lp.add_batch(lp.form(), &a, &batch, len, &mut lanes, &mut sums);
+                        format!("{:?}", sums.with_lanes(&lanes))
+                    };
+                    let want = sums_with(nb[len - 1]);
+                    for fill in [a.index as u32, 0, n - 2].into_iter().chain(solid) {
+                        assert_eq!(
+                            sums_with(fill),
+                            want,
+                            "{geom:?} {kernel:?} {flags:#b} {len}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(solid_fills > 0, "no scene with a solid particle");
     }
 }

@@ -2295,8 +2295,8 @@ impl Simulation {
             };
             liquid_pairs.clear_lanes(lanes);
             let mut sums = LiquidSums::default();
-            grid.for_each_neighbour_batch(xa, a, s2, room, |batch| {
-                liquid_pairs.add_batch(form, &la, batch, lanes, &mut sums)
+            grid.for_each_neighbour_batch(xa, a, s2, room, |batch, len| {
+                liquid_pairs.add_batch(form, &la, batch, len, lanes, &mut sums)
             });
             let LiquidSums {
                 force,
