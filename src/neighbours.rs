@@ -20,6 +20,10 @@ use rayon::prelude::*;
 /// particle with more takes several batches; the visit order is unchanged).
 pub const NEIGHBOUR_BATCH: usize = 64;
 
+// a batch's (and a row's) lanes are one bit each of a u64 (`filter_neighbours`, and the
+// liquid pair loop's mask of the lanes past a batch)
+const _: () = assert!(NEIGHBOUR_BATCH <= 64);
+
 /// Entries past the last particle in `order` and `sorted_x`, so that the
 /// filter loads whole groups of four lanes at the end of a row (the lanes past the row
 /// are masked).
@@ -453,7 +457,7 @@ fn filter_neighbours<const SKIP: bool>(
     // one bit per candidate of the row (at most a batch of them), four taken per group:
     // the valid lanes of each group without a table look-up (-1.0 % of a step's
     // instructions against M4::first per group)
-    debug_assert!(c.len <= NEIGHBOUR_BATCH && NEIGHBOUR_BATCH <= 64);
+    debug_assert!(c.len <= NEIGHBOUR_BATCH);
     // (len 0: no group is read; the shift by 64 wraps to 0)
     let mut valid = u64::MAX.wrapping_shr(64 - c.len as u32);
     let groups = c.index.chunks_exact(LANES).zip(c.pos.chunks_exact(LANES));

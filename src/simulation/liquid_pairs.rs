@@ -302,7 +302,7 @@ impl LiquidPairs<'_> {
         // one bit per neighbour of the batch, four taken per group; the lanes past `len`
         // hold indices of other particles (`CellGrid::for_each_neighbour_batch`), computed
         // and masked out (a batch of no neighbour has no group)
-        debug_assert!(len <= 64);
+        debug_assert!(len <= crate::neighbours::NEIGHBOUR_BATCH);
         let mut in_batch = u64::MAX.wrapping_shr(64 - len as u32);
         for chunk in nb.chunks_exact(LANES) {
             let b: [usize; LANES] = std::array::from_fn(|l| chunk[l] as usize);
