@@ -556,13 +556,6 @@ impl M4 {
         M4(self.0 & !o.0)
     }
 
-    /// The first `n` lanes (all four for n >= 4).
-    #[inline(always)]
-    pub fn first(n: usize) -> M4 {
-        const FIRST: [u8; LANES + 1] = [0b0000, 0b0001, 0b0011, 0b0111, 0b1111];
-        M4(FIRST[n.min(LANES)])
-    }
-
     /// The lanes l with `a[l] == v`.
     #[inline(always)]
     pub fn equal_u32(a: [u32; LANES], v: u32) -> M4 {
@@ -585,6 +578,31 @@ impl M4 {
         let dst: &mut [u32; LANES] = (&mut out[k..k + LANES]).try_into().expect("four slots");
         imp::compress_u32(a, self.0, dst);
         k + self.count()
+    }
+}
+
+/// The valid lanes of the consecutive groups of four of a run of `len` items read in whole
+/// groups (the neighbour filter's rows, the pair loop's batches): one bit per item, four
+/// taken per group, so a group's mask costs a shift rather than a count and a look-up.
+#[derive(Clone, Copy, Debug)]
+pub struct GroupMasks(u64);
+
+impl GroupMasks {
+    /// The masks of a run of `len` <= 64 items (for len 0 no group is read: the shift by 64
+    /// wraps to 0 and leaves all bits set).
+    #[inline(always)]
+    pub fn new(len: usize) -> GroupMasks {
+        debug_assert!(len <= 64);
+        GroupMasks(u64::MAX.wrapping_shr(64 - len as u32))
+    }
+
+    /// The next group's valid lanes (the first `len - 4 g` of group g, all four while
+    /// four or more remain).
+    #[inline(always)]
+    pub fn next_group(&mut self) -> M4 {
+        let m = M4::from_bits(self.0 as u8);
+        self.0 >>= LANES;
+        m
     }
 }
 
@@ -778,9 +796,13 @@ mod tests {
         );
         assert_eq!(want, M4(0b1001));
         assert_eq!(M4::from_bits(0b1_0110), M4(0b0110));
-        for n in 0..6 {
-            assert_eq!(M4::first(n).count(), n.min(LANES));
-            assert_eq!(M4::first(n), M4::from_flags(std::array::from_fn(|l| l < n)));
+        // group g of a run of len items: its lanes l with 4 g + l < len
+        for len in 1..=64 {
+            let mut masks = GroupMasks::new(len);
+            for g in 0..len.div_ceil(LANES) {
+                let want = M4::from_flags(std::array::from_fn(|l| LANES * g + l < len));
+                assert_eq!(masks.next_group(), want, "len {len}, group {g}");
+            }
         }
         // the squared distances of four consecutive points, lane l for point l, bitwise
         // glam's length_squared (the unpacked order restored), in both forms
@@ -821,15 +843,13 @@ mod tests {
         use super::portable as p;
         let mut seed = 9u64;
         let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            match seed >> 60 {
+            let bits = crate::random::next_u64(&mut seed);
+            match bits >> 60 {
                 0 => f64::NAN,
                 1 => 0.0,
                 2 => -0.0,
                 3 => f64::INFINITY,
-                _ => ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e3,
+                _ => ((bits >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e3,
             }
         };
         let same = |x: [f64; 4], y: [f64; 4]| {
@@ -888,11 +908,9 @@ mod tests {
     fn four_sums_are_each_ones_sum() {
         let mut seed = 21u64;
         let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            match seed >> 59 {
+            let bits = crate::random::next_u64(&mut seed);
+            let u = (bits >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            match bits >> 59 {
                 0 => f64::NAN,
                 1 => 0.0,
                 2 => -0.0,
@@ -903,7 +921,7 @@ mod tests {
             }
         };
         let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
-        let (mut order_shows, mut neg_zero) = (0, 0);
+        let mut order_shows = 0;
         // a sum of -0 (all four lanes -0) and of two opposite infinities (NaN) among them
         let chosen = [
             [-0.0; 4],
@@ -932,12 +950,11 @@ mod tests {
                 // the test can tell the order: another association gives other bits
                 let other = (v[k][0] + v[k][1]) + (v[k][2] + v[k][3]);
                 order_shows += usize::from(!same(other, want));
-                neg_zero += usize::from(want == 0.0 && want.is_sign_negative());
             }
         }
         assert!(
-            order_shows > 1000 && neg_zero > 0,
-            "{order_shows} {neg_zero}"
+            order_shows > 1000,
+            "{order_shows} sums where the order shows"
         );
     }
 

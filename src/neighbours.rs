@@ -12,7 +12,7 @@
 //! Building is a sequential stable counting sort (deterministic; 2-4 % of a step); queries
 //! are read-only and are called from parallel gather loops.
 
-use crate::lanes::{F4, LANES, M4};
+use crate::lanes::{GroupMasks, F4, LANES, M4};
 use glam::DVec2;
 use rayon::prelude::*;
 
@@ -20,8 +20,8 @@ use rayon::prelude::*;
 /// particle with more takes several batches; the visit order is unchanged).
 pub const NEIGHBOUR_BATCH: usize = 64;
 
-// a batch's (and a row's) lanes are one bit each of a u64 (`filter_neighbours`, and the
-// liquid pair loop's mask of the lanes past a batch)
+// a row's and a batch's lanes are read in whole groups under `GroupMasks`, one bit per item
+// of a u64 (`filter_neighbours`, and the liquid pair loop)
 const _: () = assert!(NEIGHBOUR_BATCH <= 64);
 
 /// Entries past the last particle in `order` and `sorted_x`, so that the
@@ -454,20 +454,17 @@ fn filter_neighbours<const SKIP: bool>(
     mut k: usize,
 ) -> usize {
     let bound = F4::splat(r2_max);
-    // one bit per candidate of the row (at most a batch of them), four taken per group:
-    // the valid lanes of each group without a table look-up (-1.0 % of a step's
-    // instructions against M4::first per group)
+    // the valid lanes of the row's groups (at most a batch of candidates; -1.0 % of a
+    // step's instructions against a count and a table look-up per group)
     debug_assert!(c.len <= NEIGHBOUR_BATCH);
-    // (len 0: no group is read; the shift by 64 wraps to 0)
-    let mut valid = u64::MAX.wrapping_shr(64 - c.len as u32);
+    let mut valid = GroupMasks::new(c.len);
     let groups = c.index.chunks_exact(LANES).zip(c.pos.chunks_exact(LANES));
     for (index, pos) in groups {
         let index: [u32; LANES] = std::array::from_fn(|l| index[l]);
         let pos: &[DVec2; LANES] = pos.try_into().expect("whole lanes");
         let mut keep = F4::distances2(x, pos)
             .less_mask(bound)
-            .and(M4::from_bits(valid as u8));
-        valid >>= LANES;
+            .and(valid.next_group());
         if SKIP {
             // skip < 2^32: indices are u32
             keep = keep.and_not(M4::equal_u32(index, skip as u32));

@@ -18,7 +18,7 @@
 use super::solid_setup::Coupling;
 use crate::geometry::Geometry;
 use crate::kernel::{Kernel, KernelEval};
-use crate::lanes::{F4, LANES, M4, V4};
+use crate::lanes::{GroupMasks, F4, LANES, M4, V4};
 use crate::material::SymTensor;
 use crate::particles::Kind;
 use crate::physics::continuity::velocity_divergence_pair;
@@ -299,16 +299,14 @@ impl LiquidPairs<'_> {
     ) {
         let on = self.switches::<FORM>();
         let fields = self.b.cut(on.corrected);
-        // one bit per neighbour of the batch, four taken per group; the lanes past `len`
-        // hold indices of other particles (`CellGrid::for_each_neighbour_batch`), computed
-        // and masked out (a batch of no neighbour has no group)
+        // the lanes past `len` hold indices of other particles
+        // (`CellGrid::for_each_neighbour_batch`), computed and masked out
         debug_assert!(len <= crate::neighbours::NEIGHBOUR_BATCH);
-        let mut in_batch = u64::MAX.wrapping_shr(64 - len as u32);
+        let mut in_batch = GroupMasks::new(len);
         for chunk in nb.chunks_exact(LANES) {
             let b: [usize; LANES] = std::array::from_fn(|l| chunk[l] as usize);
             let kinds = KindLanes::of(b.map(|b| fields.kind[b]));
-            let valid = M4::from_bits(in_batch as u8);
-            in_batch >>= LANES;
+            let valid = in_batch.next_group();
             let liquid = valid.and_not(kinds.solid);
             let mask = LaneMask {
                 liquid,
