@@ -8,6 +8,7 @@
 //! p, mirrors v_r, and carries the SIGNED radius -r in the radius weight w of the pair terms
 //! (the odd extension of eta = 2 pi rho r). In planar geometry w = 1 and no hoop terms exist.
 
+use crate::lanes::F4;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -54,6 +55,18 @@ impl Geometry {
         match self {
             Geometry::Planar => mass / rho,
             Geometry::Axisymmetric => mass / (2.0 * PI * x.x.max(r_floor) * rho),
+        }
+    }
+
+    /// `particle_area` of four particles (radii `r`, the positions' x), lane by lane: the
+    /// same operations (`four_lane_areas_are_the_scalar_ones`).
+    #[inline(always)]
+    pub fn particle_area4(self, r: F4, rho: F4, mass: F4, r_floor: f64) -> F4 {
+        match self {
+            Geometry::Planar => mass / rho,
+            // f64::max(r, floor) is `max_with` with the floor first (a NaN radius gives the
+            // floor in both)
+            Geometry::Axisymmetric => mass / (2.0 * PI * F4::splat(r_floor).max_with(r) * rho),
         }
     }
 
@@ -302,6 +315,40 @@ impl Geometry {
         match self {
             Geometry::Planar => (v / PI).sqrt(),
             Geometry::Axisymmetric => (3.0 * v / (4.0 * PI)).cbrt(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::random::unit;
+
+    /// The four-lane areas are the scalar ones, bitwise, planar and axisymmetric: 40,000
+    /// particles with radii from -1 to 100 um about a floor of 1 um (radii below it, and a
+    /// NaN, take the floor), densities 500 to 2000 kg/m^3 and masses across ten decades.
+    #[test]
+    fn four_lane_areas_are_the_scalar_ones() {
+        let mut seed = 9u64;
+        let floor = 1e-6;
+        for geom in [Geometry::Planar, Geometry::Axisymmetric] {
+            for k in 0..10_000 {
+                let mut r: [f64; 4] = std::array::from_fn(|_| -1e-6 + 101e-6 * unit(&mut seed));
+                if k == 123 {
+                    r[2] = f64::NAN;
+                }
+                let rho: [f64; 4] = std::array::from_fn(|_| 500.0 + 1500.0 * unit(&mut seed));
+                let m: [f64; 4] =
+                    std::array::from_fn(|_| 10f64.powf(-15.0 + 10.0 * unit(&mut seed)));
+                let a = geom
+                    .particle_area4(F4::new(r), F4::new(rho), F4::new(m), floor)
+                    .to_array();
+                for l in 0..4 {
+                    let x = DVec2::new(r[l], 0.0);
+                    let scalar = geom.particle_area(x, rho[l], m[l], floor);
+                    assert_eq!(a[l].to_bits(), scalar.to_bits(), "{geom:?} lane {l}");
+                }
+            }
         }
     }
 }

@@ -7,7 +7,6 @@
 
 use crate::material::SymTensor;
 use glam::DVec2;
-use rayon::iter::IntoParallelRefMutIterator;
 use rayon::iter::{Either, IndexedParallelIterator, IntoParallelIterator, ParallelIterator};
 use rayon::slice::ParallelSliceMut;
 use serde::{Deserialize, Serialize};
@@ -189,7 +188,7 @@ impl Particles {
 
     /// Frees the solid state (stress, eps_p, damage, failing) of a scene without solid
     /// particles: 50 bytes per particle that a liquid-only run never reads. Loops over these
-    /// fields see them through `par_opt_mut`; readers use `stress_at` and its siblings.
+    /// fields see them through `par_opt_chunks_mut`; readers use `stress_at` and its siblings.
     pub fn drop_solid_state(&mut self) {
         debug_assert!(!self.kind.iter().any(|k| k.is_solid()));
         self.stress = Vec::new();
@@ -336,23 +335,10 @@ pub fn compact<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
     v.truncate(k);
 }
 
-/// The first `n` entries of an optional per-particle buffer as an indexed parallel iterator
-/// for a `zip`: `Some(&mut v[i])`, or `n` times `None` when `v` is empty because the scene
-/// lacks the physics the buffer serves (the solid's buffers in a liquid-only case). A plain
-/// `zip` with an empty buffer would silently run no iteration at all.
-pub fn par_opt_mut<T: Send>(
-    v: &mut [T],
-    n: usize,
-) -> impl IndexedParallelIterator<Item = Option<&mut T>> + '_ {
-    if v.is_empty() {
-        Either::Right((0..n).into_par_iter().map(|_| None))
-    } else {
-        Either::Left(v[..n].par_iter_mut().map(Some))
-    }
-}
-
 /// Chunks of `chunk` entries of the first `n` of an optional per-particle buffer: Some(chunk)
-/// where the buffer holds them, None for every chunk where it is empty. Zips with
+/// where the buffer holds them, None for every chunk where it is empty because the scene
+/// lacks the physics the buffer serves (the solid's buffers in a liquid-only case; a plain
+/// `zip` with an empty buffer would silently run no iteration at all). Zips with
 /// `par_chunks_mut(chunk)` of an owned buffer, so that a loop runs over plain slices within
 /// each chunk (no per-particle zip of iterators, its state kept in registers).
 pub fn par_opt_chunks_mut<T: Send>(
@@ -382,7 +368,7 @@ pub struct PermuteScratch {
 /// Applies `perm` in place to the first perm.len() entries of `data` (new index i takes old
 /// index perm[i]) by following its cycles; `scratch` holds the visited flags, so nothing is
 /// allocated after the first call.
-/// An empty `data` (the buffer of a physics the scene lacks, see `par_opt_mut`) stays empty.
+/// An empty `data` (the buffer of a physics the scene lacks, see `par_opt_chunks_mut`) stays empty.
 pub fn permute<T: Copy>(data: &mut [T], perm: &[u32], scratch: &mut PermuteScratch) {
     if data.is_empty() {
         return;

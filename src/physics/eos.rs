@@ -4,7 +4,9 @@
 //! 110, eq. 3.3): p = B [(rho/rho0)^gamma - 1], B = rho0 c0^2 / gamma, with the physical sound
 //! speed of water (materials.md). No background pressure: p = 0 at rho = rho0.
 
+use crate::lanes::F4;
 use serde::{Deserialize, Serialize};
+use std::ops::Mul;
 
 /// Tait equation of state for a weakly compressible liquid (SI units).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -28,6 +30,17 @@ impl Default for Tait {
     }
 }
 
+/// x^7 as (x x^2) x^4 with x^2 = x x and x^4 = x^2 x^2: the multiplications of the binary
+/// expansion of the exponent, which is what `f64::powi(7)` computes (LLVM expands a powi by
+/// a constant this way, and compiler-rt's `__powidf2` multiplies in the same order), written
+/// out once for one value and for four lanes alike.
+#[inline(always)]
+pub fn seventh_power<T: Copy + Mul<Output = T>>(x: T) -> T {
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    x * x2 * x4
+}
+
 impl Tait {
     /// Stiffness B = rho0 c0^2 / gamma, Pa.
     #[inline]
@@ -36,16 +49,26 @@ impl Tait {
     }
 
     /// Pressure p(rho) = B [(rho/rho0)^gamma - 1], Pa (Monaghan 1994, eq. 3.3).
-    /// gamma = 7 (water) takes the exact integer power.
+    /// gamma = 7 (water) takes the exact integer power (`seventh_power`).
     #[inline]
     pub fn pressure(&self, rho: f64) -> f64 {
         let x = rho / self.rho0;
         let xg = if self.gamma == 7.0 {
-            x.powi(7)
+            seventh_power(x)
         } else {
             x.powf(self.gamma)
         };
         self.b() * (xg - 1.0)
+    }
+
+    /// `pressure` and `sound_speed` of four densities, lane by lane, for gamma = 7 (the same
+    /// operations: bitwise the scalar ones, `four_lane_tait_is_the_scalar_one`).
+    #[inline(always)]
+    pub fn pressure_and_sound_speed4(&self, rho: F4) -> (F4, F4) {
+        debug_assert!(self.gamma == 7.0);
+        let x = rho / self.rho0;
+        let p = self.b() * (seventh_power(x) - 1.0);
+        (p, self.c0 * (x * x * x))
     }
 
     /// Density for a pressure, rho(p) = rho0 (1 + p/B)^(1/gamma), kg/m^3 (inverse of Tait).
@@ -178,5 +201,39 @@ mod tests {
             "{}",
             t.riemann_f(60e6)
         );
+    }
+
+    /// `seventh_power` is `f64::powi(7)`, bitwise, and the four-lane pressure and sound
+    /// speed are the scalar ones, bitwise: 40,000 densities from 0 to 3000 kg/m^3 (far past
+    /// any the runs reach) and a NaN.
+    #[test]
+    fn four_lane_tait_is_the_scalar_one() {
+        let t = Tait::default();
+        let mut seed = 5u64;
+        for k in 0..10_000 {
+            let mut rho: [f64; 4] =
+                std::array::from_fn(|_| 3000.0 * crate::random::unit(&mut seed));
+            if k == 77 {
+                rho[1] = f64::NAN;
+            }
+            let (p, c) = t.pressure_and_sound_speed4(F4::new(rho));
+            let (p, c) = (p.to_array(), c.to_array());
+            for l in 0..4 {
+                let x = rho[l] / t.rho0;
+                assert_eq!(seventh_power(x).to_bits(), x.powi(7).to_bits(), "x = {x}");
+                assert_eq!(
+                    p[l].to_bits(),
+                    t.pressure(rho[l]).to_bits(),
+                    "rho {}",
+                    rho[l]
+                );
+                assert_eq!(
+                    c[l].to_bits(),
+                    t.sound_speed(rho[l]).to_bits(),
+                    "rho {}",
+                    rho[l]
+                );
+            }
+        }
     }
 }

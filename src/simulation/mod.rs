@@ -44,8 +44,8 @@ use crate::lanes::{F4, LANES};
 use crate::material::{DamageModel, SymTensor};
 use crate::neighbours::{CellGrid, NeighbourBuffer};
 use crate::particles::{
-    compact, opt_slot, par_opt_chunks_mut, par_opt_mut, permute, reserve_total, HaloMap, Kind,
-    Particles, PermuteScratch,
+    compact, opt_slot, par_opt_chunks_mut, permute, reserve_total, HaloMap, Kind, Particles,
+    PermuteScratch,
 };
 use crate::physics::continuity::{exp_of_small, exp_of_small4};
 use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
@@ -450,7 +450,7 @@ pub struct Simulation {
     pub dstress: Vec<SymTensor>,
     /// The scene has solid particles: the solid's per-particle buffers (`stress_eval` to
     /// `layer_next`) exist. In a liquid-only case they stay empty (no memory; loops see them
-    /// through `par_opt_mut`).
+    /// through `par_opt_chunks_mut`).
     solid_buffers: bool,
     /// Halo entries of the last evaluation (the capacity to reserve for the next one).
     halo_hint: usize,
@@ -2632,53 +2632,109 @@ impl<'a> EquationOfState<'a> {
 
     /// Pass 0: pressure, sound speed and area of each owned particle (Tait, or the solid's
     /// equation of state with its total and artificial stress); returns the number of
-    /// liquid pressures clipped at p_min.
+    /// liquid pressures clipped at p_min. In chunks of particles, groups of four liquid
+    /// particles in lanes (`liquid4`; water, gamma = 7): 0.23 of the 0.6 ms of a dam-break
+    /// step went to this pass particle by particle.
     fn apply(&self, out: EosFields<'_>) -> u64 {
         let n = self.parts.n_owned;
-        let (parts, rho, s_eval, solid) = (self.parts, self.rho, self.s_eval, self.solid);
-        let (tait, p_min, geom, r_floor) = (self.tait, self.p_min, self.geom, self.r_floor);
-        let layer_factor = self.layer_factor;
+        let lanes = self.tait.gamma == 7.0;
+        const C: usize = LEDGER_CHUNK;
         out.p[..n]
-            .par_iter_mut()
-            .zip(out.c[..n].par_iter_mut())
-            .zip(out.area[..n].par_iter_mut())
-            .zip(par_opt_mut(out.sigma, n))
-            .zip(par_opt_mut(out.astress, n))
+            .par_chunks_mut(C)
+            .zip(out.c[..n].par_chunks_mut(C))
+            .zip(out.area[..n].par_chunks_mut(C))
+            .zip(par_opt_chunks_mut(out.sigma, n, C))
+            .zip(par_opt_chunks_mut(out.astress, n, C))
             .enumerate()
-            .with_min_len(512)
-            .map(|(i, ((((p, c), area), sig), ast))| {
-                let r = rho[i];
-                let kind = parts.kind[i];
-                if let (true, Some(sd), Some(sig), Some(ast)) = (kind.is_solid(), solid, sig, ast) {
-                    let m = &sd.material;
-                    *c = m.longitudinal_speed();
-                    *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
-                    *p = m.pressure(r);
-                    let s = s_eval[i];
-                    let mut total = s + SymTensor::isotropic(-*p);
-                    if kind == Kind::Indenter {
-                        total = total * layer_factor;
+            .map(|(k, ((((p, c), area), mut sig), mut ast))| {
+                let r = k * C..k * C + p.len();
+                let (rho, kind) = (&self.rho[r.clone()], &self.parts.kind[r.clone()]);
+                let (x, mass) = (&self.parts.x[r.clone()], &self.parts.mass[r]);
+                let mut clipped = 0;
+                for g in (0..p.len()).step_by(LANES) {
+                    let end = (g + LANES).min(p.len());
+                    if lanes && all_liquid(&kind[g..end]) {
+                        let (pg, cg, ag) =
+                            (four(&mut p[g..]), four(&mut c[g..]), four(&mut area[g..]));
+                        clipped += self.liquid4(
+                            (four_ref(&rho[g..]), four_ref(&x[g..]), four_ref(&mass[g..])),
+                            (pg, cg, ag),
+                        );
+                        continue;
                     }
-                    let failing = parts.failing[i];
-                    if failing > 0 {
-                        total = total * sd.damage.stress_factor(failing);
+                    for j in g..end {
+                        let out = (&mut p[j], &mut c[j], &mut area[j]);
+                        let solid_out = (opt_slot(&mut sig, j), opt_slot(&mut ast, j));
+                        clipped += self.particle(k * C + j, out, solid_out);
                     }
-                    *sig = total;
-                    *ast = artificial_stress(&total, sd.numerics.artificial_stress);
-                    return 0;
                 }
-                *c = tait.sound_speed(r);
-                if kind.is_dynamic() {
-                    *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
-                    let raw = tait.pressure(r);
-                    *p = raw.max(p_min);
-                    (raw < p_min) as u64
-                } else {
-                    *area = parts.area0[i];
-                    0
-                }
+                clipped
             })
             .sum()
+    }
+
+    /// The state of owned particle i: its pressure, sound speed and area (and a solid's
+    /// total and artificial stress); 1 where a liquid pressure is clipped at p_min.
+    #[inline(always)]
+    fn particle(
+        &self,
+        i: usize,
+        (p, c, area): (&mut f64, &mut f64, &mut f64),
+        (sig, ast): (Option<&mut SymTensor>, Option<&mut SymTensor>),
+    ) -> u64 {
+        let parts = self.parts;
+        let (tait, p_min, geom, r_floor) = (self.tait, self.p_min, self.geom, self.r_floor);
+        let r = self.rho[i];
+        let kind = parts.kind[i];
+        if let (true, Some(sd), Some(sig), Some(ast)) = (kind.is_solid(), self.solid, sig, ast) {
+            let m = &sd.material;
+            *c = m.longitudinal_speed();
+            *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
+            *p = m.pressure(r);
+            let s = self.s_eval[i];
+            let mut total = s + SymTensor::isotropic(-*p);
+            if kind == Kind::Indenter {
+                total = total * self.layer_factor;
+            }
+            let failing = parts.failing[i];
+            if failing > 0 {
+                total = total * sd.damage.stress_factor(failing);
+            }
+            *sig = total;
+            *ast = artificial_stress(&total, sd.numerics.artificial_stress);
+            return 0;
+        }
+        *c = tait.sound_speed(r);
+        if kind.is_dynamic() {
+            *area = geom.particle_area(parts.x[i], r, parts.mass[i], r_floor);
+            let raw = tait.pressure(r);
+            *p = raw.max(p_min);
+            (raw < p_min) as u64
+        } else {
+            *area = parts.area0[i];
+            0
+        }
+    }
+
+    /// `particle` of four liquid particles (densities, positions, masses), lane by lane with
+    /// the same operations (`four_lane_states_are_the_scalar_ones`); returns the number of
+    /// pressures clipped.
+    #[inline(always)]
+    fn liquid4(
+        &self,
+        (rho, x, mass): (&[f64; LANES], &[DVec2; LANES], &[f64; LANES]),
+        (p, c, area): (&mut [f64; LANES], &mut [f64; LANES], &mut [f64; LANES]),
+    ) -> u64 {
+        let rho = F4::new(*rho);
+        let (raw, sound) = self.tait.pressure_and_sound_speed4(rho);
+        let radius = F4::new(x.map(|q| q.x));
+        let a = self
+            .geom
+            .particle_area4(radius, rho, F4::new(*mass), self.r_floor);
+        // f64::max(raw, p_min): `max_with` with p_min first (a NaN pressure gives p_min)
+        *p = F4::splat(self.p_min).max_with(raw).to_array();
+        (*c, *area) = (sound.to_array(), a.to_array());
+        raw.less_mask(F4::splat(self.p_min)).count() as u64
     }
 }
 
@@ -2891,4 +2947,85 @@ pub fn bounds(x: &[DVec2]) -> (DVec2, DVec2) {
 #[inline]
 fn weak_shock_alpha(s: f64, s0: f64, alpha_min: f64, alpha_max: f64) -> f64 {
     alpha_min + (alpha_max - alpha_min) * s / (s + s0)
+}
+
+#[cfg(test)]
+mod eos_tests {
+    use super::*;
+    use crate::random::unit;
+
+    /// The equation-of-state pass in chunks, with groups of four liquid particles in lanes,
+    /// is the particle-by-particle state, bitwise (pressure, sound speed, area) with the
+    /// same count of clipped pressures: the coarse clean bubble (axisymmetric: the ring
+    /// areas, with the radius floor near the axis) and the coarse dam break (planar), each
+    /// after 5 steps, with the predicted densities redrawn in [990, 1010] kg/m^3 (below
+    /// 995.5 the bubble's Tait pressure falls under p_min = -10 MPa and is clipped) and one
+    /// NaN.
+    #[test]
+    fn four_lane_states_are_the_scalar_ones() {
+        let dam = crate::case::Case::from_toml(
+            include_str!("../../cases/dam_break.toml"),
+            "cases/dam_break.toml",
+        )
+        .unwrap();
+        let bubble = crate::validate::rayleigh_plesset::clean_case(0.095e-3, 60e6).unwrap();
+        let mut seed = 11u64;
+        for case in [bubble, dam] {
+            let built = case.build(Some("coarse"), 1).unwrap();
+            let mut sim = Simulation::new(built.setup, built.particles).unwrap();
+            for _ in 0..5 {
+                sim.step().unwrap();
+            }
+            let n = sim.parts.n_owned;
+            for r in &mut sim.rho_eval[..n] {
+                *r = 990.0 + 20.0 * unit(&mut seed);
+            }
+            sim.rho_eval[n / 2] = f64::NAN;
+            let (mut p, mut c, mut area) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let eos = EquationOfState::new(
+                &sim.setup,
+                &sim.parts,
+                &sim.rho_eval,
+                &sim.stress_eval,
+                sim.h,
+                sim.t,
+            );
+            let fields = EosFields {
+                p: &mut p,
+                c: &mut c,
+                area: &mut area,
+                sigma: &mut [],
+                astress: &mut [],
+            };
+            let clipped = eos.apply(fields);
+            let (mut scalar_clipped, mut liquid) = (0, 0);
+            for i in 0..n {
+                let (mut ps, mut cs, mut a_s) = (p[i], 0.0, 0.0);
+                scalar_clipped += eos.particle(i, (&mut ps, &mut cs, &mut a_s), (None, None));
+                assert_eq!(ps.to_bits(), p[i].to_bits(), "{}: p of {i}", case.name);
+                assert_eq!(cs.to_bits(), c[i].to_bits(), "{}: c of {i}", case.name);
+                assert_eq!(
+                    a_s.to_bits(),
+                    area[i].to_bits(),
+                    "{}: area of {i}",
+                    case.name
+                );
+                liquid += usize::from(sim.parts.kind[i] == Kind::Fluid);
+            }
+            assert_eq!(clipped, scalar_clipped, "{}", case.name);
+            // the bubble's draw clips about a quarter of its liquid (both branches of the
+            // clip seen); the dam break's liquid cannot clip (c0 = 63 m/s: p >= -B = -0.57 MPa
+            // > p_min)
+            let clips = (liquid / 8..liquid / 2).contains(&(clipped as usize));
+            assert!(
+                if sim.setup.geometry.is_axisymmetric() {
+                    clips
+                } else {
+                    clipped == 0
+                },
+                "{}: {clipped} of {liquid} clipped",
+                case.name
+            );
+        }
+    }
 }
