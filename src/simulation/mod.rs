@@ -14,6 +14,7 @@
 //! Every gather loop sums each particle's neighbours in a fixed order, so results are bitwise
 //! independent of the number of threads.
 
+mod boundary_sums;
 mod checks;
 mod energy;
 mod kick_lanes;
@@ -24,6 +25,7 @@ mod restart;
 mod solid_pass;
 mod solid_setup;
 
+use boundary_sums::{boundary_sums, BoundaryFields};
 use checks::{density_ok, rates_finite, stress_finite, ParticleState, StateTests, StepSummary};
 pub use energy::{EnergyLedger, StateEnergy, LEDGER_TERMS};
 use kick_lanes::{all_liquid, first_kick_liquid4, second_kick_liquid4, LaneMaxima};
@@ -469,10 +471,15 @@ pub struct Simulation {
     liquid_mass0: f64,
     keep: Vec<bool>,
     /// Per-particle scratch of the passes (owned): the boundary pass's pressure and velocity
-    /// of each boundary particle ([p, -, -], v), then the force pass's renormalisation matrix
+    /// of each boundary particle ([p, -, -], v; entry k for particle `boundary_ids[k]`), then the force pass's renormalisation matrix
     /// and density gradient for the next evaluation (L, grad rho; copied after it, as the
     /// neighbours read the current ones).
     pass1: Vec<([f64; 3], DVec2)>,
+    /// The owned boundary particles (walls, pistons, wavemaker), in increasing index, and
+    /// with kernel correction their renormalisation matrices in that order (boundary pass;
+    /// rebuilt at every evaluation).
+    boundary_ids: Vec<u32>,
+    boundary_l: Vec<[f64; 3]>,
     /// One bit per cell of `grid`: the cell holds a liquid particle (boundary pass).
     liquid_cells: Vec<u64>,
     grid: CellGrid,
@@ -571,6 +578,8 @@ impl Simulation {
             shift_grad: vec![DVec2::ZERO; if setup.numerics.shifting > 0.0 { n } else { 0 }],
             grad_v: Vec::new(),
             pass1: vec![([1.0, 0.0, 1.0], DVec2::ZERO); n],
+            boundary_ids: Vec::new(),
+            boundary_l: Vec::new(),
             liquid_cells: Vec::new(),
             parts,
             setup,
@@ -701,6 +710,8 @@ impl Simulation {
             ("layer_next", b(&self.layer_next)),
             ("keep", b(&self.keep)),
             ("pass1", b(&self.pass1)),
+            ("boundary_ids", b(&self.boundary_ids)),
+            ("boundary_l", b(&self.boundary_l)),
             ("perm", b(&self.perm)),
             ("grid", self.grid.heap_bytes()),
             ("liquid_cells", b(&self.liquid_cells)),
@@ -1921,84 +1932,111 @@ impl Simulation {
             self.grid
                 .mark_cells(x, |i| kind[i] == Kind::Fluid, &mut self.liquid_cells);
         }
-        let (grid, liquid_cells) = (&self.grid, &self.liquid_cells);
-        self.pass1[..n]
-            .par_iter_mut()
-            .zip(self.lmat[..n].par_iter_mut())
-            .enumerate()
-            .with_min_len(64)
-            .for_each(|(a, (bnd, lm))| {
-                let xa = x[a];
-                match kind[a] {
-                    Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller => {}
-                    Kind::Wall | Kind::Piston => {
-                        let mut sums = WallSums::default();
-                        let mut m = [0.0; 3];
-                        let search = with_l || grid.block_is_marked(liquid_cells, xa);
-                        if search {
-                            grid.for_each_neighbour(xa, s2, |b, xab, r2| {
-                                if b == a {
-                                    return;
-                                }
-                                if with_l {
-                                    let f = ke.w_and_f(r2.sqrt()).1 * area[b];
-                                    m = [
-                                        m[0] - f * xab.x * xab.x,
-                                        m[1] - f * xab.x * xab.y,
-                                        m[2] - f * xab.y * xab.y,
-                                    ];
-                                }
+        // the owned boundary particles in order (a scan of the kinds): the pass runs over
+        // them alone, not over every particle with a branch on its kind (a dam break's
+        // liquid is 71 % of its particles)
+        let ids = &mut self.boundary_ids;
+        ids.clear();
+        ids.extend((0..n as u32).filter(|&a| kind[a as usize].is_boundary()));
+        let nb = ids.len();
+        if with_l {
+            self.boundary_l.resize(nb, [1.0, 0.0, 1.0]);
+        }
+        let (grid, liquid_cells, ids) = (&self.grid, &self.liquid_cells, &self.boundary_ids);
+        let fields = BoundaryFields {
+            x,
+            kind,
+            p,
+            rho,
+            area,
+        };
+        // their pressures and velocities (and matrices) in order of `ids`, in pass1[..nb]
+        // (scratch until the force pass)
+        const C: usize = LEDGER_CHUNK;
+        self.pass1[..nb]
+            .par_chunks_mut(C)
+            .zip(ids.par_chunks(C))
+            .zip(par_opt_chunks_mut(&mut self.boundary_l, nb, C))
+            .for_each(|((bnd, ids), mut lm)| {
+                for (j, (bnd, &a)) in bnd.iter_mut().zip(ids).enumerate() {
+                    let a = a as usize;
+                    let xa = x[a];
+                    match kind[a] {
+                        Kind::Fluid | Kind::Solid | Kind::Indenter | Kind::Roller => {
+                            unreachable!("a boundary particle")
+                        }
+                        Kind::Wall | Kind::Piston => {
+                            let search = with_l || grid.block_is_marked(liquid_cells, xa);
+                            let (sums, m) = if search {
+                                boundary_sums(grid, &ke, fields, (a, xa), s2, with_l)
+                            } else {
+                                (WallSums::default(), [0.0; 3])
+                            };
+                            if let Some(lm) = opt_slot(&mut lm, j) {
+                                *lm = renormalisation_matrix(m);
+                            }
+                            let aw = if kind[a] == Kind::Piston {
+                                piston_a
+                            } else {
+                                DVec2::ZERO
+                            };
+                            *bnd = ([sums.pressure(g - aw), 0.0, 0.0], v[a]);
+                        }
+                        Kind::Wavemaker => {
+                            let wm = wm.as_ref().expect("wavemaker particles need a [wavemaker]");
+                            let nrm = wm.normal(xa);
+                            let xs = wm.sample_point(xa, support);
+                            let (mut jp, mut sw) = (0.0, 0.0);
+                            grid.for_each_neighbour(xs, s2, |b, _, r2| {
                                 if kind[b] == Kind::Fluid {
-                                    sums.add(p[b], rho[b], xab, ke.w_and_f(r2.sqrt()).0);
+                                    let w = ke.w_and_f(r2.sqrt()).0 * area[b];
+                                    jp +=
+                                        w * (v[b].dot(nrm) + tait.riemann_f_from_sound_speed(c[b]));
+                                    sw += w;
                                 }
                             });
+                            let jp = if sw > 0.0 { jp / sw } else { 0.0 };
+                            let (u, pw) =
+                                wm.shell_state(jp, wm.incoming_invariant(t, &tait), &tait);
+                            *bnd = ([pw, 0.0, 0.0], nrm * u);
                         }
-                        if with_l {
-                            *lm = renormalisation_matrix(m);
-                        }
-                        let aw = if kind[a] == Kind::Piston {
-                            piston_a
-                        } else {
-                            DVec2::ZERO
-                        };
-                        *bnd = ([sums.pressure(g - aw), 0.0, 0.0], v[a]);
-                    }
-                    Kind::Wavemaker => {
-                        let wm = wm.as_ref().expect("wavemaker particles need a [wavemaker]");
-                        let nrm = wm.normal(xa);
-                        let xs = wm.sample_point(xa, support);
-                        let (mut jp, mut sw) = (0.0, 0.0);
-                        grid.for_each_neighbour(xs, s2, |b, _, r2| {
-                            if kind[b] == Kind::Fluid {
-                                let w = ke.w_and_f(r2.sqrt()).0 * area[b];
-                                jp += w * (v[b].dot(nrm) + tait.riemann_f_from_sound_speed(c[b]));
-                                sw += w;
-                            }
-                        });
-                        let jp = if sw > 0.0 { jp / sw } else { 0.0 };
-                        let (u, pw) = wm.shell_state(jp, wm.incoming_invariant(t, &tait), &tait);
-                        *bnd = ([pw, 0.0, 0.0], nrm * u);
                     }
                 }
             });
         self.extrapolate_solid_pressure();
+        // written to the boundary particles, in chunks of particles: chunk [lo, hi) takes
+        // the entries of `ids` in it (found by bisection)
         let p_min = self.setup.p_min;
-        let (kind, bnd) = (&self.parts.kind, &self.pass1);
+        let (kind, bnd, ids, l) = (
+            &self.parts.kind,
+            &self.pass1,
+            &self.boundary_ids,
+            &self.boundary_l,
+        );
+        let lmat: &mut [[f64; 3]] = if with_l { &mut self.lmat } else { &mut [] };
         self.p[..n]
-            .par_iter_mut()
-            .zip(self.rho_eval[..n].par_iter_mut())
-            .zip(self.c[..n].par_iter_mut())
-            .zip(self.v_eval[..n].par_iter_mut())
+            .par_chunks_mut(C)
+            .zip(self.rho_eval[..n].par_chunks_mut(C))
+            .zip(self.c[..n].par_chunks_mut(C))
+            .zip(self.v_eval[..n].par_chunks_mut(C))
+            .zip(par_opt_chunks_mut(lmat, n, C))
             .enumerate()
-            .with_min_len(1024)
-            .for_each(|(a, (((p, rho), c), v))| {
-                if kind[a].is_boundary() {
-                    let ([pb, ..], vb) = bnd[a];
+            .for_each(|(k, ((((p, rho), c), v), mut lm))| {
+                let (lo, hi) = (k * C, k * C + p.len());
+                let first = ids.partition_point(|&a| (a as usize) < lo);
+                let last = ids.partition_point(|&a| (a as usize) < hi);
+                for q in first..last {
+                    let a = ids[q] as usize;
+                    let j = a - lo;
+                    let ([pb, ..], vb) = bnd[q];
                     let pb = pb.max(p_min);
-                    *p = pb;
-                    *rho = tait.density(pb);
-                    *c = tait.sound_speed(*rho);
-                    *v = vb;
+                    p[j] = pb;
+                    rho[j] = tait.density(pb);
+                    c[j] = tait.sound_speed(rho[j]);
+                    v[j] = vb;
+                    if let (Some(lm), true) = (opt_slot(&mut lm, j), kind[a] != Kind::Wavemaker) {
+                        *lm = l[q];
+                    }
                 }
             });
     }
@@ -2025,14 +2063,15 @@ impl Simulation {
         let s2 = self.support().powi(2);
         let ke = crate::kernel::KernelEval::new(self.setup.numerics.kernel, self.h);
         let g = self.setup.gravity;
-        let (x, kind, rho, p, acc, grid) = (
-            &self.parts.x,
-            &self.parts.kind,
-            &self.rho_eval,
-            &self.p,
-            &self.acc,
-            &self.grid,
-        );
+        let (x, acc, grid) = (&self.parts.x, &self.acc, &self.grid);
+        let (kind, rho, p, area) = (&self.parts.kind, &self.rho_eval, &self.p, &self.area);
+        let fields = BoundaryFields {
+            x,
+            kind,
+            p,
+            rho,
+            area,
+        };
         self.p_ext[..n]
             .par_iter_mut()
             .enumerate()
@@ -2041,13 +2080,9 @@ impl Simulation {
                 if !kind[a].is_solid() {
                     return;
                 }
-                let xa = x[a];
-                let mut sums = WallSums::default();
-                grid.for_each_neighbour(xa, s2, |b, xab, r2| {
-                    if kind[b] == Kind::Fluid {
-                        sums.add(p[b], rho[b], xab, ke.w_and_f(r2.sqrt()).0);
-                    }
-                });
+                // (the particle, a solid one, is no liquid neighbour of itself: its index
+                // passed as the one to skip changes no sum)
+                let (sums, _) = boundary_sums(grid, &ke, fields, (a, x[a]), s2, false);
                 *pe = sums.pressure(g - acc.get(a).copied().unwrap_or(DVec2::ZERO));
             });
     }
