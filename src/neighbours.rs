@@ -136,14 +136,40 @@ impl CellGrid {
 
     /// Builds the list for positions `x` (all of them) by a stable counting sort.
     pub fn build(&mut self, x: &[DVec2]) {
+        self.build_with(x, |_, _| {});
+    }
+
+    /// `build`, and `marks` set to one bit per cell, set where the cell holds a particle i
+    /// with `mark(i)` (for `block_is_marked`): marked in the build's own pass over the
+    /// positions (a pass of its own took 0.05 ms of a 0.56 ms dam-break step).
+    pub fn build_marking(
+        &mut self,
+        x: &[DVec2],
+        mark: impl Fn(usize) -> bool,
+        marks: &mut Vec<u64>,
+    ) {
+        marks.clear();
+        marks.resize(self.n_cells().div_ceil(64), 0);
+        self.build_with(x, |i, c| {
+            if mark(i) {
+                marks[c / 64] |= 1 << (c % 64);
+            }
+        });
+    }
+
+    /// `build`, calling `counted(i, c)` for each position i with its cell c in the
+    /// counting pass.
+    #[inline(always)]
+    fn build_with(&mut self, x: &[DVec2], mut counted: impl FnMut(usize, usize)) {
         let nc = self.n_cells();
         self.start.clear();
         self.start.resize(nc + 1, 0);
         // the cell index is computed in both passes rather than stored: a few flops per
         // particle against 4 bytes per particle of memory (0.2 % of a step)
-        for &xi in x {
+        for (i, &xi) in x.iter().enumerate() {
             let c = self.cell_index(xi);
             self.start[c] += 1;
+            counted(i, c);
         }
         // start[c] = the end of cell c in the order (inclusive prefix sums of the counts),
         // the running sum held in a register rather than read back from the cell before
@@ -156,31 +182,34 @@ impl CellGrid {
         self.start[nc] = x.len() as u32;
         // the order filled from the back, each cell's end moving down to its start: the
         // particles of a cell in increasing index (a stable counting sort), and start[c]
-        // left at the start of cell c with no shift of the array. The order keeps its
-        // length between builds of as many positions: every entry but the padding is
-        // written here, and the padding stays u32::MAX.
+        // left at the start of cell c with no shift of the array; the positions scattered
+        // in the same loop (one pass, not a gather after it: -0.1 ms of a dam-break
+        // step). The order and the positions keep their lengths between builds of as many
+        // positions: every entry but the padding is written here, and the padding stays
+        // u32::MAX and zero.
         if self.order.len() != x.len() + PAD {
             self.order.clear();
             self.order.resize(x.len() + PAD, u32::MAX);
+            // the positions in the same order, written below with the order, and the
+            // padding zeros; freed before a larger one is taken: the two are never held at
+            // once
+            if self.sorted_x.capacity() < x.len() + PAD {
+                self.sorted_x = Vec::new();
+                self.sorted_x.reserve_exact(x.len() + PAD);
+            }
+            self.sorted_x.clear();
+            self.sorted_x.resize(x.len() + PAD, DVec2::ZERO);
         }
+        // (taken out of the grid for the loop, which reads the grid's cell geometry)
+        let mut sorted_x = std::mem::take(&mut self.sorted_x);
         for (i, &xi) in x.iter().enumerate().rev() {
             let c = self.cell_index(xi);
             let slot = &mut self.start[c];
             *slot -= 1;
             self.order[*slot as usize] = i as u32;
+            sorted_x[*slot as usize] = xi;
         }
-        // the positions gathered in that order (written once each, no fill first; in
-        // parallel: a gather, the same for any thread count)
-        if self.sorted_x.capacity() < x.len() + PAD {
-            // freed before the larger one is taken: the two are never held at once
-            self.sorted_x = Vec::new();
-        }
-        self.sorted_x.clear();
-        self.sorted_x.reserve_exact(x.len() + PAD);
-        let ids = &self.order[..x.len()];
-        self.sorted_x
-            .par_extend(ids.par_iter().with_min_len(4096).map(|&i| x[i as usize]));
-        self.sorted_x.extend([DVec2::ZERO; PAD]);
+        self.sorted_x = sorted_x;
     }
 
     /// Number of positions (after the first) whose cell index is below that of the position
@@ -387,21 +416,8 @@ impl CellGrid {
         }
     }
 
-    /// Sets `marks` to one bit per cell, set where the cell holds a particle i (of the
-    /// positions the grid was built with) with `mark(i)`.
-    pub fn mark_cells(&self, x: &[DVec2], mark: impl Fn(usize) -> bool, marks: &mut Vec<u64>) {
-        marks.clear();
-        marks.resize(self.n_cells().div_ceil(64), 0);
-        for (i, &xi) in x.iter().enumerate() {
-            if mark(i) {
-                let c = self.cell_index(xi);
-                marks[c / 64] |= 1 << (c % 64);
-            }
-        }
-    }
-
     /// Whether any of the 5 x 5 cells around x (the cells of `for_each_candidate`) is set in
-    /// `marks` (`mark_cells`): false means that no marked particle is among x's candidates.
+    /// `marks` (`build_marking`): false means that no marked particle is among x's candidates.
     #[inline]
     pub fn block_is_marked(&self, marks: &[u64], x: DVec2) -> bool {
         let (ix, iy) = self.cell_coords(x);
@@ -538,9 +554,8 @@ mod tests {
         let mark = |i: usize| i.is_multiple_of(37);
         let mut grid = CellGrid::default();
         grid.set_bounds(DVec2::ZERO, DVec2::ONE, 0.05);
-        grid.build(&x);
         let mut marks = Vec::new();
-        grid.mark_cells(&x, mark, &mut marks);
+        grid.build_marking(&x, mark, &mut marks);
         let (mut marked, mut clear) = (0, 0);
         for &xi in &x {
             let mut any = false;

@@ -480,7 +480,8 @@ pub struct Simulation {
     /// rebuilt at every evaluation).
     boundary_ids: Vec<u32>,
     boundary_l: Vec<[f64; 3]>,
-    /// One bit per cell of `grid`: the cell holds a liquid particle (boundary pass).
+    /// One bit per cell of `grid`: the cell holds a liquid particle (marked by the grid's
+    /// build in `evaluate`, read by the boundary pass; not kept with kernel correction).
     liquid_cells: Vec<u64>,
     grid: CellGrid,
     perm: Vec<u32>,
@@ -1869,8 +1870,21 @@ impl Simulation {
             sigma: &mut self.sigma,
             astress: &mut self.astress,
         };
-        let (grid, x) = (&mut self.grid, &self.parts.x);
-        let ((), clipped) = rayon::join(|| grid.build(x), || eos.apply(out));
+        let (grid, x, kind) = (&mut self.grid, &self.parts.x, &self.parts.kind);
+        // the cells that hold liquid, marked by the build (the boundary pass's walls whose
+        // 5 x 5 cells hold none skip their search); with L every wall searches
+        let (mark, liquid_cells) = (
+            !self.setup.numerics.kernel_correction,
+            &mut self.liquid_cells,
+        );
+        let build = || {
+            if mark {
+                grid.build_marking(x, |i| kind[i] == Kind::Fluid, liquid_cells);
+            } else {
+                grid.build(x);
+            }
+        };
+        let ((), clipped) = rayon::join(build, || eos.apply(out));
         self.stats.pressure_clippings += clipped;
         self.clock.lap(Stage::Grid);
         self.refresh_halo();
@@ -1925,13 +1939,10 @@ impl Simulation {
             &self.area,
             &self.c,
         );
-        // the cells that hold liquid: a wall whose 5 x 5 cells hold none has no liquid
-        // neighbour, and its sums stay empty without a search (most of a thick tank wall);
-        // with L every wall searches (its moments take every neighbour)
-        if !with_l {
-            self.grid
-                .mark_cells(x, |i| kind[i] == Kind::Fluid, &mut self.liquid_cells);
-        }
+        // the cells that hold liquid (marked by the grid's build, `evaluate`): a wall whose
+        // 5 x 5 cells hold none has no liquid neighbour, and its sums stay empty without a
+        // search (most of a thick tank wall); with L every wall searches (its moments take
+        // every neighbour)
         // the owned boundary particles in order (a scan of the kinds): the pass runs over
         // them alone, not over every particle with a branch on its kind (a dam break's
         // liquid is 71 % of its particles)
