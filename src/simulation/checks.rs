@@ -153,13 +153,39 @@ impl StateTests {
         rho: F4,
         drho: F4,
     ) -> bool {
-        let finite = ((x[0] + v[0]) + acc[0]).all_finite()
-            & ((x[1] + v[1]) + acc[1]).all_finite()
-            & (rho + drho).all_finite();
         let (lo, hi) = self.screen_band(Kind::Fluid);
         let in_band = F4::splat(lo)
             .less_equal_mask(rho)
             .and(rho.less_equal_mask(F4::splat(hi)));
+        self.may_offend4((x, v, acc), (rho, drho), in_band)
+    }
+
+    /// `may_offend_liquid4` of four boundary particles without solid state (not dynamic:
+    /// no density band), for the fixed walls' four-lane path of the second kick.
+    #[inline(always)]
+    pub(super) fn may_offend_boundary4(
+        &self,
+        x: [F4; 2],
+        v: [F4; 2],
+        acc: [F4; 2],
+        rho: F4,
+        drho: F4,
+    ) -> bool {
+        self.may_offend4((x, v, acc), (rho, drho), M4::ALL)
+    }
+
+    /// The four-lane screen with the lanes' density-band test `in_band` (all ones where
+    /// the kind has none).
+    #[inline(always)]
+    fn may_offend4(
+        &self,
+        (x, v, acc): ([F4; 2], [F4; 2], [F4; 2]),
+        (rho, drho): (F4, F4),
+        in_band: M4,
+    ) -> bool {
+        let finite = ((x[0] + v[0]) + acc[0]).all_finite()
+            & ((x[1] + v[1]) + acc[1]).all_finite()
+            & (rho + drho).all_finite();
         let positive = F4::splat(0.0).less_mask(rho);
         let (blo, bhi) = (
             F4::new([self.lo.x, self.lo.y, self.lo.x, self.lo.y]),

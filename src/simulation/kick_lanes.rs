@@ -198,6 +198,72 @@ pub(super) fn second_kick_liquid4(
     true
 }
 
+/// The first kick of four fixed wall particles of a lean run: the scalar short path of
+/// `Simulation::step_in_pool` four at a time (v = 0, the drift x + dt (v + 0), the
+/// predicted velocity v). False, with nothing changed, where an axisymmetric lane would
+/// lie across the axis after the drift (the scalar path reflects it).
+#[inline(always)]
+pub(super) fn first_kick_walls4(
+    geom: Geometry,
+    dt: f64,
+    x: &mut [DVec2; LANES],
+    v: &mut [DVec2; LANES],
+    v_eval: &mut [DVec2; LANES],
+) -> bool {
+    let zero = F4::splat(0.0);
+    let xo = flat(x);
+    let xn = [xo[0] + dt * (zero + 0.0), xo[1] + dt * (zero + 0.0)];
+    if geom.is_axisymmetric() {
+        // the r of points 0, 1 are lanes 0 and 2 of each register
+        let crossed = xn[0].less_mask(zero).or(xn[1].less_mask(zero));
+        if crossed.0 & 0b0101 != 0 {
+            return false;
+        }
+    }
+    store_flat(xn, x);
+    *v = [DVec2::ZERO; LANES];
+    *v_eval = [DVec2::ZERO; LANES];
+    true
+}
+
+/// Four consecutive fixed wall particles (`Kind::Wall`) of a lean run.
+#[inline(always)]
+pub(super) fn all_walls(kind: &[Kind]) -> bool {
+    kind.len() == LANES && kind.iter().all(|&k| k == Kind::Wall)
+}
+
+/// The second kick of four fixed wall particles without solid state, and their tally: the
+/// scalar short path of `Simulation::step_in_pool` four at a time (the state at the end of
+/// the step is the evaluation's, `v_eval` and `rho_eval`; the tally is the screen alone).
+/// The screen in lanes (`StateTests::may_offend_boundary4`), and only where it flags a
+/// lane the particles' `may_offend` one by one, which counts.
+#[inline(always)]
+pub(super) fn second_kick_walls4(
+    v: &mut [DVec2; LANES],
+    rho: &mut [f64; LANES],
+    (v_eval, rho_eval): (&[DVec2; LANES], &[f64; LANES]),
+    (x, acc, drho): (&[DVec2; LANES], &[DVec2; LANES], &[f64; LANES]),
+    tests: &StateTests,
+    sum: &mut StepSummary,
+) {
+    (*v, *rho) = (*v_eval, *rho_eval);
+    if tests.may_offend_boundary4(flat(x), flat(v), flat(acc), F4::new(*rho), F4::new(*drho)) {
+        sum.offenders += (0..LANES)
+            .map(|l| {
+                u32::from(tests.may_offend(&ParticleState {
+                    kind: Kind::Wall,
+                    x: x[l],
+                    v: v[l],
+                    rho: rho[l],
+                    acc: acc[l],
+                    drho: drho[l],
+                    stress: SymTensor::default(),
+                }))
+            })
+            .sum::<u32>();
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::{half_kick, predicted, tally};
@@ -354,5 +420,116 @@ mod tests {
             offenders > 1000 && spray > 100,
             "{offenders} offenders, {spray} spray"
         );
+    }
+
+    /// `second_kick_walls4` is the walls' scalar short path (state from the evaluation, the
+    /// screen's count), bitwise, with offenders of every kind: NaN and infinite terms,
+    /// densities at and below zero, positions outside the box; 20,000 groups.
+    #[test]
+    fn four_lane_wall_kick_is_the_scalar_one() {
+        let tests = StateTests {
+            lo: DVec2::new(0.0, -0.9e-4),
+            hi: DVec2::new(3.5e-6, 0.9e-4),
+            band: (0.92, 1.08),
+            rho0_liquid: 1000.0,
+            rho0_solid: None,
+            spray: true,
+        };
+        let mut seed = 8u64;
+        let mut offenders = 0;
+        for k in 0..20_000 {
+            let (x, _, rho_e, acc, drho) = group(&mut seed);
+            let mut x = x;
+            let mut rho_e = rho_e;
+            let mut v_e: [DVec2; 4] =
+                std::array::from_fn(|_| DVec2::new(unit(&mut seed), unit(&mut seed)));
+            // one group in 20 with an offender: each kind of fault in turn
+            if k % 20 == 0 {
+                let l = (k / 20) % 4;
+                match (k / 80) % 4 {
+                    0 => v_e[l].y = f64::NAN,
+                    1 => rho_e[l] = if k % 3 == 0 { 0.0 } else { -1.0 },
+                    2 => x[l].x = 1.0,
+                    _ => rho_e[l] = f64::INFINITY,
+                }
+            }
+            let (mut v, mut rho) = ([DVec2::ZERO; 4], [0.0; 4]);
+            let mut sum = StepSummary::default();
+            second_kick_walls4(
+                &mut v,
+                &mut rho,
+                (&v_e, &rho_e),
+                (&x, &acc, &drho),
+                &tests,
+                &mut sum,
+            );
+            let mut want = 0;
+            for l in 0..LANES {
+                assert_eq!(v[l].x.to_bits(), v_e[l].x.to_bits());
+                assert_eq!(v[l].y.to_bits(), v_e[l].y.to_bits());
+                assert_eq!(rho[l].to_bits(), rho_e[l].to_bits());
+                let state = ParticleState {
+                    kind: Kind::Wall,
+                    x: x[l],
+                    v: v_e[l],
+                    rho: rho_e[l],
+                    acc: acc[l],
+                    drho: drho[l],
+                    stress: SymTensor::default(),
+                };
+                want += u32::from(tests.may_offend(&state));
+            }
+            assert_eq!(sum.offenders, want, "group {k}");
+            offenders += want;
+        }
+        assert!(offenders >= 900, "{offenders} offenders");
+    }
+
+    /// `first_kick_walls4` is the walls' scalar short path of the first kick (v = 0, the
+    /// drift, the axis reflection, v_eval), bitwise, in every group it takes; it declines
+    /// exactly the groups with a lane across the axis and leaves them unchanged.
+    /// Axisymmetric and planar, 20,000 groups each, some lanes at -0 and below the axis.
+    #[test]
+    fn four_lane_wall_drift_is_the_scalar_one() {
+        let dt = 1e-8;
+        let mut seed = 12u64;
+        for geom in [Geometry::Axisymmetric, Geometry::Planar] {
+            let (mut taken, mut declined) = (0, 0);
+            for k in 0..20_000 {
+                let (mut x0, v0, ..) = group(&mut seed);
+                match k % 50 {
+                    0 => x0[1].x = -0.0,
+                    1 => x0[2].x = -1e-7,
+                    _ => {}
+                }
+                let (mut x, mut v, mut ve) = (x0, v0, [DVec2::NAN; 4]);
+                let ok = first_kick_walls4(geom, dt, &mut x, &mut v, &mut ve);
+                let mut crosses = false;
+                for l in 0..LANES {
+                    // the scalar short path (Simulation::step_in_pool)
+                    let mut vs = DVec2::ZERO;
+                    let mut xn = x0[l] + dt * (vs + DVec2::ZERO);
+                    crosses |= geom.reflect_at_axis(&mut xn, &mut vs);
+                    let xs = xn;
+                    let bits = |p: DVec2| [p.x.to_bits(), p.y.to_bits()];
+                    if ok {
+                        assert_eq!(bits(x[l]), bits(xs), "{geom:?} group {k}");
+                        assert_eq!(bits(v[l]), bits(vs));
+                        assert_eq!(bits(ve[l]), bits(vs));
+                    }
+                }
+                assert_eq!(ok, !crosses, "{geom:?} group {k}");
+                if ok {
+                    taken += 1;
+                } else {
+                    assert_eq!((x, v), (x0, v0), "a declined group is unchanged");
+                    declined += 1;
+                }
+            }
+            assert!(taken > 10_000, "{geom:?}: {taken} taken");
+            if geom.is_axisymmetric() {
+                assert!(declined >= 400, "{declined} declined");
+            }
+        }
     }
 }

@@ -28,7 +28,10 @@ mod solid_setup;
 use boundary_sums::{boundary_sums, BoundaryFields};
 use checks::{density_ok, rates_finite, stress_finite, ParticleState, StateTests, StepSummary};
 pub use energy::{EnergyLedger, StateEnergy, LEDGER_TERMS};
-use kick_lanes::{all_liquid, first_kick_liquid4, second_kick_liquid4, LaneMaxima};
+use kick_lanes::{
+    all_liquid, all_walls, first_kick_liquid4, first_kick_walls4, second_kick_liquid4,
+    second_kick_walls4, LaneMaxima,
+};
 use liquid_pairs::{LaneSums, LiquidA, LiquidPairs, LiquidSums, PairFields};
 use profile::Stage;
 use solid_pass::SolidPairs;
@@ -825,6 +828,18 @@ impl Simulation {
                         {
                             continue;
                         }
+                        if lean
+                            && all_walls(&kind[g..end])
+                            && first_kick_walls4(
+                                geom,
+                                dt,
+                                four(&mut xc[g..]),
+                                four(&mut vc[g..]),
+                                four(&mut vec[g..]),
+                            )
+                        {
+                            continue;
+                        }
                         for j in g..end {
                             let i = k * C + j;
                             if lean && kind[j] == Kind::Fluid {
@@ -1036,6 +1051,17 @@ impl Simulation {
                                 &mut maxima,
                             )
                         {
+                            continue;
+                        }
+                        if lanes_here && all_walls(&kind[g..end]) {
+                            second_kick_walls4(
+                                four(&mut vc[g..]),
+                                four(&mut rhoc[g..]),
+                                (four_ref(&v_eval[g..]), four_ref(&rho_eval[g..])),
+                                (four_ref(&x[g..]), four_ref(&acc[g..]), four_ref(&drho[g..])),
+                                &tests,
+                                &mut sum,
+                            );
                             continue;
                         }
                         for j in g..end {
