@@ -31,9 +31,11 @@ impl Default for Tait {
 }
 
 /// x^7 as (x x^2) x^4 with x^2 = x x and x^4 = x^2 x^2: the multiplications of the binary
-/// expansion of the exponent, which is what `f64::powi(7)` computes (LLVM expands a powi by
-/// a constant this way, and compiler-rt's `__powidf2` multiplies in the same order), written
-/// out once for one value and for four lanes alike.
+/// expansion of the exponent, written out once for one value and for four lanes alike. It
+/// is what `f64::powi(7)` computed in this project's native build (the runs' checksums did
+/// not move when `pressure` switched to it), but powi's sequence is the compiler's choice:
+/// a build for x86-64-v2 rounds some densities differently (1 ulp at rho = 1160.3). Written
+/// out, every build takes the same operations.
 #[inline(always)]
 pub fn seventh_power<T: Copy + Mul<Output = T>>(x: T) -> T {
     let x2 = x * x;
@@ -203,9 +205,10 @@ mod tests {
         );
     }
 
-    /// `seventh_power` is `f64::powi(7)`, bitwise, and the four-lane pressure and sound
-    /// speed are the scalar ones, bitwise: 40,000 densities from 0 to 3000 kg/m^3 (far past
-    /// any the runs reach) and a NaN.
+    /// The four-lane pressure and sound speed are the scalar ones, bitwise: 40,000
+    /// densities from 0 to 3000 kg/m^3 (far past any the runs reach) and a NaN; and
+    /// `seventh_power` is f64::powi(7) to 8 ulps (each rounds four products; powi's
+    /// sequence is the compiler's: `seventh_power`'s doc).
     #[test]
     fn four_lane_tait_is_the_scalar_one() {
         let t = Tait::default();
@@ -220,7 +223,12 @@ mod tests {
             let (p, c) = (p.to_array(), c.to_array());
             for l in 0..4 {
                 let x = rho[l] / t.rho0;
-                assert_eq!(seventh_power(x).to_bits(), x.powi(7).to_bits(), "x = {x}");
+                // four roundings each way: both within about 4 ulps of x^7
+                let (p7, want) = (seventh_power(x), x.powi(7));
+                assert!(
+                    x.is_nan() || (p7 - want).abs() <= 8.0 * f64::EPSILON * want,
+                    "x = {x}"
+                );
                 assert_eq!(
                     p[l].to_bits(),
                     t.pressure(rho[l]).to_bits(),
