@@ -474,19 +474,21 @@ pub struct Simulation {
     liquid_mass0: f64,
     keep: Vec<bool>,
     /// Per-particle scratch of the passes (owned): the boundary pass's pressure and velocity
-    /// of each boundary particle ([p, -, -], v; entry k for particle `boundary_ids[k]`), then the force pass's renormalisation matrix
-    /// and density gradient for the next evaluation (L, grad rho; copied after it, as the
-    /// neighbours read the current ones).
+    /// of each boundary particle ([p, -, -], v; entry k for the particle `perm[k]`), then
+    /// the force pass's renormalisation matrix and density gradient for the next evaluation
+    /// (L, grad rho; copied after it, as the neighbours read the current ones).
     pass1: Vec<([f64; 3], DVec2)>,
-    /// The owned boundary particles (walls, pistons, wavemaker), in increasing index, and
-    /// with kernel correction their renormalisation matrices in that order (boundary pass;
-    /// rebuilt at every evaluation).
-    boundary_ids: Vec<u32>,
+    /// With kernel correction, the boundary particles' renormalisation matrices in the order
+    /// of their indices in `perm` (boundary pass).
     boundary_l: Vec<[f64; 3]>,
     /// One bit per cell of `grid`: the cell holds a liquid particle (marked by the grid's
     /// build in `evaluate`, read by the boundary pass; not kept with kernel correction).
     liquid_cells: Vec<u64>,
     grid: CellGrid,
+    /// Scratch of owned-particle indices: the sort's permutation (`sort_owned`), then, from
+    /// the boundary pass of the same evaluation on, the owned boundary particles (walls,
+    /// pistons, wavemaker) in increasing index (rebuilt by every boundary pass; the sort
+    /// leaves it with a capacity of the owned count, so the list takes no memory of its own).
     perm: Vec<u32>,
     scratch: PermuteScratch,
     pool: Option<rayon::ThreadPool>,
@@ -582,7 +584,6 @@ impl Simulation {
             shift_grad: vec![DVec2::ZERO; if setup.numerics.shifting > 0.0 { n } else { 0 }],
             grad_v: Vec::new(),
             pass1: vec![([1.0, 0.0, 1.0], DVec2::ZERO); n],
-            boundary_ids: Vec::new(),
             boundary_l: Vec::new(),
             liquid_cells: Vec::new(),
             parts,
@@ -714,7 +715,6 @@ impl Simulation {
             ("layer_next", b(&self.layer_next)),
             ("keep", b(&self.keep)),
             ("pass1", b(&self.pass1)),
-            ("boundary_ids", b(&self.boundary_ids)),
             ("boundary_l", b(&self.boundary_l)),
             ("perm", b(&self.perm)),
             ("grid", self.grid.heap_bytes()),
@@ -1972,14 +1972,14 @@ impl Simulation {
         // the owned boundary particles in order (a scan of the kinds): the pass runs over
         // them alone, not over every particle with a branch on its kind (a dam break's
         // liquid is 71 % of its particles)
-        let ids = &mut self.boundary_ids;
+        let ids = &mut self.perm;
         ids.clear();
         ids.extend((0..n as u32).filter(|&a| kind[a as usize].is_boundary()));
         let nb = ids.len();
         if with_l {
             self.boundary_l.resize(nb, [1.0, 0.0, 1.0]);
         }
-        let (grid, liquid_cells, ids) = (&self.grid, &self.liquid_cells, &self.boundary_ids);
+        let (grid, liquid_cells, ids) = (&self.grid, &self.liquid_cells, &self.perm);
         let fields = BoundaryFields {
             x,
             kind,
@@ -2044,12 +2044,7 @@ impl Simulation {
         // written to the boundary particles, in chunks of particles: chunk [lo, hi) takes
         // the entries of `ids` in it (found by bisection)
         let p_min = self.setup.p_min;
-        let (kind, bnd, ids, l) = (
-            &self.parts.kind,
-            &self.pass1,
-            &self.boundary_ids,
-            &self.boundary_l,
-        );
+        let (kind, bnd, ids, l) = (&self.parts.kind, &self.pass1, &self.perm, &self.boundary_l);
         let lmat: &mut [[f64; 3]] = if with_l { &mut self.lmat } else { &mut [] };
         self.p[..n]
             .par_chunks_mut(C)
