@@ -348,6 +348,19 @@ mod tests {
         }
     }
 
+    /// End-of-step tests whose domain and density band cut through the states of `group`
+    /// (r up to 4 um against a box to 3.5 um, y to 100 um against 90 um), spray counted.
+    fn screen_tests() -> StateTests {
+        StateTests {
+            lo: DVec2::new(0.0, -0.9e-4),
+            hi: DVec2::new(3.5e-6, 0.9e-4),
+            band: (0.92, 1.08),
+            rho0_liquid: 1000.0,
+            rho0_solid: None,
+            spray: true,
+        }
+    }
+
     /// `second_kick_liquid4` is the scalar short path of the second kick and its tally
     /// (`tally`: offenders of the screen, spray, the time-step maxima), bitwise, in every
     /// group it takes, with the tests' domain and band cutting through the states so that
@@ -355,14 +368,7 @@ mod tests {
     #[test]
     fn four_lane_second_kick_is_the_scalar_one() {
         let dt = 1e-8;
-        let tests = StateTests {
-            lo: DVec2::new(0.0, -0.9e-4),
-            hi: DVec2::new(3.5e-6, 0.9e-4),
-            band: (0.92, 1.08),
-            rho0_liquid: 1000.0,
-            rho0_solid: None,
-            spray: true,
-        };
+        let tests = screen_tests();
         let mut seed = 4u64;
         let (mut taken, mut offenders, mut spray) = (0, 0, 0);
         for _ in 0..20_000 {
@@ -427,14 +433,7 @@ mod tests {
     /// densities at and below zero, positions outside the box; 20,000 groups.
     #[test]
     fn four_lane_wall_kick_is_the_scalar_one() {
-        let tests = StateTests {
-            lo: DVec2::new(0.0, -0.9e-4),
-            hi: DVec2::new(3.5e-6, 0.9e-4),
-            band: (0.92, 1.08),
-            rho0_liquid: 1000.0,
-            rho0_solid: None,
-            spray: true,
-        };
+        let tests = screen_tests();
         let mut seed = 8u64;
         let mut offenders = 0;
         for k in 0..20_000 {
