@@ -487,7 +487,8 @@ mod tests {
     /// `first_kick_walls4` is the walls' scalar short path of the first kick (v = 0, the
     /// drift, the axis reflection, v_eval), bitwise, in every group it takes; it declines
     /// exactly the groups with a lane across the axis and leaves them unchanged.
-    /// Axisymmetric and planar, 20,000 groups each, some lanes at -0 and below the axis.
+    /// Axisymmetric and planar, 20,000 groups each, lanes at -0 and below the axis in each
+    /// lane in turn.
     #[test]
     fn four_lane_wall_drift_is_the_scalar_one() {
         let dt = 1e-8;
@@ -496,9 +497,11 @@ mod tests {
             let (mut taken, mut declined) = (0, 0);
             for k in 0..20_000 {
                 let (mut x0, v0, ..) = group(&mut seed);
+                // a -0 radius (it drifts to +0) and one below the axis, in each lane in turn
+                let l = (k / 50) % 4;
                 match k % 50 {
-                    0 => x0[1].x = -0.0,
-                    1 => x0[2].x = -1e-7,
+                    0 => x0[l].x = -0.0,
+                    1 => x0[l].x = -1e-7,
                     _ => {}
                 }
                 let (mut x, mut v, mut ve) = (x0, v0, [DVec2::NAN; 4]);
