@@ -17,6 +17,7 @@ use crate::kernel::KernelEval;
 use crate::lanes::{GroupMasks, F4, LANES, M4};
 use crate::neighbours::{CellGrid, NeighbourBuffer};
 use crate::particles::Kind;
+use crate::physics::eos::Tait;
 use glam::DVec2;
 
 /// The per-particle fields the sums read (owned and halo particles, the grid's indexing).
@@ -79,6 +80,45 @@ pub(super) fn boundary_sums(
     (sums, m)
 }
 
+/// The wavemaker's sample of the outgoing invariant at the point `xs` (a shell particle's
+/// sample point, on its ray inside the face): over the liquid particles b within
+/// sqrt(`r2_max`) of xs, the kernel-weighted sums sum_b W V_b (v_b . n + F(c_b)) and
+/// sum_b W V_b (F the Tait Riemann variable of b's sound speed), in the neighbours' order,
+/// batched as `boundary_sums` (bitwise the scalar loop it replaced, `batched_sums_are_the_scalar_ones`).
+#[inline]
+pub(super) fn shell_sums(
+    grid: &CellGrid,
+    ke: &KernelEval,
+    f: BoundaryFields,
+    (v, c, tait): (&[DVec2], &[f64], &Tait),
+    (xs, nrm): (DVec2, DVec2),
+    r2_max: f64,
+) -> (f64, f64) {
+    let (mut jp, mut sw) = (0.0, 0.0);
+    let mut room = NeighbourBuffer::default();
+    // a sample point is no particle: an index none has, so that the filter skips none
+    let none = u32::MAX as usize;
+    grid.for_each_neighbour_batch(xs, none, r2_max, &mut room, |batch, len| {
+        let mut in_batch = GroupMasks::new(len);
+        for group in batch.chunks_exact(LANES) {
+            let b: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
+            let valid = in_batch.next_group();
+            let fluid = valid.and(M4::from_flags(b.map(|b| f.kind[b] == Kind::Fluid)));
+            if fluid == M4(0) {
+                continue;
+            }
+            let pos = b.map(|b| f.x[b]);
+            let w = ke.w_and_f_lanes(F4::distances2(xs, &pos)).0.to_array();
+            for l in (0..LANES).filter(|l| fluid.0 & (1 << l) != 0) {
+                let wv = w[l] * f.area[b[l]];
+                jp += wv * (v[b[l]].dot(nrm) + tait.riemann_f_from_sound_speed(c[b[l]]));
+                sw += wv;
+            }
+        }
+    });
+    (jp, sw)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -115,11 +155,32 @@ mod tests {
         (sums, m)
     }
 
+    /// The scalar loop `shell_sums` replaced.
+    fn scalar_shell_sums(
+        grid: &CellGrid,
+        ke: &KernelEval,
+        f: BoundaryFields,
+        (v, c, tait): (&[DVec2], &[f64], &Tait),
+        (xs, nrm): (DVec2, DVec2),
+        r2_max: f64,
+    ) -> (f64, f64) {
+        let (mut jp, mut sw) = (0.0, 0.0);
+        grid.for_each_neighbour(xs, r2_max, |b, _, r2| {
+            if f.kind[b] == Kind::Fluid {
+                let w = ke.w_and_f(r2.sqrt()).0 * f.area[b];
+                jp += w * (v[b].dot(nrm) + tait.riemann_f_from_sound_speed(c[b]));
+                sw += w;
+            }
+        });
+        (jp, sw)
+    }
+
     /// The batched sums are the scalar ones, bitwise (every sum and moment), with and
     /// without moments, both kernels: random liquid and wall particles, one region dense
     /// enough that a particle has more candidates than a batch holds (the batch then
     /// passed on in mid-row), sums taken at every particle (liquid ones too: the filter
-    /// must skip the particle itself).
+    /// must skip the particle itself); and the wavemaker's shell sums at random sample
+    /// points.
     #[test]
     fn batched_sums_are_the_scalar_ones() {
         let mut seed = 21u64;
@@ -156,10 +217,29 @@ mod tests {
                     rho: &rho,
                     area: &area,
                 };
+                let v: Vec<DVec2> = (0..n)
+                    .map(|_| DVec2::new(unit(&mut seed) - 0.5, unit(&mut seed) - 0.5))
+                    .collect();
+                let c: Vec<f64> = (0..n).map(|_| 1400.0 + 200.0 * unit(&mut seed)).collect();
+                let tait = Tait::default();
                 let mut grid = CellGrid::default();
                 let (lo, hi) = crate::simulation::bounds(&x);
                 grid.set_bounds(lo, hi, kernel.support(h));
                 grid.build(&x);
+                // the shell's sample points: anywhere in the box, not at a particle
+                for _ in 0..n {
+                    let xs = DVec2::new(0.8 * unit(&mut seed), 0.4 * unit(&mut seed));
+                    let a = 2.0 * std::f64::consts::PI * unit(&mut seed);
+                    let nrm = DVec2::new(a.cos(), a.sin());
+                    let fields = (v.as_slice(), c.as_slice(), &tait);
+                    let got = shell_sums(&grid, &ke, f, fields, (xs, nrm), r2_max);
+                    let want = scalar_shell_sums(&grid, &ke, f, fields, (xs, nrm), r2_max);
+                    assert_eq!(
+                        [got.0.to_bits(), got.1.to_bits()],
+                        [want.0.to_bits(), want.1.to_bits()],
+                        "{kernel:?} {trial} shell at {xs}"
+                    );
+                }
                 let (mut many, mut few) = (0, 0);
                 for (a, &xa) in x.iter().enumerate() {
                     for moments in [false, true] {

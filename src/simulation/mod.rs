@@ -25,7 +25,7 @@ mod restart;
 mod solid_pass;
 mod solid_setup;
 
-use boundary_sums::{boundary_sums, BoundaryFields};
+use boundary_sums::{boundary_sums, shell_sums, BoundaryFields};
 use checks::{density_ok, rates_finite, stress_finite, ParticleState, StateTests, StepSummary};
 pub use energy::{EnergyLedger, StateEnergy, LEDGER_TERMS};
 use kick_lanes::{
@@ -1980,6 +1980,11 @@ impl Simulation {
             self.boundary_l.resize(nb, [1.0, 0.0, 1.0]);
         }
         let (grid, liquid_cells, ids) = (&self.grid, &self.liquid_cells, &self.perm);
+        // the wavemaker's incoming invariant at t, the same for all its particles (a cosine
+        // and a powf, once rather than per particle)
+        let j_minus = wm
+            .as_ref()
+            .map_or(0.0, |wm| wm.incoming_invariant(t, &tait));
         let fields = BoundaryFields {
             x,
             kind,
@@ -2023,18 +2028,10 @@ impl Simulation {
                             let wm = wm.as_ref().expect("wavemaker particles need a [wavemaker]");
                             let nrm = wm.normal(xa);
                             let xs = wm.sample_point(xa, support);
-                            let (mut jp, mut sw) = (0.0, 0.0);
-                            grid.for_each_neighbour(xs, s2, |b, _, r2| {
-                                if kind[b] == Kind::Fluid {
-                                    let w = ke.w_and_f(r2.sqrt()).0 * area[b];
-                                    jp +=
-                                        w * (v[b].dot(nrm) + tait.riemann_f_from_sound_speed(c[b]));
-                                    sw += w;
-                                }
-                            });
+                            let (jp, sw) =
+                                shell_sums(grid, &ke, fields, (v, c, &tait), (xs, nrm), s2);
                             let jp = if sw > 0.0 { jp / sw } else { 0.0 };
-                            let (u, pw) =
-                                wm.shell_state(jp, wm.incoming_invariant(t, &tait), &tait);
+                            let (u, pw) = wm.shell_state(jp, j_minus, &tait);
                             *bnd = ([pw, 0.0, 0.0], nrm * u);
                         }
                     }
