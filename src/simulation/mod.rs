@@ -1965,10 +1965,6 @@ impl Simulation {
             &self.area,
             &self.c,
         );
-        // the cells that hold liquid (marked by the grid's build, `evaluate`): a wall whose
-        // 5 x 5 cells hold none has no liquid neighbour, and its sums stay empty without a
-        // search (most of a thick tank wall); with L every wall searches (its moments take
-        // every neighbour)
         // the owned boundary particles in order (a scan of the kinds): the pass runs over
         // them alone, not over every particle with a branch on its kind (a dam break's
         // liquid is 71 % of its particles)
@@ -2008,6 +2004,11 @@ impl Simulation {
                             unreachable!("a boundary particle")
                         }
                         Kind::Wall | Kind::Piston => {
+                            // the cells that hold liquid (marked by the grid's build,
+                            // `evaluate`): a wall whose 5 x 5 cells hold none has no liquid
+                            // neighbour, and its sums stay empty without a search (most of a
+                            // thick tank wall); with L every wall searches (its moments take
+                            // every neighbour)
                             let search = with_l || grid.block_is_marked(liquid_cells, xa);
                             let (sums, m) = if search {
                                 boundary_sums(grid, &ke, fields, (a, xa), s2, with_l)
