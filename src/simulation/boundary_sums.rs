@@ -33,6 +33,43 @@ pub(super) struct BoundaryFields<'a> {
     pub area: &'a [f64],
 }
 
+/// Calls `pair(b, x - x_b, W, F, liquid)` for the neighbours b != `skip` of x (within
+/// sqrt(`r2_max`)) in the neighbours' order: every one with `all`, the liquid ones only
+/// otherwise (`ALL`, a constant: each caller's loop compiled for its own case). The
+/// candidates filtered four at a time (`CellGrid::for_each_neighbour_batch`) and the kernel
+/// of four neighbours in lanes (`KernelEval::w_and_f_lanes`, each lane `w_and_f(sqrt(r^2))`
+/// bitwise); a group without a neighbour to pass is skipped whole.
+#[inline(always)]
+fn for_each_neighbour_kernel<const ALL: bool>(
+    grid: &CellGrid,
+    ke: &KernelEval,
+    f: &BoundaryFields,
+    (skip, x): (usize, DVec2),
+    r2_max: f64,
+    mut pair: impl FnMut(usize, DVec2, f64, f64, bool),
+) {
+    let mut room = NeighbourBuffer::default();
+    grid.for_each_neighbour_batch(x, skip, r2_max, &mut room, |batch, len| {
+        let mut in_batch = GroupMasks::new(len);
+        for group in batch.chunks_exact(LANES) {
+            let b: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
+            let valid = in_batch.next_group();
+            let liquid = valid.and(M4::from_flags(b.map(|b| f.kind[b] == Kind::Fluid)));
+            let passed = if ALL { valid } else { liquid };
+            if passed == M4(0) {
+                continue;
+            }
+            let pos = b.map(|b| f.x[b]);
+            // the filter's squared distances, (x - x_b).length_squared() in each lane
+            let (w, fac) = ke.w_and_f_lanes(F4::distances2(x, &pos));
+            let (w, fac) = (w.to_array(), fac.to_array());
+            for l in (0..LANES).filter(|l| passed.0 & (1 << l) != 0) {
+                pair(b[l], x - pos[l], w[l], fac[l], liquid.0 & (1 << l) != 0);
+            }
+        }
+    });
+}
+
 /// The wall sums over the liquid neighbours of the particle `a` at `xa` (within
 /// sqrt(`r2_max`)), and with `moments` the moment matrix -sum_b F_ab V_b x_ab x_ab^T
 /// (xx, xy, yy) over all its neighbours b != a (`[0.0; 3]` without), each sum in the
@@ -47,44 +84,43 @@ pub(super) fn boundary_sums(
     moments: bool,
 ) -> (WallSums, [f64; 3]) {
     let (mut sums, mut m) = (WallSums::default(), [0.0; 3]);
-    let mut room = NeighbourBuffer::default();
-    grid.for_each_neighbour_batch(xa, a, r2_max, &mut room, |batch, len| {
-        let mut in_batch = GroupMasks::new(len);
-        for group in batch.chunks_exact(LANES) {
-            let b: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
-            let valid = in_batch.next_group();
-            let fluid = valid.and(M4::from_flags(b.map(|b| f.kind[b] == Kind::Fluid)));
-            if !moments && fluid == M4(0) {
-                continue;
-            }
-            let pos = b.map(|b| f.x[b]);
-            // the filter's squared distances, (x_a - x_b).length_squared() in each lane
-            let (w, fac) = ke.w_and_f_lanes(F4::distances2(xa, &pos));
-            let (w, fac) = (w.to_array(), fac.to_array());
-            for l in (0..LANES).filter(|l| valid.0 & (1 << l) != 0) {
-                let xab = xa - pos[l];
-                if moments {
-                    let fv = fac[l] * f.area[b[l]];
-                    m = [
-                        m[0] - fv * xab.x * xab.x,
-                        m[1] - fv * xab.x * xab.y,
-                        m[2] - fv * xab.y * xab.y,
-                    ];
-                }
-                if fluid.0 & (1 << l) != 0 {
-                    sums.add(f.p[b[l]], f.rho[b[l]], xab, w[l]);
-                }
-            }
+    let fields = (grid, ke, &f);
+    if moments {
+        neighbour_moments_and_sums::<true>(fields, (a, xa), r2_max, (&mut sums, &mut m));
+    } else {
+        neighbour_moments_and_sums::<false>(fields, (a, xa), r2_max, (&mut sums, &mut m));
+    }
+    (sums, m)
+}
+
+/// `boundary_sums`' loop, with the moments where `MOMENTS`.
+#[inline(always)]
+fn neighbour_moments_and_sums<const MOMENTS: bool>(
+    (grid, ke, f): (&CellGrid, &KernelEval, &BoundaryFields),
+    (a, xa): (usize, DVec2),
+    r2_max: f64,
+    (sums, m): (&mut WallSums, &mut [f64; 3]),
+) {
+    for_each_neighbour_kernel::<MOMENTS>(grid, ke, f, (a, xa), r2_max, |b, xab, w, fac, liquid| {
+        if MOMENTS {
+            let fv = fac * f.area[b];
+            *m = [
+                m[0] - fv * xab.x * xab.x,
+                m[1] - fv * xab.x * xab.y,
+                m[2] - fv * xab.y * xab.y,
+            ];
+        }
+        if liquid {
+            sums.add(f.p[b], f.rho[b], xab, w);
         }
     });
-    (sums, m)
 }
 
 /// The wavemaker's sample of the outgoing invariant at the point `xs` (a shell particle's
 /// sample point, on its ray inside the face): over the liquid particles b within
 /// sqrt(`r2_max`) of xs, the kernel-weighted sums sum_b W V_b (v_b . n + F(c_b)) and
-/// sum_b W V_b (F the Tait Riemann variable of b's sound speed), in the neighbours' order,
-/// batched as `boundary_sums` (bitwise the scalar loop it replaced, `batched_sums_are_the_scalar_ones`).
+/// sum_b W V_b (F the Tait Riemann variable of b's sound speed), in the neighbours' order
+/// (bitwise the scalar loop it replaced, `batched_sums_are_the_scalar_ones`).
 #[inline]
 pub(super) fn shell_sums(
     grid: &CellGrid,
@@ -95,26 +131,12 @@ pub(super) fn shell_sums(
     r2_max: f64,
 ) -> (f64, f64) {
     let (mut jp, mut sw) = (0.0, 0.0);
-    let mut room = NeighbourBuffer::default();
     // a sample point is no particle: an index none has, so that the filter skips none
     let none = u32::MAX as usize;
-    grid.for_each_neighbour_batch(xs, none, r2_max, &mut room, |batch, len| {
-        let mut in_batch = GroupMasks::new(len);
-        for group in batch.chunks_exact(LANES) {
-            let b: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
-            let valid = in_batch.next_group();
-            let fluid = valid.and(M4::from_flags(b.map(|b| f.kind[b] == Kind::Fluid)));
-            if fluid == M4(0) {
-                continue;
-            }
-            let pos = b.map(|b| f.x[b]);
-            let w = ke.w_and_f_lanes(F4::distances2(xs, &pos)).0.to_array();
-            for l in (0..LANES).filter(|l| fluid.0 & (1 << l) != 0) {
-                let wv = w[l] * f.area[b[l]];
-                jp += wv * (v[b[l]].dot(nrm) + tait.riemann_f_from_sound_speed(c[b[l]]));
-                sw += wv;
-            }
-        }
+    for_each_neighbour_kernel::<false>(grid, ke, &f, (none, xs), r2_max, |b, _, w, _, _| {
+        let wv = w * f.area[b];
+        jp += wv * (v[b].dot(nrm) + tait.riemann_f_from_sound_speed(c[b]));
+        sw += wv;
     });
     (jp, sw)
 }
