@@ -24,6 +24,23 @@ use crate::material::SymTensor;
 use crate::particles::Kind;
 use glam::DVec2;
 
+/// The drift x + dt (v + 0) of four points held flat (the scalar path's XSPH term, + 0,
+/// kept: a -0 velocity then gives the same bits), or None where, axisymmetric, a point
+/// would end across the axis (r < 0: the scalar path reflects it).
+#[inline(always)]
+fn drifted(geom: Geometry, dt: f64, x: [F4; 2], v: [F4; 2]) -> Option<[F4; 2]> {
+    let xn = [x[0] + dt * (v[0] + 0.0), x[1] + dt * (v[1] + 0.0)];
+    if geom.is_axisymmetric() {
+        // the r of points 0, 1 are lanes 0 and 2 of each register
+        let zero = F4::splat(0.0);
+        let crossed = xn[0].less_mask(zero).or(xn[1].less_mask(zero));
+        if crossed.0 & 0b0101 != 0 {
+            return None;
+        }
+    }
+    Some(xn)
+}
+
 /// The four points as two `F4::from_points` registers (points 0, 1 and 2, 3).
 #[inline(always)]
 fn flat(p: &[DVec2; LANES]) -> [F4; 2] {
@@ -105,17 +122,9 @@ pub(super) fn first_kick_liquid4(
     let Some(HalfKick4 { a, vk, d, rk }) = half_kick4(v, rho, (acc, drho), h) else {
         return false;
     };
-    // the scalar path's XSPH term, + 0, kept: a -0 velocity then gives the same bits
-    let xo = flat(x);
-    let xn = [xo[0] + dt * (vk[0] + 0.0), xo[1] + dt * (vk[1] + 0.0)];
-    if geom.is_axisymmetric() {
-        // the r of points 0, 1 are lanes 0 and 2 of each register
-        let zero = F4::splat(0.0);
-        let crossed = xn[0].less_mask(zero).or(xn[1].less_mask(zero));
-        if crossed.0 & 0b0101 != 0 {
-            return false;
-        }
-    }
+    let Some(xn) = drifted(geom, dt, flat(x), vk) else {
+        return false;
+    };
     let Some(re) = continuity_update4(rk, d, h) else {
         return false;
     };
@@ -211,15 +220,9 @@ pub(super) fn first_kick_walls4(
     v_eval: &mut [DVec2; LANES],
 ) -> bool {
     let zero = F4::splat(0.0);
-    let xo = flat(x);
-    let xn = [xo[0] + dt * (zero + 0.0), xo[1] + dt * (zero + 0.0)];
-    if geom.is_axisymmetric() {
-        // the r of points 0, 1 are lanes 0 and 2 of each register
-        let crossed = xn[0].less_mask(zero).or(xn[1].less_mask(zero));
-        if crossed.0 & 0b0101 != 0 {
-            return false;
-        }
-    }
+    let Some(xn) = drifted(geom, dt, flat(x), [zero; 2]) else {
+        return false;
+    };
     store_flat(xn, x);
     *v = [DVec2::ZERO; LANES];
     *v_eval = [DVec2::ZERO; LANES];
