@@ -33,9 +33,10 @@ impl Default for Tait {
 /// x^7 as (x x^2) x^4 with x^2 = x x and x^4 = x^2 x^2: the multiplications of the binary
 /// expansion of the exponent, written out once for one value and for four lanes alike. It
 /// is what `f64::powi(7)` computed in this project's native build (the runs' checksums did
-/// not move when `pressure` switched to it), but powi's sequence is the compiler's choice:
-/// a build for x86-64-v2 rounds some densities differently (1 ulp at rho = 1160.3). Written
-/// out, every build takes the same operations.
+/// not move when `pressure` switched to it), but powi's evaluation is the compiler's
+/// choice: in this crate's test build for x86-64-v2, powi(7) of x = 1.160304137951802 came
+/// out one ulp above this product (the value of powf(x, 7)). Written out, every build
+/// takes the same operations.
 #[inline(always)]
 pub fn seventh_power<T: Copy + Mul<Output = T>>(x: T) -> T {
     let x2 = x * x;
@@ -207,8 +208,8 @@ mod tests {
 
     /// The four-lane pressure and sound speed are the scalar ones, bitwise: 40,000
     /// densities from 0 to 3000 kg/m^3 (far past any the runs reach) and a NaN; and
-    /// `seventh_power` is f64::powi(7) to 8 ulps (each rounds four products; powi's
-    /// sequence is the compiler's: `seventh_power`'s doc).
+    /// `seventh_power` is f64::powi(7) to 4 eps relative (the bound derived below; powi's
+    /// evaluation is the compiler's: `seventh_power`'s doc).
     #[test]
     fn four_lane_tait_is_the_scalar_one() {
         let t = Tait::default();
@@ -223,10 +224,12 @@ mod tests {
             let (p, c) = (p.to_array(), c.to_array());
             for l in 0..4 {
                 let x = rho[l] / t.rho0;
-                // four roundings each way: both within about 4 ulps of x^7
+                // the product's four roundings keep it within (1 + u)^6 - 1 < 3 eps of x^7
+                // (u = eps / 2; x^2's error enters x^4 twice and the result three times), and
+                // powi, product or pow, is within that or one eps: 4 eps between them
                 let (p7, want) = (seventh_power(x), x.powi(7));
                 assert!(
-                    x.is_nan() || (p7 - want).abs() <= 8.0 * f64::EPSILON * want,
+                    x.is_nan() || (p7 - want).abs() <= 4.0 * f64::EPSILON * want,
                     "x = {x}"
                 );
                 assert_eq!(
