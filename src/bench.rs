@@ -94,7 +94,14 @@ pub fn run(
         .collect();
     // resident memory: the process's peak, and the per-particle buffers' share of it
     let peak = peak_rss_bytes();
-    let buffers: usize = sim.buffer_bytes().iter().map(|b| b.1).sum();
+    let by_buffer = sim.buffer_bytes();
+    let buffers: usize = by_buffer.iter().map(|b| b.1).sum();
+    // where the buffers' bytes go, per particle (the buffers in use only)
+    let by_buffer: serde_json::Map<String, serde_json::Value> = by_buffer
+        .iter()
+        .filter(|b| b.1 > 0)
+        .map(|&(k, v)| (k.to_string(), (v as f64 / n as f64).into()))
+        .collect();
     let line = serde_json::json!({
         "case": name,
         "particles": n,
@@ -108,6 +115,7 @@ pub fn run(
         "peak_rss_bytes": peak,
         "peak_rss_bytes_per_particle": peak as f64 / n as f64,
         "buffer_bytes_per_particle": buffers as f64 / n as f64,
+        "buffer_bytes_per_particle_by_buffer": by_buffer,
         "profile_seconds": profile,
     });
     Ok(line.to_string())

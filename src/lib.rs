@@ -13,6 +13,7 @@ pub mod geometry;
 pub mod kernel;
 pub mod lanes;
 pub mod material;
+pub mod memory;
 pub mod messages;
 pub mod neighbours;
 pub mod observe;

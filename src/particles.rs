@@ -197,6 +197,27 @@ impl Particles {
         self.failing = Vec::new();
     }
 
+    /// Gives back the room the fields grew into while the scene was pushed beyond `cap`
+    /// entries (a Vec grown by doubling holds up to twice its length: at 1.43 M particles,
+    /// 28 bytes per particle of capacity that no particle uses). Only without a halo; the
+    /// dropped solid state stays empty.
+    pub fn fit_capacity(&mut self, cap: usize) {
+        debug_assert!(self.halo_src.is_empty());
+        self.x.shrink_to(cap);
+        self.v.shrink_to(cap);
+        self.rho.shrink_to(cap);
+        self.mass.shrink_to(cap);
+        self.kind.shrink_to(cap);
+        self.id.shrink_to(cap);
+        self.area0.shrink_to(cap);
+        if !self.stress.is_empty() {
+            self.stress.shrink_to(cap);
+            self.eps_p.shrink_to(cap);
+            self.damage.shrink_to(cap);
+            self.failing.shrink_to(cap);
+        }
+    }
+
     /// Deviatoric stress of particle i (zero where the solid state was dropped).
     #[inline]
     pub fn stress_at(&self, i: usize) -> SymTensor {

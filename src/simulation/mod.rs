@@ -643,6 +643,9 @@ impl Simulation {
         self.parts.clear_halo();
         self.halo_hint = halo;
         let cap = n + halo + halo / 4 + 64;
+        // the particle fields with the same room (the scene's pushes left them with up to
+        // twice their length)
+        self.parts.fit_capacity(cap);
         fn filled<T: Clone>(len: usize, cap: usize, value: T) -> Vec<T> {
             let mut v = Vec::with_capacity(cap);
             v.resize(len, value);
@@ -3091,6 +3094,51 @@ mod eos_tests {
                 "{}: {clipped} of {liquid} clipped",
                 case.name
             );
+        }
+    }
+}
+
+#[cfg(test)]
+mod memory_tests {
+    use super::*;
+
+    /// The particle fields hold no more room than the buffers the halo extends: the pushes
+    /// of the scene leave them with up to twice their length (a Vec grown by doubling),
+    /// which `allocate_halo_buffers` gives back (`Particles::fit_capacity`). Checked on the
+    /// coarse dam break (no halo) and the coarse clean bubble (axis mirrors), after steps
+    /// that rebuild the halo; the bound is the halo room itself, n + halo + halo/4 + 64.
+    #[test]
+    fn particle_fields_keep_only_the_halo_room() {
+        let dam = crate::case::Case::from_toml(
+            include_str!("../../cases/dam_break.toml"),
+            "cases/dam_break.toml",
+        )
+        .unwrap();
+        let bubble = crate::validate::rayleigh_plesset::clean_case(0.095e-3, 60e6).unwrap();
+        for case in [dam, bubble] {
+            let built = case.build(Some("coarse"), 1).unwrap();
+            let mut sim = Simulation::new(built.setup, built.particles).unwrap();
+            for _ in 0..3 {
+                sim.step().unwrap();
+            }
+            let room = sim.p.capacity();
+            let n = sim.parts.n_owned;
+            assert!(room < n + n / 2, "halo room {room} for {n} particles");
+            let q = &sim.parts;
+            for (name, cap) in [
+                ("x", q.x.capacity()),
+                ("v", q.v.capacity()),
+                ("rho", q.rho.capacity()),
+                ("mass", q.mass.capacity()),
+                ("kind", q.kind.capacity()),
+                ("id", q.id.capacity()),
+                ("area0", q.area0.capacity()),
+            ] {
+                assert!(
+                    cap <= room,
+                    "{name}: capacity {cap} > halo room {room} (n = {n})"
+                );
+            }
         }
     }
 }
