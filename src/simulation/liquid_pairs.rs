@@ -622,9 +622,19 @@ impl KindLanes {
     /// (`lane_bits`), instead of three tests and three shifts per lane (tested:
     /// `the_kind_lanes_are_the_kinds_tests`). Force pass -3 % on the dam-break bench, -3.5 %
     /// on the medium bubble.
+    ///
+    /// Four liquid b's (every code 0, the common chunk inside the liquid) are told by one
+    /// test of the four codes, without the multiplies.
     #[inline(always)]
     fn of(kind: [Kind; LANES]) -> KindLanes {
         let w = u32::from_le_bytes(kind.map(|k| k as u8));
+        if w == 0 {
+            return KindLanes {
+                solid: M4(0),
+                boundary: M4(0),
+                fluid: M4(0b1111),
+            };
+        }
         let solid = lane_bits(w >> 2);
         let low = lane_bits(w | w >> 1);
         KindLanes {
