@@ -63,6 +63,25 @@ pub struct CellGrid {
     sorted_x: Vec<DVec2>,
 }
 
+/// The part of a grid's geometry that finds a position's cell (`CellGrid::cell_map`): a
+/// copy, so that the build's passes can find cells while they write the grid.
+#[derive(Clone, Copy)]
+struct CellMap {
+    origin: DVec2,
+    inv_cell: f64,
+    nx: usize,
+    last_cell: DVec2,
+}
+
+impl CellMap {
+    /// `CellGrid::cell_index`: floor((x - origin) / cell) per axis, clamped (`clamped_cell`).
+    #[inline(always)]
+    fn index(&self, x: DVec2) -> usize {
+        let f = (x - self.origin) * self.inv_cell;
+        clamped_cell(f.y, self.last_cell.y) * self.nx + clamped_cell(f.x, self.last_cell.x)
+    }
+}
+
 impl CellGrid {
     /// Sets the grid to cover [lo, hi] for neighbours within `radius`: square cells of side
     /// radius/2 and a two-cell margin.
@@ -136,38 +155,77 @@ impl CellGrid {
 
     /// Builds the list for positions `x` (all of them) by a stable counting sort.
     pub fn build(&mut self, x: &[DVec2]) {
-        self.build_with(x, |_, _| {});
+        // the cell index computed in both passes rather than stored: a few flops per
+        // particle against 4 bytes per particle of memory (0.2 % of a step)
+        let map = self.cell_map();
+        self.build_with(x, |_, xi| map.index(xi), |_, _| {});
     }
 
     /// `build`, and `marks` set to one bit per cell, set where the cell holds a particle i
     /// with `mark(i)` (for `block_is_marked`): marked in the build's own pass over the
-    /// positions (a pass of its own took 0.05 ms of a 0.56 ms dam-break step).
+    /// positions (a pass of its own took 0.05 ms of a 0.56 ms dam-break step). The cells of
+    /// the positions are found in parallel first, into `cells` (a scratch buffer of the
+    /// caller's, resized to the positions' count), so that the sort's two passes, which are
+    /// sequential, only read them.
     pub fn build_marking(
         &mut self,
         x: &[DVec2],
         mark: impl Fn(usize) -> bool,
         marks: &mut Vec<u64>,
+        cells: &mut Vec<u32>,
     ) {
         marks.clear();
         marks.resize(self.n_cells().div_ceil(64), 0);
-        self.build_with(x, |i, c| {
-            if mark(i) {
-                marks[c / 64] |= 1 << (c % 64);
-            }
-        });
+        cells.resize(x.len(), 0);
+        const CHUNK: usize = 4096;
+        let map = self.cell_map();
+        cells
+            .par_chunks_mut(CHUNK)
+            .zip(x.par_chunks(CHUNK))
+            .for_each(|(cells, x)| {
+                for (c, &xi) in cells.iter_mut().zip(x) {
+                    // n_cells < 2^32 (set_bounds: a u32 cell order)
+                    *c = map.index(xi) as u32;
+                }
+            });
+        let cells = &cells[..x.len()];
+        self.build_with(
+            x,
+            |i, _| cells[i] as usize,
+            |i, c| {
+                if mark(i) {
+                    marks[c / 64] |= 1 << (c % 64);
+                }
+            },
+        );
     }
 
-    /// `build`, calling `counted(i, c)` for each position i with its cell c in the
-    /// counting pass.
+    /// The grid's geometry, to find cells apart from the grid (`CellMap::index` is
+    /// `cell_index`).
     #[inline(always)]
-    fn build_with(&mut self, x: &[DVec2], mut counted: impl FnMut(usize, usize)) {
+    fn cell_map(&self) -> CellMap {
+        CellMap {
+            origin: self.origin,
+            inv_cell: self.inv_cell,
+            nx: self.nx,
+            last_cell: self.last_cell,
+        }
+    }
+
+    /// `build`, with `cell(i, x_i)` the cell of position i (the same in both passes), calling
+    /// `counted(i, c)` for each position i with its cell c in the counting pass.
+    #[inline(always)]
+    fn build_with(
+        &mut self,
+        x: &[DVec2],
+        cell: impl Fn(usize, DVec2) -> usize,
+        mut counted: impl FnMut(usize, usize),
+    ) {
         let nc = self.n_cells();
         self.start.clear();
         self.start.resize(nc + 1, 0);
-        // the cell index is computed in both passes rather than stored: a few flops per
-        // particle against 4 bytes per particle of memory (0.2 % of a step)
         for (i, &xi) in x.iter().enumerate() {
-            let c = self.cell_index(xi);
+            let c = cell(i, xi);
             self.start[c] += 1;
             counted(i, c);
         }
@@ -203,7 +261,7 @@ impl CellGrid {
         // (taken out of the grid for the loop, which reads the grid's cell geometry)
         let mut sorted_x = std::mem::take(&mut self.sorted_x);
         for (i, &xi) in x.iter().enumerate().rev() {
-            let c = self.cell_index(xi);
+            let c = cell(i, xi);
             let slot = &mut self.start[c];
             *slot -= 1;
             self.order[*slot as usize] = i as u32;
@@ -555,7 +613,35 @@ mod tests {
         let mut grid = CellGrid::default();
         grid.set_bounds(DVec2::ZERO, DVec2::ONE, 0.05);
         let mut marks = Vec::new();
-        grid.build_marking(&x, mark, &mut marks);
+        // the scratch of the cells longer than the positions, and stale (the caller's
+        // idle buffer): the build resizes it
+        let mut cells = vec![u32::MAX; 1000];
+        grid.build_marking(&x, mark, &mut marks, &mut cells);
+        // the marking build's cells (found apart from the grid, in parallel) sort as the
+        // plain build's: the same order, positions and cell ranges, positions outside
+        // the grid (clamped) included
+        let mut x_out = x.clone();
+        x_out.extend([
+            DVec2::new(-3.0, 0.5),
+            DVec2::new(0.5, 7.0),
+            DVec2::splat(f64::NAN),
+        ]);
+        // the cells the builds file the positions in are the cells the queries look in
+        let map = grid.cell_map();
+        for &xi in &x_out {
+            assert_eq!(map.index(xi), grid.cell_index(xi), "at {xi}");
+        }
+        let mut plain = grid.clone();
+        plain.build(&x_out);
+        let mut marking = grid.clone();
+        marking.build_marking(&x_out, mark, &mut Vec::new(), &mut cells);
+        assert_eq!(marking.order, plain.order);
+        assert_eq!(marking.start, plain.start);
+        assert!(marking
+            .sorted_x
+            .iter()
+            .zip(&plain.sorted_x)
+            .all(|(a, b)| a.to_array().map(f64::to_bits) == b.to_array().map(f64::to_bits)));
         let (mut marked, mut clear) = (0, 0);
         for &xi in &x {
             let mut any = false;

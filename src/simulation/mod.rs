@@ -1906,9 +1906,12 @@ impl Simulation {
             !self.setup.numerics.kernel_correction,
             &mut self.liquid_cells,
         );
+        // the sort's idle permutation holds the positions' cells for the build (scratch
+        // until the boundary pass makes it its list)
+        let cells = &mut self.perm;
         let build = || {
             if mark {
-                grid.build_marking(x, |i| kind[i] == Kind::Fluid, liquid_cells);
+                grid.build_marking(x, |i| kind[i] == Kind::Fluid, liquid_cells, cells);
             } else {
                 grid.build(x);
             }
