@@ -485,10 +485,12 @@ pub struct Simulation {
     /// build in `evaluate`, read by the boundary pass; not kept with kernel correction).
     liquid_cells: Vec<u64>,
     grid: CellGrid,
-    /// Scratch of owned-particle indices: the sort's permutation (`sort_owned`), then, from
-    /// the boundary pass of the same evaluation on, the owned boundary particles (walls,
+    /// Scratch of u32s: the sort's permutation (`sort_owned`), then the cells of the
+    /// positions (owned and halo) for the grid's build (`CellGrid::build_marking`), then,
+    /// from the boundary pass of the same evaluation on, the owned boundary particles (walls,
     /// pistons, wavemaker) in increasing index (rebuilt by every boundary pass; the sort
-    /// leaves it with a capacity of the owned count, so the list takes no memory of its own).
+    /// leaves it with a capacity of the owned count and the build of the owned and halo
+    /// count, so neither the cells nor the list take memory of their own).
     perm: Vec<u32>,
     scratch: PermuteScratch,
     pool: Option<rayon::ThreadPool>,
