@@ -61,6 +61,8 @@ pub struct CellGrid {
     /// positions as two contiguous 32-byte loads, without a load that waits for the index
     /// and without a bounds test per candidate (16 bytes per particle).
     sorted_x: Vec<DVec2>,
+    /// Scratch of `spread_marks` (one bit per cell), kept from one build to the next.
+    spread: Vec<u64>,
 }
 
 /// The part of a grid's geometry that finds a position's cell (`CellGrid::cell_map`): a
@@ -108,6 +110,7 @@ impl CellGrid {
     pub fn heap_bytes(&self) -> usize {
         4 * (self.start.capacity() + self.order.capacity())
             + std::mem::size_of::<DVec2>() * self.sorted_x.capacity()
+            + 8 * self.spread.capacity()
     }
 
     /// Number of cells.
@@ -161,9 +164,10 @@ impl CellGrid {
         self.build_with(x, |_, xi| map.index(xi), |_, _| {});
     }
 
-    /// `build`, and `marks` set to one bit per cell, set where the cell holds a particle i
-    /// with `mark(i)` (for `block_is_marked`): marked in the build's own pass over the
-    /// positions (a pass of its own took 0.05 ms of a 0.56 ms dam-break step). The cells of
+    /// `build`, and `marks` set to one bit per cell, set where the 5 x 5 cells around it hold
+    /// a particle i with `mark(i)` (for `block_is_marked`): the cells marked in the build's
+    /// own pass over the positions (a pass of its own took 0.05 ms of a 0.56 ms dam-break
+    /// step), then spread to their blocks (`spread_marks`). The cells of
     /// the positions are found in parallel first, into `cells` (a scratch buffer of the
     /// caller's, resized to the positions' count), so that the sort's two passes, which are
     /// sequential, only read them.
@@ -198,6 +202,54 @@ impl CellGrid {
                 }
             },
         );
+        let mut rows = std::mem::take(&mut self.spread);
+        self.spread_marks(marks, &mut rows);
+        self.spread = rows;
+    }
+
+    /// Spreads one bit per cell to the 5 x 5 cells centred on it: afterwards bit c is set
+    /// where any cell of the block around c was (for the cells a position can be clamped
+    /// to, columns and rows 2 to n - 3). In two passes over the words, not per query:
+    /// along the rows, bits c - 2 to c + 2 of the flat cell order (a block's columns lie
+    /// in its row: the columns 0, 1, n - 2 and n - 1 that the flat order joins to the next
+    /// row hold no particle, `clamped_cell`), into `rows`; then across them, the rows'
+    /// bits shifted by -2 nx to 2 nx. A wall's search test is then one bit (it took five
+    /// five-bit windows, 0.5 M instructions per dam-break evaluation for its 8,128 walls).
+    pub fn spread_marks(&self, marks: &mut [u64], rows: &mut Vec<u64>) {
+        let nw = marks.len();
+        debug_assert_eq!(nw, self.n_cells().div_ceil(64));
+        let word = |m: &[u64], w: isize| {
+            if (0..nw as isize).contains(&w) {
+                m[w as usize]
+            } else {
+                0
+            }
+        };
+        rows.clear();
+        rows.extend((0..nw as isize).map(|w| {
+            let (lo, m, hi) = (word(marks, w - 1), marks[w as usize], word(marks, w + 1));
+            // bit b of the result holds bits b - 2 to b + 2 of the flat order
+            m | m << 1 | lo >> 63 | m << 2 | lo >> 62 | m >> 1 | hi << 63 | m >> 2 | hi << 62
+        }));
+        // the bits of `rows` at flat offset `shift` from those of word w
+        let shifted = |w: usize, shift: isize| {
+            let first = 64 * w as isize + shift;
+            let (q, r) = (first.div_euclid(64), first.rem_euclid(64) as u32);
+            let low = word(rows, q) >> r;
+            if r == 0 {
+                low
+            } else {
+                low | word(rows, q + 1) << (64 - r)
+            }
+        };
+        let nx = self.nx as isize;
+        for (w, m) in marks.iter_mut().enumerate() {
+            *m = rows[w]
+                | shifted(w, -2 * nx)
+                | shifted(w, -nx)
+                | shifted(w, nx)
+                | shifted(w, 2 * nx);
+        }
     }
 
     /// The grid's geometry, to find cells apart from the grid (`CellMap::index` is
@@ -474,19 +526,13 @@ impl CellGrid {
         }
     }
 
-    /// Whether any of the 5 x 5 cells around x (the cells of `for_each_candidate`) is set in
-    /// `marks` (`build_marking`): false means that no marked particle is among x's candidates.
+    /// Whether any of the 5 x 5 cells around x (the cells of `for_each_candidate`) was
+    /// marked, from the marks spread to the blocks (`build_marking`, `spread_marks`): the
+    /// bit of x's cell. False means that no marked particle is among x's candidates.
     #[inline]
     pub fn block_is_marked(&self, marks: &[u64], x: DVec2) -> bool {
-        let (ix, iy) = self.cell_coords(x);
-        // the five bits of a row of cells c0..c0 + 5 at once, from one word or, where they
-        // straddle two (c0 % 64 > 59), from both
-        let row_marked = |c0: usize| {
-            let (w, s) = (c0 / 64, c0 % 64);
-            let high = if s > 59 { marks[w + 1] << (64 - s) } else { 0 };
-            (marks[w] >> s | high) & 0x1f != 0
-        };
-        (iy - 2..=iy + 2).any(|jy| row_marked(jy * self.nx + ix - 2))
+        let c = self.cell_index(x);
+        marks[c / 64] >> (c % 64) & 1 != 0
     }
 
     /// Calls `f(j)` for every particle j in the 5 x 5 cells around x (a superset of the
@@ -654,13 +700,16 @@ mod tests {
             }
         }
         assert!(marked > 50 && clear > 50, "{marked} marked, {clear} clear");
-        // every single marked cell against every block: the rows' bits taken five at a
-        // time (also where they straddle two words) mark exactly the 5 x 5 blocks that hold
-        // the cell
+        // every single marked cell against every block: spread (across word boundaries,
+        // across the flat order's row ends, and at the grid's first and last rows), it marks
+        // exactly the 5 x 5 blocks that hold the cell
         let (nx, ny) = (grid.nx, grid.ny);
-        let mut marks = vec![0u64; (nx * ny).div_ceil(64)];
+        let nw = (nx * ny).div_ceil(64);
+        let mut rows = Vec::new();
         for c in 0..nx * ny {
+            let mut marks = vec![0u64; nw];
             marks[c / 64] = 1 << (c % 64);
+            grid.spread_marks(&mut marks, &mut rows);
             let (cx, cy) = (c % nx, c / nx);
             for iy in 2..ny - 2 {
                 for ix in 2..nx - 2 {
@@ -673,7 +722,6 @@ mod tests {
                     );
                 }
             }
-            marks[c / 64] = 0;
         }
     }
 
