@@ -314,7 +314,11 @@ impl LiquidPairs<'_> {
                 interior: liquid.and_not(kinds.boundary),
                 fluid: liquid.and(kinds.fluid),
             };
-            lane_sums.add(&self.lanes_of(a, &fields, b, on), &mask, on);
+            lane_sums.add(
+                &self.liquid_lanes(a, &fields.gather(b, on.corrected), on),
+                &mask,
+                on,
+            );
             let solid = valid.and(kinds.solid);
             if solid != M4(0) {
                 for (l, &b) in b.iter().enumerate() {
@@ -401,25 +405,18 @@ impl PairFields<'_> {
         }
     }
 
-    /// The positions of the four particles b.
+    /// What the liquid pairs with the four particles b read of them.
     #[inline(always)]
-    fn positions(&self, b: [usize; LANES]) -> V4 {
-        V4::from_points(b.map(|j| self.x[j]))
-    }
-
-    /// What the liquid pairs with the four particles b read of them, their positions
-    /// `xb` (`positions`) given.
-    #[inline(always)]
-    fn gather(&self, b: [usize; LANES], xb: V4, corrected: bool) -> Lanes {
+    fn gather(&self, b: [usize; LANES], corrected: bool) -> Lanes {
         macro_rules! lanes {
             ($f:expr) => {{
                 let f = $f;
                 F4::new([f(b[0]), f(b[1]), f(b[2]), f(b[3])])
             }};
         }
-        let (v, g) = (self.v, self.grad);
+        let (x, v, g) = (self.x, self.v, self.grad);
         Lanes {
-            xb,
+            xb: V4::from_points(b.map(|j| x[j])),
             vb: V4::from_points(b.map(|j| v[j])),
             area: lanes!(|j: usize| self.area[j]),
             p: lanes!(|j: usize| self.p[j]),
@@ -441,37 +438,6 @@ impl PairFields<'_> {
 }
 
 impl LiquidPairs<'_> {
-    /// The terms of four pairs (a, b) (`liquid_lanes`), the kernel taken before the other
-    /// fields of the b's are read: the square root at its head is the pair's longest
-    /// latency, and the compiler keeps this order, so that it is issued right after the
-    /// positions' loads rather than after the forty-odd loads and shuffles of the rest
-    /// (dam-break force pass -0.6 % instructions; the same operations on the same values).
-    #[inline(always)]
-    fn lanes_of(
-        &self,
-        a: &LiquidA,
-        fields: &PairFields,
-        b: [usize; LANES],
-        on: Switches,
-    ) -> LaneTerms {
-        let xb = fields.positions(b);
-        let k = self.pair_kernel(a, xb, on);
-        self.liquid_lanes(a, &fields.gather(b, xb, on.corrected), &k, on)
-    }
-
-    /// The separation, its square and the kernel's W and F of four pairs (a, b).
-    #[inline(always)]
-    fn pair_kernel(&self, a: &LiquidA, xb: V4, on: Switches) -> PairKernel {
-        let xab = V4::splat(a.x) - xb;
-        let r2 = xab.dot(xab);
-        let (wk, f) = if on.wendland {
-            self.ke.wendland_lanes(r2)
-        } else {
-            self.ke.w_and_f_lanes(r2)
-        };
-        PairKernel { xab, r2, wk, f }
-    }
-
     /// The terms of four pairs (a, b) with liquid or boundary particles b, lane by lane
     /// the scalar equations: the kernel (KernelEval::w_and_f_lanes), the symmetric (or
     /// difference, or ring-weighted, or corrected) pressure term (physics::momentum) with
@@ -483,9 +449,15 @@ impl LiquidPairs<'_> {
     /// (physics::diffusion::antuono_psi_dot_x through Geometry::flux_weight). The test
     /// `lanes_equal_the_scalar_pair_terms` holds each lane to the scalar functions.
     #[inline(always)]
-    fn liquid_lanes(&self, a: &LiquidA, d: &Lanes, k: &PairKernel, on: Switches) -> LaneTerms {
+    fn liquid_lanes(&self, a: &LiquidA, d: &Lanes, on: Switches) -> LaneTerms {
         let axisymmetric = on.axisymmetric;
-        let PairKernel { xab, r2, wk, f } = *k;
+        let xab = V4::splat(a.x) - d.xb;
+        let r2 = xab.dot(xab);
+        let (wk, f) = if on.wendland {
+            self.ke.wendland_lanes(r2)
+        } else {
+            self.ke.w_and_f_lanes(r2)
+        };
         let gw = xab.scale(f * self.g_scale);
         let vab = V4::splat(a.v) - d.vb;
         // Monaghan's viscous pressure rho_bar (-alpha c_bar mu + beta mu^2)
@@ -567,16 +539,6 @@ impl LiquidPairs<'_> {
             diff,
         }
     }
-}
-
-/// Four pairs' separations x_a - x_b, their squares and the kernel's W and F (grad W = F
-/// x_ab).
-#[derive(Clone, Copy)]
-struct PairKernel {
-    xab: V4,
-    r2: F4,
-    wk: F4,
-    f: F4,
 }
 
 /// What the liquid pairs with four particles b read of them: position, velocity, area,
@@ -1154,7 +1116,7 @@ mod tests {
             Form::Planar => lp.switches::<{ Form::Planar as u8 }>(),
             Form::AxisymmetricFlux => lp.switches::<{ Form::AxisymmetricFlux as u8 }>(),
         };
-        lp.lanes_of(a, &lp.b.cut(on.corrected), b, on)
+        lp.liquid_lanes(a, &lp.b.cut(on.corrected).gather(b, on.corrected), on)
     }
 
     /// Every lane of `liquid_lanes` is bitwise the pair's terms from the scalar functions
