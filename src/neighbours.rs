@@ -167,10 +167,10 @@ impl CellGrid {
     /// `build`, and `marks` set to one bit per cell, set where the 5 x 5 cells around it hold
     /// a particle i with `mark(i)` (for `block_is_marked`): the cells marked in the build's
     /// own pass over the positions (a pass of its own took 0.05 ms of a 0.56 ms dam-break
-    /// step), then spread to their blocks (`spread_marks`). With more than one thread the
-    /// positions' cells are found in parallel first, into `cells` (a scratch buffer of the
+    /// step), then spread to their blocks (`spread_marks`). The cells of
+    /// the positions are found in parallel first, into `cells` (a scratch buffer of the
     /// caller's, resized to the positions' count), so that the sort's two passes, which are
-    /// sequential, only read them; the same cells either way.
+    /// sequential, only read them.
     pub fn build_marking(
         &mut self,
         x: &[DVec2],
@@ -180,32 +180,28 @@ impl CellGrid {
     ) {
         marks.clear();
         marks.resize(self.n_cells().div_ceil(64), 0);
+        cells.resize(x.len(), 0);
+        const CHUNK: usize = 4096;
         let map = self.cell_map();
-        let mut mark_cell = |i: usize, c: usize| {
-            if mark(i) {
-                marks[c / 64] |= 1 << (c % 64);
-            }
-        };
-        if rayon::current_num_threads() > 1 {
-            cells.resize(x.len(), 0);
-            const CHUNK: usize = 4096;
-            cells
-                .par_chunks_mut(CHUNK)
-                .zip(x.par_chunks(CHUNK))
-                .for_each(|(cells, x)| {
-                    for (c, &xi) in cells.iter_mut().zip(x) {
-                        // n_cells < 2^32 (set_bounds: a u32 cell order)
-                        *c = map.index(xi) as u32;
-                    }
-                });
-            let cells = &cells[..x.len()];
-            self.build_with(x, |i, _| cells[i] as usize, &mut mark_cell);
-        } else {
-            // on one thread the cells are found in both passes, as by `build`: storing
-            // and reading them back took longer (grid stage minima +0.003 s per 100
-            // dam-break steps)
-            self.build_with(x, |_, xi| map.index(xi), &mut mark_cell);
-        }
+        cells
+            .par_chunks_mut(CHUNK)
+            .zip(x.par_chunks(CHUNK))
+            .for_each(|(cells, x)| {
+                for (c, &xi) in cells.iter_mut().zip(x) {
+                    // n_cells < 2^32 (set_bounds: a u32 cell order)
+                    *c = map.index(xi) as u32;
+                }
+            });
+        let cells = &cells[..x.len()];
+        self.build_with(
+            x,
+            |i, _| cells[i] as usize,
+            |i, c| {
+                if mark(i) {
+                    marks[c / 64] |= 1 << (c % 64);
+                }
+            },
+        );
         let mut rows = std::mem::take(&mut self.spread);
         self.spread_marks(marks, &mut rows);
         self.spread = rows;
@@ -683,24 +679,10 @@ mod tests {
         }
         let mut plain = grid.clone();
         plain.build(&x_out);
-        let (mut marking, mut marks2) = (grid.clone(), Vec::new());
-        let two = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
-        two.install(|| marking.build_marking(&x_out, mark, &mut marks2, &mut cells));
+        let mut marking = grid.clone();
+        marking.build_marking(&x_out, mark, &mut Vec::new(), &mut cells);
         assert_eq!(marking.order, plain.order);
         assert_eq!(marking.start, plain.start);
-        // on one thread (the cells found in both passes, not stored) the same build
-        let (mut single, mut marks1) = (grid.clone(), Vec::new());
-        let one = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
-        one.install(|| single.build_marking(&x_out, mark, &mut marks1, &mut Vec::new()));
-        assert_eq!(single.order, plain.order);
-        assert_eq!(single.start, plain.start);
-        assert_eq!(marks1, marks2);
         assert!(marking
             .sorted_x
             .iter()
