@@ -473,11 +473,14 @@ pub struct Simulation {
     /// Initial liquid mass, kg (the spray removal's cap is a fraction of it).
     liquid_mass0: f64,
     keep: Vec<bool>,
-    /// Per-particle scratch of the passes (owned): the boundary pass's pressure and velocity
-    /// of each boundary particle ([p, -, -], v; entry k for the particle `perm[k]`), then
-    /// the force pass's renormalisation matrix and density gradient for the next evaluation
-    /// (L, grad rho; copied after it, as the neighbours read the current ones).
-    pass1: Vec<([f64; 3], DVec2)>,
+    /// Per-particle scratch of the passes (owned), the twins of `lmat` and `grad_rho`: the
+    /// boundary pass's pressure and velocity of each boundary particle ([p, -, -] and v;
+    /// entry k for the particle `perm[k]`), then the force pass's renormalisation matrix
+    /// and density gradient of every owned particle for the next evaluation (L, grad rho;
+    /// written here, as the neighbours read the current ones, and then swapped with them:
+    /// no copy).
+    next_lmat: Vec<[f64; 3]>,
+    next_grad: Vec<DVec2>,
     /// With kernel correction, the boundary particles' renormalisation matrices in the order
     /// of their indices in `perm` (boundary pass).
     boundary_l: Vec<[f64; 3]>,
@@ -585,7 +588,10 @@ impl Simulation {
             lambda: vec![1.0; n],
             shift_grad: vec![DVec2::ZERO; if setup.numerics.shifting > 0.0 { n } else { 0 }],
             grad_v: Vec::new(),
-            pass1: vec![([1.0, 0.0, 1.0], DVec2::ZERO); n],
+            // made below, with the halo's room (the force pass swaps them with lmat and
+            // grad_rho)
+            next_lmat: Vec::new(),
+            next_grad: Vec::new(),
             boundary_l: Vec::new(),
             liquid_cells: Vec::new(),
             parts,
@@ -667,6 +673,8 @@ impl Simulation {
         self.alpha = filled(n, cap, self.setup.numerics.alpha);
         self.lmat = filled(n, cap, [1.0, 0.0, 1.0]);
         self.grad_rho = filled(n, cap, DVec2::ZERO);
+        self.next_lmat = filled(n, cap, [1.0, 0.0, 1.0]);
+        self.next_grad = filled(n, cap, DVec2::ZERO);
         self.stress_eval = copied(&self.parts.stress[..ns], capn(ns));
         self.sigma = filled(ns, capn(ns), SymTensor::default());
         self.astress = filled(ns, capn(ns), SymTensor::default());
@@ -719,7 +727,8 @@ impl Simulation {
             ("layer_acc", b(&self.layer_acc)),
             ("layer_next", b(&self.layer_next)),
             ("keep", b(&self.keep)),
-            ("pass1", b(&self.pass1)),
+            ("next_lmat", b(&self.next_lmat)),
+            ("next_grad", b(&self.next_grad)),
             ("boundary_l", b(&self.boundary_l)),
             ("perm", b(&self.perm)),
             ("grid", self.grid.heap_bytes()),
@@ -1996,15 +2005,16 @@ impl Simulation {
             rho,
             area,
         };
-        // their pressures and velocities (and matrices) in order of `ids`, in pass1[..nb]
-        // (scratch until the force pass)
+        // their pressures and velocities (and matrices) in order of `ids`, in
+        // next_lmat[..nb][0] and next_grad[..nb] (scratch until the force pass)
         const C: usize = LEDGER_CHUNK;
-        self.pass1[..nb]
+        self.next_lmat[..nb]
             .par_chunks_mut(C)
+            .zip(self.next_grad[..nb].par_chunks_mut(C))
             .zip(ids.par_chunks(C))
             .zip(par_opt_chunks_mut(&mut self.boundary_l, nb, C))
-            .for_each(|((bnd, ids), mut lm)| {
-                for (j, (bnd, &a)) in bnd.iter_mut().zip(ids).enumerate() {
+            .for_each(|(((bp, bv), ids), mut lm)| {
+                for (j, ((bp, bv), &a)) in bp.iter_mut().zip(bv).zip(ids).enumerate() {
                     let a = a as usize;
                     let xa = x[a];
                     match kind[a] {
@@ -2031,7 +2041,7 @@ impl Simulation {
                             } else {
                                 DVec2::ZERO
                             };
-                            *bnd = ([sums.pressure(g - aw), 0.0, 0.0], v[a]);
+                            (*bp, *bv) = ([sums.pressure(g - aw), 0.0, 0.0], v[a]);
                         }
                         Kind::Wavemaker => {
                             let wm = wm.as_ref().expect("wavemaker particles need a [wavemaker]");
@@ -2041,7 +2051,7 @@ impl Simulation {
                                 shell_sums(grid, &ke, fields, (v, c, &tait), (xs, nrm), s2);
                             let jp = if sw > 0.0 { jp / sw } else { 0.0 };
                             let (u, pw) = wm.shell_state(jp, j_minus, &tait);
-                            *bnd = ([pw, 0.0, 0.0], nrm * u);
+                            (*bp, *bv) = ([pw, 0.0, 0.0], nrm * u);
                         }
                     }
                 }
@@ -2050,7 +2060,8 @@ impl Simulation {
         // written to the boundary particles, in chunks of particles: chunk [lo, hi) takes
         // the entries of `ids` in it (found by bisection)
         let p_min = self.setup.p_min;
-        let (kind, bnd, ids, l) = (&self.parts.kind, &self.pass1, &self.perm, &self.boundary_l);
+        let (kind, ids, l) = (&self.parts.kind, &self.perm, &self.boundary_l);
+        let (bp, bv) = (&self.next_lmat, &self.next_grad);
         let lmat: &mut [[f64; 3]] = if with_l { &mut self.lmat } else { &mut [] };
         self.p[..n]
             .par_chunks_mut(C)
@@ -2066,7 +2077,7 @@ impl Simulation {
                 for q in first..last {
                     let a = ids[q] as usize;
                     let j = a - lo;
-                    let ([pb, ..], vb) = bnd[q];
+                    let (pb, vb) = (bp[q][0], bv[q]);
                     let pb = pb.max(p_min);
                     p[j] = pb;
                     rho[j] = tait.density(pb);
@@ -2295,7 +2306,7 @@ impl Simulation {
             &mut DVec2,
             &mut f64,
             Option<&mut DVec2>,
-            &mut ([f64; 3], DVec2),
+            (&mut [f64; 3], &mut DVec2),
             &mut f64,
         ),
                         (ds_a, layer_a, nrm_a, lambda_a, shift_a): (
@@ -2321,7 +2332,7 @@ impl Simulation {
                 }
                 *divv_a = out.div;
                 *ds_a = out.dstress;
-                *next_a = (out.lmat, DVec2::ZERO);
+                (*next_a.0, *next_a.1) = (out.lmat, DVec2::ZERO);
                 *lambda_a = out.lambda;
                 if let Some(sg) = shift_a {
                     *sg = DVec2::ZERO;
@@ -2335,6 +2346,9 @@ impl Simulation {
                     *xs = DVec2::ZERO;
                 }
                 *divv_a = 0.0;
+                // a boundary particle keeps its L and density gradient (the buffers are
+                // swapped after the pass)
+                (*next_a.0, *next_a.1) = (lmat[a], grad[a]);
                 return pow_sum;
             }
             let (xa, va, ra, pa) = (x[a], v[a], rho[a], p[a]);
@@ -2449,7 +2463,7 @@ impl Simulation {
             } else {
                 l
             };
-            *next_a = (l_pair, sym_apply(l, gr));
+            (*next_a.0, *next_a.1) = (l_pair, sym_apply(l, gr));
             // only particle a reads its own shifting data: updated in place
             *lambda_a = lambda;
             if let Some(sg) = shift_a {
@@ -2462,7 +2476,8 @@ impl Simulation {
             .par_chunks_mut(C)
             .zip(self.drho[..n].par_chunks_mut(C))
             .zip(par_opt_chunks_mut(&mut self.xsph_dv, n, C))
-            .zip(self.pass1[..n].par_chunks_mut(C))
+            .zip(self.next_lmat[..n].par_chunks_mut(C))
+            .zip(self.next_grad[..n].par_chunks_mut(C))
             .zip(self.divv[..n].par_chunks_mut(C))
             .zip(par_opt_chunks_mut(&mut self.dstress, n, C))
             .zip(par_opt_chunks_mut(&mut self.layer_next, n, C))
@@ -2473,7 +2488,13 @@ impl Simulation {
             .map(|(k, chunks)| {
                 let (
                     (
-                        (((((((acc, drho), mut xsph), next), divv), mut ds), mut layer), mut nrm),
+                        (
+                            (
+                                ((((((acc, drho), mut xsph), next_l), next_g), divv), mut ds),
+                                mut layer,
+                            ),
+                            mut nrm,
+                        ),
                         lambda,
                     ),
                     mut shift,
@@ -2491,7 +2512,7 @@ impl Simulation {
                             &mut acc[j],
                             &mut drho[j],
                             opt_slot(&mut xsph, j),
-                            &mut next[j],
+                            (&mut next_l[j], &mut next_g[j]),
                             &mut divv[j],
                         ),
                         (
@@ -2522,17 +2543,11 @@ impl Simulation {
             self.layer_acc.clear();
             self.layer_acc.extend_from_slice(&self.layer_next[..n]);
         }
-        let (kind, pass1) = (&self.parts.kind, &self.pass1);
-        self.lmat[..n]
-            .par_iter_mut()
-            .zip(self.grad_rho[..n].par_iter_mut())
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(a, (lm, gr))| {
-                if kind[a].is_dynamic() {
-                    (*lm, *gr) = pass1[a];
-                }
-            });
+        // the next evaluation's L and density gradients become the current ones (their
+        // halo entries are refreshed from the owned ones before they are read,
+        // `refresh_halo`; the old ones are the scratch of the next pass)
+        std::mem::swap(&mut self.lmat, &mut self.next_lmat);
+        std::mem::swap(&mut self.grad_rho, &mut self.next_grad);
         if shifting && num.shift_velocity_correction {
             self.velocity_gradients();
         }

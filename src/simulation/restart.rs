@@ -246,7 +246,8 @@ impl Simulation {
         self.grid_current = false;
         // per-evaluation outputs sized for the owned particles (rebuilt by the next step)
         self.area.resize(n, 0.0);
-        self.pass1.resize(n, ([1.0, 0.0, 1.0], Default::default()));
+        self.next_lmat.resize(n, [1.0, 0.0, 1.0]);
+        self.next_grad.resize(n, Default::default());
         if solid {
             self.sigma.resize(n, Default::default());
             self.astress.resize(n, Default::default());
