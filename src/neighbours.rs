@@ -218,37 +218,33 @@ impl CellGrid {
     pub fn spread_marks(&self, marks: &mut [u64], rows: &mut Vec<u64>) {
         let nw = marks.len();
         debug_assert_eq!(nw, self.n_cells().div_ceil(64));
-        let word = |m: &[u64], w: isize| {
-            if (0..nw as isize).contains(&w) {
-                m[w as usize]
-            } else {
-                0
-            }
-        };
-        rows.clear();
-        rows.extend((0..nw as isize).map(|w| {
-            let (lo, m, hi) = (word(marks, w - 1), marks[w as usize], word(marks, w + 1));
-            // bit b of the result holds bits b - 2 to b + 2 of the flat order
-            m | m << 1 | lo >> 63 | m << 2 | lo >> 62 | m >> 1 | hi << 63 | m >> 2 | hi << 62
-        }));
-        // the bits of `rows` at flat offset `shift` from those of word w
-        let shifted = |w: usize, shift: isize| {
-            let first = 64 * w as isize + shift;
-            let (q, r) = (first.div_euclid(64), first.rem_euclid(64) as u32);
-            let low = word(rows, q) >> r;
-            if r == 0 {
-                low
-            } else {
-                low | word(rows, q + 1) << (64 - r)
-            }
-        };
+        // `rows` holds the row pass's words between `pad` zero words on either side, so
+        // that the column pass reads two whole rows up and down without a range test
         let nx = self.nx as isize;
+        let pad = (2 * self.nx).div_ceil(64) + 1;
+        rows.clear();
+        rows.resize(nw + 2 * pad, 0);
+        for w in 0..nw {
+            let lo = if w > 0 { marks[w - 1] } else { 0 };
+            let hi = if w + 1 < nw { marks[w + 1] } else { 0 };
+            let m = marks[w];
+            // bit b of the result holds bits b - 2 to b + 2 of the flat order
+            rows[pad + w] =
+                m | m << 1 | lo >> 63 | m << 2 | lo >> 62 | m >> 1 | hi << 63 | m >> 2 | hi << 62;
+        }
+        // the bits at flat offset s from word w: bits r.. of padded word w + q and the low
+        // r of the one after it (s = 64 q + r), one funnel shift
+        let offsets = [-2 * nx, -nx, nx, 2 * nx].map(|s| {
+            let (q, r) = (s.div_euclid(64), s.rem_euclid(64) as u32);
+            ((pad as isize + q) as usize, r)
+        });
         for (w, m) in marks.iter_mut().enumerate() {
-            *m = rows[w]
-                | shifted(w, -2 * nx)
-                | shifted(w, -nx)
-                | shifted(w, nx)
-                | shifted(w, 2 * nx);
+            let mut block = rows[pad + w];
+            for &(base, r) in &offsets {
+                let (lo, hi) = (rows[base + w], rows[base + w + 1]);
+                block |= ((u128::from(hi) << 64 | u128::from(lo)) >> r) as u64;
+            }
+            *m = block;
         }
     }
 
