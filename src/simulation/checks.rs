@@ -445,12 +445,7 @@ mod step_tests {
     /// `kick_lanes`' own tests.
     #[test]
     fn the_lean_kicks_are_the_general_kicks() {
-        let dam = crate::case::Case::from_toml(
-            include_str!("../../cases/dam_break.toml"),
-            "cases/dam_break.toml",
-        )
-        .unwrap();
-        let bubble = crate::validate::rayleigh_plesset::clean_case(0.095e-3, 60e6).unwrap();
+        let (dam, bubble) = crate::simulation::shipped_dam_break_and_clean_bubble();
         // the coupled case: tension clamp and solid state (the short paths' clamp, beside
         // solid particles; the four-lane path does not serve the clamp)
         let near_wall = crate::case::Case::from_toml(

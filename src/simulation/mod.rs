@@ -3037,6 +3037,20 @@ fn weak_shock_alpha(s: f64, s0: f64, alpha_min: f64, alpha_max: f64) -> f64 {
     alpha_min + (alpha_max - alpha_min) * s / (s + s0)
 }
 
+/// The shipped dam break (`cases/dam_break.toml`) and the clean bubble of the
+/// Rayleigh-Plesset validation (0.095 mm, 60 MPa): the planar and the axisymmetric case of
+/// the tests that run whole steps.
+#[cfg(test)]
+fn shipped_dam_break_and_clean_bubble() -> (crate::case::Case, crate::case::Case) {
+    let dam = crate::case::Case::from_toml(
+        include_str!("../../cases/dam_break.toml"),
+        "cases/dam_break.toml",
+    )
+    .unwrap();
+    let bubble = crate::validate::rayleigh_plesset::clean_case(0.095e-3, 60e6).unwrap();
+    (dam, bubble)
+}
+
 #[cfg(test)]
 mod eos_tests {
     use super::*;
@@ -3051,12 +3065,7 @@ mod eos_tests {
     /// NaN.
     #[test]
     fn four_lane_states_are_the_scalar_ones() {
-        let dam = crate::case::Case::from_toml(
-            include_str!("../../cases/dam_break.toml"),
-            "cases/dam_break.toml",
-        )
-        .unwrap();
-        let bubble = crate::validate::rayleigh_plesset::clean_case(0.095e-3, 60e6).unwrap();
+        let (dam, bubble) = shipped_dam_break_and_clean_bubble();
         let mut seed = 11u64;
         for case in [bubble, dam] {
             let built = case.build(Some("coarse"), 1).unwrap();
@@ -3129,12 +3138,7 @@ mod memory_tests {
     /// that rebuild the halo; the bound is the halo room itself, n + halo + halo/4 + 64.
     #[test]
     fn particle_fields_keep_only_the_halo_room() {
-        let dam = crate::case::Case::from_toml(
-            include_str!("../../cases/dam_break.toml"),
-            "cases/dam_break.toml",
-        )
-        .unwrap();
-        let bubble = crate::validate::rayleigh_plesset::clean_case(0.095e-3, 60e6).unwrap();
+        let (dam, bubble) = shipped_dam_break_and_clean_bubble();
         for case in [dam, bubble] {
             let built = case.build(Some("coarse"), 1).unwrap();
             let mut sim = Simulation::new(built.setup, built.particles).unwrap();
