@@ -65,8 +65,9 @@ pub struct CellGrid {
     spread: Vec<u64>,
 }
 
-/// The part of a grid's geometry that finds a position's cell (`CellGrid::cell_map`): a
-/// copy, so that the build's passes can find cells while they write the grid.
+/// The part of a grid's geometry that finds a position's cell (`CellGrid::cell_map`), and
+/// the one place that finds it (the grid's queries and its builds alike): a copy, so that
+/// the build's passes can find cells while they write the grid.
 #[derive(Clone, Copy)]
 struct CellMap {
     origin: DVec2,
@@ -76,11 +77,27 @@ struct CellMap {
 }
 
 impl CellMap {
-    /// `CellGrid::cell_index`: floor((x - origin) / cell) per axis, clamped (`clamped_cell`).
+    /// A position in cell units from the grid's origin, (x - origin) / cell.
+    #[inline(always)]
+    fn in_cells(&self, x: DVec2) -> DVec2 {
+        (x - self.origin) * self.inv_cell
+    }
+
+    /// The cell column and row of a position f in cell units (`in_cells`), each clamped
+    /// into [2, n - 3] (a NaN to 2; `clamped_cell`).
+    #[inline(always)]
+    fn cell_of(&self, f: DVec2) -> (usize, usize) {
+        (
+            clamped_cell(f.x, self.last_cell.x),
+            clamped_cell(f.y, self.last_cell.y),
+        )
+    }
+
+    /// The index of the cell of position x, row by row.
     #[inline(always)]
     fn index(&self, x: DVec2) -> usize {
-        let f = (x - self.origin) * self.inv_cell;
-        clamped_cell(f.y, self.last_cell.y) * self.nx + clamped_cell(f.x, self.last_cell.x)
+        let (ix, iy) = self.cell_of(self.in_cells(x));
+        iy * self.nx + ix
     }
 }
 
@@ -122,8 +139,7 @@ impl CellGrid {
     /// Cell index of a position (clamped into the grid).
     #[inline]
     pub fn cell_index(&self, x: DVec2) -> usize {
-        let (ix, iy) = self.cell_coords(x);
-        iy * self.nx + ix
+        self.cell_map().index(x)
     }
 
     /// The cell column and row of a position, each floor((x - origin) / cell) clamped into
@@ -136,16 +152,13 @@ impl CellGrid {
     /// A position in cell units from the grid's origin, (x - origin) / cell.
     #[inline(always)]
     fn in_cells(&self, x: DVec2) -> DVec2 {
-        (x - self.origin) * self.inv_cell
+        self.cell_map().in_cells(x)
     }
 
     /// The cell column and row of a position f in cell units (`in_cells`), clamped.
     #[inline(always)]
     fn cell_of(&self, f: DVec2) -> (usize, usize) {
-        (
-            clamped_cell(f.x, self.last_cell.x),
-            clamped_cell(f.y, self.last_cell.y),
-        )
+        self.cell_map().cell_of(f)
     }
 
     /// The range of `order` holding the five cells centred on column ix of row jy (they are
@@ -668,11 +681,6 @@ mod tests {
             DVec2::new(0.5, 7.0),
             DVec2::splat(f64::NAN),
         ]);
-        // the cells the builds file the positions in are the cells the queries look in
-        let map = grid.cell_map();
-        for &xi in &x_out {
-            assert_eq!(map.index(xi), grid.cell_index(xi), "at {xi}");
-        }
         let mut plain = grid.clone();
         plain.build(&x_out);
         let mut marking = grid.clone();
