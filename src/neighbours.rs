@@ -228,7 +228,7 @@ impl CellGrid {
     /// row hold no particle, `clamped_cell`), into `rows`; then across them, the rows'
     /// bits shifted by -2 nx to 2 nx. A wall's search test is then one bit (it took five
     /// five-bit windows, 0.5 M instructions per dam-break evaluation for its 8,128 walls).
-    pub fn spread_marks(&self, marks: &mut [u64], rows: &mut Vec<u64>) {
+    fn spread_marks(&self, marks: &mut [u64], rows: &mut Vec<u64>) {
         let nw = marks.len();
         debug_assert_eq!(nw, self.n_cells().div_ceil(64));
         // `rows` holds the row pass's words between `pad` zero words on either side, so

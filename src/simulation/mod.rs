@@ -484,8 +484,9 @@ pub struct Simulation {
     /// With kernel correction, the boundary particles' renormalisation matrices in the order
     /// of their indices in `perm` (boundary pass).
     boundary_l: Vec<[f64; 3]>,
-    /// One bit per cell of `grid`: the cell holds a liquid particle (marked by the grid's
-    /// build in `evaluate`, read by the boundary pass; not kept with kernel correction).
+    /// One bit per cell of `grid`: the 5 x 5 cells around it hold a liquid particle (marked
+    /// and spread by the grid's build in `evaluate`, `CellGrid::build_marking`; read by the
+    /// boundary pass, `CellGrid::block_is_marked`; not kept with kernel correction).
     liquid_cells: Vec<u64>,
     grid: CellGrid,
     /// Scratch of u32s: the sort's permutation (`sort_owned`), then the cells of the
