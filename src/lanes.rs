@@ -177,6 +177,29 @@ mod imp {
             Raw(_mm256_add_pd(_mm256_add_pd(_mm256_add_pd(l0, l1), l2), l3))
         }
     }
+    /// The 4 x 4 transpose: lane k of the l-th result is lane l of the k-th of a, b, c, d
+    /// (four unpacks, four 128-bit permutes).
+    #[inline(always)]
+    pub fn transpose4(a: Raw, b: Raw, c: Raw, d: Raw) -> [Raw; 4] {
+        unsafe {
+            let (ab0, ab1) = (_mm256_unpacklo_pd(a.0, b.0), _mm256_unpackhi_pd(a.0, b.0));
+            let (cd0, cd1) = (_mm256_unpacklo_pd(c.0, d.0), _mm256_unpackhi_pd(c.0, d.0));
+            [
+                Raw(_mm256_permute2f128_pd::<0x20>(ab0, cd0)),
+                Raw(_mm256_permute2f128_pd::<0x20>(ab1, cd1)),
+                Raw(_mm256_permute2f128_pd::<0x31>(ab0, cd0)),
+                Raw(_mm256_permute2f128_pd::<0x31>(ab1, cd1)),
+            ]
+        }
+    }
+    /// Lane l added to out[l] (one load, one add, one store).
+    #[inline(always)]
+    pub fn add_to(a: Raw, out: &mut [f64; 4]) {
+        unsafe {
+            let o = _mm256_loadu_pd(out.as_ptr());
+            _mm256_storeu_pd(out.as_mut_ptr(), _mm256_add_pd(o, a.0));
+        }
+    }
     /// Bit l set where `a[l] == v`.
     #[inline(always)]
     pub fn equal_mask_u32(a: [u32; 4], v: u32) -> u8 {
@@ -369,6 +392,17 @@ mod portable {
         Raw([s(a), s(b), s(c), s(d)])
     }
     #[inline(always)]
+    pub fn transpose4(a: Raw, b: Raw, c: Raw, d: Raw) -> [Raw; 4] {
+        let m = [a.0, b.0, c.0, d.0];
+        std::array::from_fn(|l| Raw([m[0][l], m[1][l], m[2][l], m[3][l]]))
+    }
+    #[inline(always)]
+    pub fn add_to(a: Raw, out: &mut [f64; 4]) {
+        for (o, x) in out.iter_mut().zip(a.0) {
+            *o += x;
+        }
+    }
+    #[inline(always)]
     pub fn equal_mask_u32(a: [u32; 4], v: u32) -> u8 {
         (0..4).fold(0, |m, l| m | u8::from(a[l] == v) << l)
     }
@@ -516,6 +550,18 @@ impl F4 {
     #[inline(always)]
     pub fn sums4(v: [F4; LANES]) -> F4 {
         F4(imp::sums4(v[0].0, v[1].0, v[2].0, v[3].0))
+    }
+    /// The 4 x 4 transpose of four lanes: lane k of result l is lane l of `v[k]` (the four
+    /// pairs' terms regrouped pair by pair, to be added to each pair's particle).
+    #[inline(always)]
+    pub fn transpose4(v: [F4; LANES]) -> [F4; LANES] {
+        imp::transpose4(v[0].0, v[1].0, v[2].0, v[3].0).map(F4)
+    }
+
+    /// Adds lane l to `out[l]`.
+    #[inline(always)]
+    pub fn add_to(self, out: &mut [f64; LANES]) {
+        imp::add_to(self.0, out)
     }
 }
 
@@ -956,6 +1002,41 @@ mod tests {
             order_shows > 1000,
             "{order_shows} sums where the order shows"
         );
+    }
+
+    /// `F4::transpose4` moves lane l of the k-th vector to lane k of the l-th (a transpose,
+    /// bitwise, NaN payloads and signed zeros included), and `add_to` adds lane l to
+    /// out[l], in the active form and the portable one.
+    #[test]
+    fn transpose_and_add_to_regroup_the_lanes() {
+        let mut seed = 5u64;
+        let mut next = || {
+            let bits = crate::random::next_u64(&mut seed);
+            match bits >> 60 {
+                0 => -0.0,
+                1 => f64::from_bits(0x7ff8_0000_0000_0000 | (bits & 0xffff)),
+                _ => (bits >> 11) as f64 / (1u64 << 53) as f64 - 0.5,
+            }
+        };
+        for _ in 0..1000 {
+            let v: [[f64; 4]; 4] = std::array::from_fn(|_| std::array::from_fn(|_| next()));
+            let got = F4::transpose4(v.map(F4::new)).map(F4::to_array);
+            let raw = v.map(super::portable::Raw);
+            let portable = super::portable::transpose4(raw[0], raw[1], raw[2], raw[3]).map(|r| r.0);
+            for (l, k) in (0..LANES).flat_map(|l| (0..LANES).map(move |k| (l, k))) {
+                assert_eq!(got[l][k].to_bits(), v[k][l].to_bits(), "lane {k} of {l}");
+                assert_eq!(portable[l][k].to_bits(), v[k][l].to_bits(), "portable");
+            }
+            let mut out = v[0];
+            F4::new(v[1]).add_to(&mut out);
+            let mut port = v[0];
+            super::portable::add_to(super::portable::Raw(v[1]), &mut port);
+            for l in 0..LANES {
+                let want = v[0][l] + v[1][l];
+                let same = |x: f64| x.to_bits() == want.to_bits() || (x.is_nan() && want.is_nan());
+                assert!(same(out[l]) && same(port[l]), "add_to lane {l}");
+            }
+        }
     }
 
     /// The flat-point operations of the kicks' four-lane path: `from_points` and
