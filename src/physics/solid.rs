@@ -279,10 +279,27 @@ pub fn artificial_stress(sigma: &SymTensor, eps: f64) -> SymTensor {
 }
 
 /// Pair weight of the artificial stress, f_ab^n with f_ab = W(r_ab) / W(dx) (Gray et al. 2001,
-/// eq. 4.7; n = 4 as Spheral).
+/// eq. 4.7; n = 4 as Spheral; n >= 1, as the case check requires).
+///
+/// The power by repeated squaring, inline: `f64::powi` with an exponent known only at run
+/// time is a call to the runtime's `__powidf2` (7 % of a coarse indentation step's
+/// instructions), which multiplies the same way (the odd bits' factors into a product
+/// that starts at 1, the base squared between them), so the bits are the same (tested:
+/// `inline_power_is_powi`).
 #[inline(always)]
 pub fn artificial_stress_weight(w: f64, inv_w_dx: f64, n: i32) -> f64 {
-    (w * inv_w_dx).powi(n)
+    debug_assert!(n >= 1);
+    let (mut f, mut k, mut product) = (w * inv_w_dx, n as u32, 1.0);
+    loop {
+        if k & 1 != 0 {
+            product *= f;
+        }
+        k >>= 1;
+        if k == 0 {
+            return product;
+        }
+        f *= f;
+    }
 }
 
 #[cfg(test)]
@@ -361,6 +378,29 @@ mod tests {
             r_min = r_min.min(xa - xb);
         }
         (r_min, va - vb, ma * va + mb * vb)
+    }
+
+    /// `artificial_stress_weight` is `powi` bitwise for every exponent the cases allow
+    /// (1-8), on values across the range: weights in [0, 1], subnormal and large ones,
+    /// zero.
+    #[test]
+    fn inline_power_is_powi() {
+        let mut seed = 17u64;
+        let mut values = vec![0.0, 1.0, f64::MIN_POSITIVE, 5e-324, 1e-80, 1e40, 0.5];
+        for _ in 0..20000 {
+            let u = (crate::random::next_u64(&mut seed) >> 11) as f64 / (1u64 << 53) as f64;
+            values.push(u);
+            values.push(u * 1e-30);
+            values.push(1.0 + u * 1e-3);
+        }
+        for n in 1..=8 {
+            for &w in &values {
+                let inv = 1.0 / 0.7;
+                let want = (w * inv).powi(n);
+                let got = artificial_stress_weight(w, inv, n);
+                assert_eq!(got.to_bits(), want.to_bits(), "w {w:e}, n {n}");
+            }
+        }
     }
 
     #[test]

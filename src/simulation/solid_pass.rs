@@ -102,6 +102,7 @@ impl SolidPairs<'_> {
         let mut l = [[0.0; 2]; 2];
         let mut m = [0.0; 3];
         let releasing = self.release.is_some();
+        let a_near_axis = self.axisymmetric && xa.x.abs() < self.axis_band;
         self.grid.for_each_neighbour(xa, self.s2, |b, xab, r2| {
             let kb = self.kind[b];
             if b == a || !kb.is_dynamic() {
@@ -152,7 +153,9 @@ impl SolidPairs<'_> {
                 st += ast;
                 f_as += stress_dot(&ast, gw) * vb;
             }
-            let near_axis = self.axisymmetric && xa.x.abs().min(self.x[b].x.abs()) < self.axis_band;
+            // min(|r_a|, |r_b|) < band, with a's half of the test made once per particle
+            let near_axis =
+                a_near_axis || (self.axisymmetric && self.x[b].x.abs() < self.axis_band);
             let (alpha, beta) = if near_axis {
                 (self.num.axis_alpha, self.num.axis_beta)
             } else {
