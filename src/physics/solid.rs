@@ -23,6 +23,7 @@
 //!
 //!   (grad v)_a = -sum_b V_b (v_a - v_b) (x) (L_a grad_a W_ab),   D_tt = v_r / r.
 
+use crate::lanes::F4;
 use crate::material::SymTensor;
 use glam::DVec2;
 
@@ -302,6 +303,25 @@ pub fn artificial_stress_weight(w: f64, inv_w_dx: f64, n: i32) -> f64 {
     }
 }
 
+/// `artificial_stress_weight` of four pairs' kernel values, lane by lane (the same
+/// multiplications, so each lane is the scalar weight bitwise; tested:
+/// `inline_power_is_powi`).
+#[inline(always)]
+pub fn artificial_stress_weight4(w: F4, inv_w_dx: f64, n: i32) -> F4 {
+    debug_assert!(n >= 1);
+    let (mut f, mut k, mut product) = (w * inv_w_dx, n as u32, F4::splat(1.0));
+    loop {
+        if k & 1 != 0 {
+            product *= f;
+        }
+        k >>= 1;
+        if k == 0 {
+            return product;
+        }
+        f *= f;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -380,7 +400,7 @@ mod tests {
         (r_min, va - vb, ma * va + mb * vb)
     }
 
-    /// `artificial_stress_weight` is `powi` bitwise for every exponent the cases allow
+    /// `artificial_stress_weight` (and its lanes) is `powi` bitwise for every exponent the cases allow
     /// (1-8), on values across the range: weights in [0, 1], subnormal and large ones,
     /// zero.
     #[test]
@@ -399,6 +419,12 @@ mod tests {
                 let want = (w * inv).powi(n);
                 let got = artificial_stress_weight(w, inv, n);
                 assert_eq!(got.to_bits(), want.to_bits(), "w {w:e}, n {n}");
+                let lanes = artificial_stress_weight4(F4::new([w, 0.5, w, 1.0]), inv, n);
+                assert_eq!(
+                    lanes.to_array()[2].to_bits(),
+                    want.to_bits(),
+                    "lanes: w {w:e}, n {n}"
+                );
             }
         }
     }

@@ -2319,7 +2319,7 @@ impl Simulation {
         )|
          -> [f64; 5] {
             if let (true, Some(sp)) = (kind[a].is_solid(), solid_pairs.as_ref()) {
-                let out = sp.rates(a);
+                let out = sp.rates(a, room);
                 let [p0, p1, p2, p3] = out.power.map(|w| w * mass[a]);
                 let pow_a = [p0, p1, p2, p3, 0.0];
                 // the solid's buffers exist whenever a solid particle does

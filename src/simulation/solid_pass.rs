@@ -2,17 +2,28 @@
 //! the artificial stress and viscosity), the liquid-solid pair terms, the renormalised
 //! velocity gradient and from it the density rate and the Jaumann stress rate
 //! (physics::solid and material:: hold the equations).
+//!
+//! Speed by design: a solid particle's neighbours arrive in batches
+//! (`CellGrid::for_each_neighbour_batch`, as the liquid's), the terms of its solid pairs
+//! are computed four at a time in lanes (`SolidFields::pair_terms`) and added to its sums
+//! pair by pair in visit order (`ChunkTerms::add_lane`), so the sums are bitwise those of
+//! a loop over the pairs one at a time (`chunks_equal_the_scalar_pairs`); liquid and wall
+//! neighbours take their scalar terms in the same visit. Coarse indentation bench, one
+//! thread, against the scalar loop: force pass -19 % instructions (1,658 -> 1,341 M over
+//! 6 evaluations), force pass minima 0.309 -> 0.222 s per 20 steps (-28 %).
 
 use super::smallest_eigenvalue;
 use super::solid_setup::{Coupling, SolidNumerics};
 use crate::geometry::Geometry;
+use crate::kernel::KernelEval;
+use crate::lanes::{GroupMasks, F4, LANES, V4};
 use crate::material::{deviatoric_stress_rate, SymTensor, VelocityGradient};
-use crate::neighbours::CellGrid;
+use crate::neighbours::{CellGrid, NeighbourBuffer};
 use crate::particles::Kind;
-use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
+use crate::physics::diffusion::renormalisation_matrix;
 use crate::physics::solid::{
-    artificial_stress_weight, contact_pair, coupling_pressure, dashpot_acceleration,
-    interface_coefficient, normal_approach, stress_dot, velocity_gradient_pair, Contact,
+    artificial_stress_weight4, contact_pair, coupling_pressure, dashpot_acceleration,
+    interface_coefficient, normal_approach, stress_dot, Contact,
 };
 use crate::physics::viscosity::monaghan_viscous_pressure;
 use glam::DVec2;
@@ -84,110 +95,146 @@ pub(super) struct SolidPairs<'a> {
 }
 
 impl SolidPairs<'_> {
+    /// The fields and constants of the solid-solid pair terms (`SolidFields`).
+    fn fields(&self) -> SolidFields<'_> {
+        SolidFields {
+            v: self.v,
+            rho: self.rho,
+            area: self.area,
+            sigma: self.sigma,
+            astress: self.astress,
+            ke: self.ke,
+            h: self.h,
+            c_l: self.c_l,
+            inv_w_dx: self.inv_w_dx,
+            as_power: self.num.artificial_stress_power,
+            artificial_stress: self.num.artificial_stress > 0.0,
+            alpha: (self.num.alpha, self.num.beta),
+            axis_alpha: (self.num.axis_alpha, self.num.axis_beta),
+            renormalised: self.num.renormalised_gradient,
+        }
+    }
+
+    /// Adds the pair (a, b) with a liquid particle b to a's sums: the penalty contact (the
+    /// opposite of the liquid particle's contact force) and the pair term of the same
+    /// formula as seen from the liquid particle.
+    #[inline(always)]
+    fn add_liquid_pair(
+        &self,
+        a: usize,
+        b: usize,
+        xab: DVec2,
+        r2: f64,
+        sums: &mut SolidSums,
+        acc_contact: &mut DVec2,
+    ) {
+        let (va, ra, sa) = (self.v[a], self.rho[a], self.sigma[a]);
+        if r2 < self.contact.range * self.contact.range {
+            let (m_a, m_b) = (self.mass[a], self.mass[b]);
+            *acc_contact += contact_pair(xab, r2, m_a, m_b, &self.contact).0;
+        }
+        let (_, f) = self.ke.w_and_f(r2.sqrt());
+        let gw = xab * (f * self.liquid_grad_scale);
+        let vb = self.area[b];
+        let vab = va - self.v[b];
+        let pa = coupling_pressure(self.num.coupling, &sa, self.snormal[a], xab, self.p_ext[a]);
+        let pb = self.p[b];
+        let q = monaghan_viscous_pressure(
+            normal_approach(vab, self.snormal[a], xab),
+            r2,
+            self.h,
+            0.5 * (self.c_l + self.c[b]),
+            0.5 * (ra + self.rho[b]),
+            self.num.alpha,
+            self.num.beta,
+        );
+        sums.force -= gw * ((interface_coefficient(pa + pb) + q) * vb);
+        sums.f_visc -= gw * (q * vb);
+        if self.num.coupling == Coupling::NoSlip {
+            sums.force += (stress_dot(&sa, gw) + gw * pa) * vb;
+        }
+    }
+
     /// Acceleration, density rate, Jaumann stress rate and next renormalisation matrix of
     /// solid particle a, from its solid neighbours only (physics::solid for the equations).
-    pub(super) fn rates(&self, a: usize) -> SolidRates {
+    pub(super) fn rates(&self, a: usize, room: &mut NeighbourBuffer) -> SolidRates {
         let (xa, va, ra) = (self.x[a], self.v[a], self.rho[a]);
         let (sa, ra_st, la) = (self.sigma[a], self.astress[a], self.lmat[a]);
         let own_layer = self.kind[a] == Kind::Indenter;
-        let n_pow = self.num.artificial_stress_power;
-        let with_as = self.num.artificial_stress > 0.0;
-        let mut force = DVec2::ZERO;
-        let mut f_visc = DVec2::ZERO;
-        let mut f_as = DVec2::ZERO;
-        let mut layer_force = DVec2::ZERO;
         let mut acc_contact = DVec2::ZERO;
-        let rc2 = self.contact.range * self.contact.range;
-        let mut color = DVec2::ZERO;
-        let mut l = [[0.0; 2]; 2];
-        let mut m = [0.0; 3];
         let releasing = self.release.is_some();
         let a_near_axis = self.axisymmetric && xa.x.abs() < self.axis_band;
-        self.grid.for_each_neighbour(xa, self.s2, |b, xab, r2| {
-            let kb = self.kind[b];
-            if b == a || !kb.is_dynamic() {
-                return;
-            }
-            if kb == Kind::Fluid {
-                // penalty contact: the opposite of the liquid particle's contact force
-                if r2 < rc2 {
-                    let (m_a, m_b) = (self.mass[a], self.mass[b]);
-                    acc_contact += contact_pair(xab, r2, m_a, m_b, &self.contact).0;
+        let pa_state = SolidA {
+            v: va,
+            rho: ra,
+            sigma: sa,
+            astress: ra_st,
+            lmat: la,
+        };
+        let fields = self.fields();
+        let mut sums = SolidSums::default();
+        let kind = &self.kind[..self.x.len()];
+        self.grid
+            .for_each_neighbour_batch(xa, a, self.s2, room, |nb, len| {
+                let mut valid = GroupMasks::new(len);
+                for group in nb.chunks_exact(LANES) {
+                    let in_batch = valid.next_group();
+                    let b: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
+                    let kb = b.map(|j| kind[j]);
+                    let xb = V4::from_points(b.map(|j| self.x[j]));
+                    let xab = V4::splat(xa) - xb;
+                    let r2 = xab.dot(xab);
+                    // the solid pairs' terms, four at once where any lane holds one
+                    let solid = (0..LANES).any(|l| in_batch.0 & (1 << l) != 0 && kb[l].is_solid());
+                    let terms = solid.then(|| {
+                        // min(|r_a|, |r_b|) < band, a's half of the test made once
+                        let rb = xb.x.abs().to_array();
+                        let near =
+                            rb.map(|r| a_near_axis || (self.axisymmetric && r < self.axis_band));
+                        fields.pair_terms(&pa_state, b, xab, r2, near)
+                    });
+                    let (xab, r2) = ([xab.x.to_array(), xab.y.to_array()], r2.to_array());
+                    // four solid b's of a's own kind (the common group inside a body): every
+                    // lane a pair with no layer or release test to make
+                    if in_batch.0 == 0b1111 && kb.iter().all(|&k| k == Kind::Solid) && !own_layer {
+                        if let Some(t) = terms.as_ref() {
+                            for l in 0..LANES {
+                                t.add_lane(l, false, fields.artificial_stress, &mut sums);
+                            }
+                        }
+                        continue;
+                    }
+                    // the pairs added in visit order, lane by lane
+                    for l in 0..LANES {
+                        if in_batch.0 & (1 << l) == 0 || !kb[l].is_dynamic() {
+                            continue;
+                        }
+                        let (b, kb, r2) = (b[l], kb[l], r2[l]);
+                        let xab = DVec2::new(xab[0][l], xab[1][l]);
+                        if kb == Kind::Fluid {
+                            self.add_liquid_pair(a, b, xab, r2, &mut sums, &mut acc_contact);
+                            continue;
+                        }
+                        // released layer: no pair term at all; its traction is applied below
+                        if releasing && (kb == Kind::Indenter) != own_layer {
+                            continue;
+                        }
+                        let layer = kb == Kind::Indenter && !own_layer;
+                        if let Some(t) = terms.as_ref() {
+                            t.add_lane(l, layer, fields.artificial_stress, &mut sums);
+                        }
+                    }
                 }
-                // solid-liquid pair (the same formula as seen from the liquid particle)
-                let (_, f) = self.ke.w_and_f(r2.sqrt());
-                let gw = xab * (f * self.liquid_grad_scale);
-                let vb = self.area[b];
-                let vab = va - self.v[b];
-                let pa =
-                    coupling_pressure(self.num.coupling, &sa, self.snormal[a], xab, self.p_ext[a]);
-                let pb = self.p[b];
-                let q = monaghan_viscous_pressure(
-                    normal_approach(vab, self.snormal[a], xab),
-                    r2,
-                    self.h,
-                    0.5 * (self.c_l + self.c[b]),
-                    0.5 * (ra + self.rho[b]),
-                    self.num.alpha,
-                    self.num.beta,
-                );
-                force -= gw * ((interface_coefficient(pa + pb) + q) * vb);
-                f_visc -= gw * (q * vb);
-                if self.num.coupling == Coupling::NoSlip {
-                    force += (stress_dot(&sa, gw) + gw * pa) * vb;
-                }
-                return;
-            }
-            // released layer: no pair term at all; its traction is applied below
-            if releasing && (kb == Kind::Indenter) != own_layer {
-                return;
-            }
-            let (wk, f) = self.ke.w_and_f(r2.sqrt());
-            let gw = xab * f;
-            let vb = self.area[b];
-            let vab = va - self.v[b];
-            let mut st = sa + self.sigma[b];
-            if with_as {
-                let ast =
-                    (ra_st + self.astress[b]) * artificial_stress_weight(wk, self.inv_w_dx, n_pow);
-                st += ast;
-                f_as += stress_dot(&ast, gw) * vb;
-            }
-            // min(|r_a|, |r_b|) < band, with a's half of the test made once per particle
-            let near_axis =
-                a_near_axis || (self.axisymmetric && self.x[b].x.abs() < self.axis_band);
-            let (alpha, beta) = if near_axis {
-                (self.num.axis_alpha, self.num.axis_beta)
-            } else {
-                (self.num.alpha, self.num.beta)
-            };
-            let q = monaghan_viscous_pressure(
-                vab.dot(xab),
-                r2,
-                self.h,
-                self.c_l,
-                0.5 * (ra + self.rho[b]),
-                alpha,
-                beta,
-            );
-            let df = (stress_dot(&st, gw) - gw * q) * vb;
-            force += df;
-            f_visc -= gw * (q * vb);
-            if kb == Kind::Indenter && !own_layer {
-                layer_force += df;
-            }
-            let gl = if self.num.renormalised_gradient {
-                sym_apply(la, gw)
-            } else {
-                gw
-            };
-            velocity_gradient_pair(&mut l, vb, vab, gl);
-            color -= gw * vb;
-            let fv = f * vb;
-            m[0] -= fv * xab.x * xab.x;
-            m[1] -= fv * xab.x * xab.y;
-            m[2] -= fv * xab.y * xab.y;
-        });
+            });
+        let SolidSums {
+            force,
+            f_visc,
+            f_as,
+            layer_force,
+            color,
+            l,
+            m,
+        } = sums;
         let mut acc = force / ra
             + self
                 .geom
@@ -252,5 +299,335 @@ impl SolidPairs<'_> {
             normal: color * self.h,
             power,
         }
+    }
+}
+
+/// What the solid-solid pair terms read of the solid particle a.
+#[derive(Clone, Copy)]
+struct SolidA {
+    v: DVec2,
+    rho: f64,
+    sigma: SymTensor,
+    /// Its artificial stress R_a.
+    astress: SymTensor,
+    /// Its renormalisation matrix (xx, xy, yy).
+    lmat: [f64; 3],
+}
+
+/// Particle a's sums over its solid (and liquid) pairs.
+#[derive(Default)]
+#[cfg_attr(test, derive(Debug, PartialEq))]
+struct SolidSums {
+    /// sum_b V_b (sigma_a + sigma_b + R_a + R_b - q) . grad W, and its viscous part.
+    force: DVec2,
+    f_visc: DVec2,
+    /// Its artificial-stress part.
+    f_as: DVec2,
+    /// Its part from another body's indenter particles.
+    layer_force: DVec2,
+    /// -sum_b V_b grad W (outward surface direction).
+    color: DVec2,
+    /// Velocity gradient -sum_b V_b v_ab (x) L_a grad W.
+    l: [[f64; 2]; 2],
+    /// Moment matrix -sum_b V_b (x_ab (x) x_ab) F (xx, xy, yy).
+    m: [f64; 3],
+}
+
+/// The fields of the solid b's and the constants the solid-solid pair terms read.
+struct SolidFields<'a> {
+    v: &'a [DVec2],
+    rho: &'a [f64],
+    area: &'a [f64],
+    sigma: &'a [SymTensor],
+    astress: &'a [SymTensor],
+    ke: KernelEval,
+    h: f64,
+    /// The solid's longitudinal sound speed (the viscosity's c), m/s.
+    c_l: f64,
+    inv_w_dx: f64,
+    as_power: i32,
+    artificial_stress: bool,
+    /// Monaghan's (alpha, beta) of the solid, and of the pairs in the axis band.
+    alpha: (f64, f64),
+    axis_alpha: (f64, f64),
+    renormalised: bool,
+}
+
+impl SolidFields<'_> {
+    /// The terms of the pairs (a, b_l) with four solid particles b_l at x_a - `xab`, each
+    /// lane the scalar equations in the scalar order: the kernel
+    /// (`KernelEval::w_and_f_lanes`), the stress divergence with the artificial stress of
+    /// Gray et al. 2001 (`physics::solid::artificial_stress_weight`), Monaghan's viscous
+    /// pressure with the axis band's coefficients where `near_axis`
+    /// (`physics::viscosity::monaghan_viscous_pressure`), the velocity gradient pair
+    /// (`physics::solid::velocity_gradient_pair`), the moments. `ChunkTerms::add_lane` adds
+    /// them pair by pair in visit order, so the sums are bitwise those of the scalar loop
+    /// over the pairs (tested: `chunks_equal_the_scalar_pairs`).
+    #[inline(always)]
+    fn pair_terms(
+        &self,
+        a: &SolidA,
+        b: [usize; LANES],
+        xab: V4,
+        r2: F4,
+        near_axis: [bool; LANES],
+    ) -> ChunkTerms {
+        let (wk, f) = self.ke.w_and_f_lanes(r2);
+        let gw = xab.scale(f);
+        let vol = F4::new(b.map(|j| self.area[j]));
+        let vab = V4::splat(a.v) - V4::from_points(b.map(|j| self.v[j]));
+        let of_b = |t: &[SymTensor]| {
+            [
+                F4::new(b.map(|j| t[j].rr)),
+                F4::new(b.map(|j| t[j].zz)),
+                F4::new(b.map(|j| t[j].rz)),
+            ]
+        };
+        // sigma_a + sigma_b (the in-plane components: the hoop one enters no pair term)
+        let sb = of_b(self.sigma);
+        let mut st = [a.sigma.rr + sb[0], a.sigma.zz + sb[1], a.sigma.rz + sb[2]];
+        let mut f_as = V4::default();
+        if self.artificial_stress {
+            let w = artificial_stress_weight4(wk, self.inv_w_dx, self.as_power);
+            let rb = of_b(self.astress);
+            let ast = [
+                (a.astress.rr + rb[0]) * w,
+                (a.astress.zz + rb[1]) * w,
+                (a.astress.rz + rb[2]) * w,
+            ];
+            st = [st[0] + ast[0], st[1] + ast[1], st[2] + ast[2]];
+            f_as = stress_dot4(ast, gw).scale(vol);
+        }
+        let coef = |k: fn((f64, f64)) -> f64| {
+            F4::new(near_axis.map(|near| k(if near { self.axis_alpha } else { self.alpha })))
+        };
+        let (alpha, beta) = (coef(|p| p.0), coef(|p| p.1));
+        // Monaghan's viscous pressure, as physics::viscosity::monaghan_viscous_pressure
+        let mu = self.h * vab.dot(xab).min_with(0.0) / (r2 + 0.01 * self.h * self.h);
+        let rho_bar = 0.5 * (a.rho + F4::new(b.map(|j| self.rho[j])));
+        let q = rho_bar * (-alpha * self.c_l * mu + beta * mu * mu);
+        let df = (stress_dot4(st, gw) - gw.scale(q)).scale(vol);
+        let visc = gw.scale(q * vol);
+        let gl = if self.renormalised {
+            gw.sym_apply(a.lmat.map(F4::splat))
+        } else {
+            gw
+        };
+        let (wx, wy) = (vol * vab.x, vol * vab.y);
+        let color = gw.scale(vol);
+        let fv = f * vol;
+        let pt = |v: V4| [v.x.to_array(), v.y.to_array()];
+        ChunkTerms {
+            df: pt(df),
+            visc: pt(visc),
+            f_as: pt(f_as),
+            l: [wx * gl.x, wx * gl.y, wy * gl.x, wy * gl.y].map(F4::to_array),
+            color: pt(color),
+            m: [fv * xab.x * xab.x, fv * xab.x * xab.y, fv * xab.y * xab.y].map(F4::to_array),
+        }
+    }
+}
+
+/// The terms of four solid pairs (`SolidFields::pair_terms`), lane l for pair l: the
+/// stress force V_b (sigma_ab - q) . grad W, its viscous part V_b q grad W, its artificial
+/// stress part, the velocity gradient pair V_b v_ab (x) L_a grad W (xx, xy, yx, yy), the
+/// colour gradient V_b grad W and the moments.
+struct ChunkTerms {
+    df: [[f64; LANES]; 2],
+    visc: [[f64; LANES]; 2],
+    f_as: [[f64; LANES]; 2],
+    l: [[f64; LANES]; 4],
+    color: [[f64; LANES]; 2],
+    m: [[f64; LANES]; 3],
+}
+
+impl ChunkTerms {
+    /// Adds pair l's terms to a's sums (`layer`: b is an indenter particle of another
+    /// body; `artificial_stress`: the run has it), in the scalar loop's operations.
+    #[inline(always)]
+    fn add_lane(&self, l: usize, layer: bool, artificial_stress: bool, s: &mut SolidSums) {
+        let at = |v: &[[f64; LANES]; 2]| DVec2::new(v[0][l], v[1][l]);
+        s.force += at(&self.df);
+        s.f_visc -= at(&self.visc);
+        if artificial_stress {
+            s.f_as += at(&self.f_as);
+        }
+        if layer {
+            s.layer_force += at(&self.df);
+        }
+        s.l[0][0] -= self.l[0][l];
+        s.l[0][1] -= self.l[1][l];
+        s.l[1][0] -= self.l[2][l];
+        s.l[1][1] -= self.l[3][l];
+        s.color -= at(&self.color);
+        s.m[0] -= self.m[0][l];
+        s.m[1] -= self.m[1][l];
+        s.m[2] -= self.m[2][l];
+    }
+}
+
+/// `physics::solid::stress_dot` lane by lane: (rr g_x + rz g_y, rz g_x + zz g_y) of the
+/// in-plane components (rr, zz, rz).
+#[inline(always)]
+fn stress_dot4(s: [F4; 3], g: V4) -> V4 {
+    V4::new(s[0] * g.x + s[2] * g.y, s[2] * g.x + s[1] * g.y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::Kernel;
+    use crate::physics::diffusion::sym_apply;
+    use crate::physics::solid::{artificial_stress_weight, velocity_gradient_pair};
+    use crate::random::unit;
+
+    /// The solid pair loop as it was written before the lanes, one pair at a time, from
+    /// the scalar physics functions: the reference of `chunks_equal_the_scalar_pairs`.
+    #[allow(clippy::too_many_arguments)]
+    fn scalar_pair(
+        fl: &SolidFields,
+        a: &SolidA,
+        b: usize,
+        xab: DVec2,
+        r2: f64,
+        near_axis: bool,
+        layer: bool,
+        s: &mut SolidSums,
+    ) {
+        let (wk, f) = fl.ke.w_and_f(r2.sqrt());
+        let gw = xab * f;
+        let vb = fl.area[b];
+        let vab = a.v - fl.v[b];
+        let mut st = a.sigma + fl.sigma[b];
+        if fl.artificial_stress {
+            let w = artificial_stress_weight(wk, fl.inv_w_dx, fl.as_power);
+            let ast = (a.astress + fl.astress[b]) * w;
+            st += ast;
+            s.f_as += stress_dot(&ast, gw) * vb;
+        }
+        let (alpha, beta) = if near_axis { fl.axis_alpha } else { fl.alpha };
+        let rho_bar = 0.5 * (a.rho + fl.rho[b]);
+        let q = monaghan_viscous_pressure(vab.dot(xab), r2, fl.h, fl.c_l, rho_bar, alpha, beta);
+        let df = (stress_dot(&st, gw) - gw * q) * vb;
+        s.force += df;
+        s.f_visc -= gw * (q * vb);
+        if layer {
+            s.layer_force += df;
+        }
+        let gl = if fl.renormalised {
+            sym_apply(a.lmat, gw)
+        } else {
+            gw
+        };
+        velocity_gradient_pair(&mut s.l, vb, vab, gl);
+        s.color -= gw * vb;
+        let fv = f * vb;
+        s.m[0] -= fv * xab.x * xab.x;
+        s.m[1] -= fv * xab.x * xab.y;
+        s.m[2] -= fv * xab.y * xab.y;
+    }
+
+    fn bits(s: &SolidSums) -> Vec<u64> {
+        let v = |d: DVec2| [d.x, d.y];
+        [
+            v(s.force),
+            v(s.f_visc),
+            v(s.f_as),
+            v(s.layer_force),
+            v(s.color),
+        ]
+        .concat()
+        .into_iter()
+        .chain(s.l.concat())
+        .chain(s.m)
+        .map(f64::to_bits)
+        .collect()
+    }
+
+    /// Four pairs at a time in lanes (`SolidFields::pair_terms`), added lane by lane
+    /// (`ChunkTerms::add_lane`), give bitwise the sums of the scalar pairs added one after
+    /// the other, for both kernels, with and without the artificial stress (exponents
+    /// 1-8) and the renormalised gradient, pairs in and out of the axis band and of the
+    /// layer, groups of one to four pairs (the lanes past them holding other pairs), at
+    /// distances across the kernel's support (its edge included).
+    #[test]
+    fn chunks_equal_the_scalar_pairs() {
+        let mut seed = 3u64;
+        let mut u = || unit(&mut seed) - 0.5;
+        let n = 64;
+        let h = 1.5e-6;
+        let tensor = |u: &mut dyn FnMut() -> f64| SymTensor {
+            rr: 1e9 * u(),
+            zz: 1e9 * u(),
+            rz: 1e9 * u(),
+            tt: 1e9 * u(),
+        };
+        let v: Vec<DVec2> = (0..n)
+            .map(|_| DVec2::new(100.0 * u(), 100.0 * u()))
+            .collect();
+        let rho: Vec<f64> = (0..n).map(|_| 7850.0 * (1.0 + 0.01 * u())).collect();
+        let area: Vec<f64> = (0..n).map(|_| 1e-12 * (1.0 + 0.1 * u())).collect();
+        let sigma: Vec<SymTensor> = (0..n).map(|_| tensor(&mut u)).collect();
+        let astress: Vec<SymTensor> = (0..n).map(|_| tensor(&mut u)).collect();
+        let mut compared = 0;
+        for trial in 0..4000i32 {
+            let kernel = if trial % 2 == 0 {
+                Kernel::WendlandC2
+            } else {
+                Kernel::CubicSpline
+            };
+            let fl = SolidFields {
+                v: &v,
+                rho: &rho,
+                area: &area,
+                sigma: &sigma,
+                astress: &astress,
+                ke: KernelEval::new(kernel, h),
+                h,
+                c_l: 5900.0,
+                inv_w_dx: 1.0 / kernel.w(h / 1.3, h),
+                as_power: 1 + (trial / 2) % 8,
+                artificial_stress: trial % 3 != 0,
+                alpha: (1.0, 0.5 * (u() + 0.5)),
+                axis_alpha: (2.0, 1.0),
+                renormalised: trial % 5 != 0,
+            };
+            let a = SolidA {
+                v: DVec2::new(100.0 * u(), 100.0 * u()),
+                rho: 7850.0,
+                sigma: tensor(&mut u),
+                astress: tensor(&mut u),
+                lmat: [1.0 + 0.1 * u(), 0.1 * u(), 1.0 + 0.1 * u()],
+            };
+            let (mut lanes, mut scalar) = (SolidSums::default(), SolidSums::default());
+            for group in 0..3 {
+                let b: [usize; LANES] = std::array::from_fn(|_| ((u() + 0.5) * n as f64) as usize);
+                let support = kernel.support(h);
+                let xab: [DVec2; LANES] = std::array::from_fn(|l| {
+                    if trial % 7 == 0 && l == 0 {
+                        return DVec2::new(support, 0.0);
+                    }
+                    let (r, t) = ((u() + 0.5) * support, (u() + 0.5) * std::f64::consts::TAU);
+                    DVec2::new(r * t.cos(), r * t.sin())
+                });
+                let near: [bool; LANES] = std::array::from_fn(|_| u() > 0.2);
+                let layer: [bool; LANES] = std::array::from_fn(|_| u() > 0.3);
+                let count = 1 + (trial as usize + group) % LANES;
+                let xv = V4::from_points(xab);
+                let t = fl.pair_terms(&a, b, xv, xv.dot(xv), near);
+                for l in 0..count {
+                    t.add_lane(l, layer[l], fl.artificial_stress, &mut lanes);
+                    let r2 = xab[l].length_squared();
+                    scalar_pair(&fl, &a, b[l], xab[l], r2, near[l], layer[l], &mut scalar);
+                    compared += 1;
+                }
+            }
+            assert_eq!(
+                bits(&lanes),
+                bits(&scalar),
+                "trial {trial}: {lanes:?} against {scalar:?}"
+            );
+        }
+        assert!(compared > 20000);
     }
 }
