@@ -300,8 +300,15 @@ fn contact_keeps_hypervelocity_spray_off_the_solid() {
     let coreless = spray_impact(3500.0, 0.75, 0.0);
     let with = spray_impact(3500.0, 0.75, 0.3);
     println!("closest approach: {without:.3} dx without the contact, {coreless:.3} dx coreless, {with:.3} dx with the default");
-    assert!(without < 0.5, "without the contact: {without:.3} dx");
-    assert!(coreless < 0.5, "without the core: {coreless:.3} dx");
+    // both stop on the penetration criterion (spray_impact's 0), which must catch them
+    assert!(
+        without == 0.0,
+        "without the contact: {without:.3} dx, not stopped"
+    );
+    assert!(
+        coreless == 0.0,
+        "without the core: {coreless:.3} dx, not stopped"
+    );
     assert!(with >= 0.5, "with the contact: {with:.3} dx");
 }
 

@@ -1686,11 +1686,27 @@ impl Simulation {
             });
             best
         };
+        // the solid particles' bounding box (halo images included, as the candidates are),
+        // widened by the distance: a liquid particle outside it is farther than that from
+        // every solid particle, so only those inside are searched (near-wall bubble bench:
+        // the run 1,693.2 -> 1,609.5 M instructions over 5 steps, of which the check took 94.7)
+        let (lo, hi) = (0..p.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .filter(|&b| p.kind[b].is_solid())
+            .map(|b| (p.x[b], p.x[b]))
+            .reduce(
+                || (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+                |a, b| (a.0.min(b.0), a.1.max(b.1)),
+            );
+        let reach = DVec2::splat(d2.sqrt());
+        let (lo, hi) = (lo - reach, hi + reach);
+        let near_solid = |x: DVec2| x.cmpge(lo).all() && x.cmple(hi).all();
         let n = p.n_owned;
         let found = (0..n)
             .into_par_iter()
             .with_min_len(1024)
-            .find_first(|&i| p.kind[i] == Kind::Fluid && closest(i).0 < d2);
+            .find_first(|&i| p.kind[i] == Kind::Fluid && near_solid(p.x[i]) && closest(i).0 < d2);
         match found {
             Some(i) => {
                 let (r2, b) = closest(i);
