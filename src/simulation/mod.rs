@@ -2138,6 +2138,11 @@ impl Simulation {
             rho,
             area,
         };
+        // the cells whose 5 x 5 block holds liquid (marked by the grid's build without
+        // kernel correction, `evaluate`): a solid particle outside them has no liquid
+        // neighbour, and its sums stay empty without a search, as the walls' do (most of a
+        // thick plate; near-wall bubble bench: 1,609.5 -> 1,484.7 M instructions over 5 steps)
+        let (marked, liquid_cells) = (!self.setup.numerics.kernel_correction, &self.liquid_cells);
         self.p_ext[..n]
             .par_iter_mut()
             .enumerate()
@@ -2148,7 +2153,11 @@ impl Simulation {
                 }
                 // (the particle, a solid one, is no liquid neighbour of itself: its index
                 // passed as the one to skip changes no sum)
-                let (sums, _) = boundary_sums(grid, &ke, fields, (a, x[a]), s2, false);
+                let sums = if !marked || grid.block_is_marked(liquid_cells, x[a]) {
+                    boundary_sums(grid, &ke, fields, (a, x[a]), s2, false).0
+                } else {
+                    WallSums::default()
+                };
                 *pe = sums.pressure(g - acc.get(a).copied().unwrap_or(DVec2::ZERO));
             });
     }
