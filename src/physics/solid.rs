@@ -289,18 +289,7 @@ pub fn artificial_stress(sigma: &SymTensor, eps: f64) -> SymTensor {
 /// `inline_power_is_powi`).
 #[inline(always)]
 pub fn artificial_stress_weight(w: f64, inv_w_dx: f64, n: i32) -> f64 {
-    debug_assert!(n >= 1);
-    let (mut f, mut k, mut product) = (w * inv_w_dx, n as u32, 1.0);
-    loop {
-        if k & 1 != 0 {
-            product *= f;
-        }
-        k >>= 1;
-        if k == 0 {
-            return product;
-        }
-        f *= f;
-    }
+    power_by_squaring(w * inv_w_dx, n, 1.0)
 }
 
 /// `artificial_stress_weight` of four pairs' kernel values, lane by lane (the same
@@ -308,8 +297,15 @@ pub fn artificial_stress_weight(w: f64, inv_w_dx: f64, n: i32) -> f64 {
 /// `inline_power_is_powi`).
 #[inline(always)]
 pub fn artificial_stress_weight4(w: F4, inv_w_dx: f64, n: i32) -> F4 {
+    power_by_squaring(w * inv_w_dx, n, F4::splat(1.0))
+}
+
+/// f^n for n >= 1 by repeated squaring, as the runtime's `__powidf2`: the factors of n's
+/// set bits multiplied into a product that starts at `one`, f squared between them.
+#[inline(always)]
+fn power_by_squaring<T: Copy + std::ops::MulAssign>(mut f: T, n: i32, one: T) -> T {
     debug_assert!(n >= 1);
-    let (mut f, mut k, mut product) = (w * inv_w_dx, n as u32, F4::splat(1.0));
+    let (mut k, mut product) = (n as u32, one);
     loop {
         if k & 1 != 0 {
             product *= f;
