@@ -486,7 +486,8 @@ pub struct Simulation {
     boundary_l: Vec<[f64; 3]>,
     /// One bit per cell of `grid`: the 5 x 5 cells around it hold a liquid particle (marked
     /// and spread by the grid's build in `evaluate`, `CellGrid::build_marking`; read by the
-    /// boundary pass, `CellGrid::block_is_marked`; not kept with kernel correction).
+    /// boundary pass, `CellGrid::block_is_marked`). Not kept with kernel correction, where
+    /// it stays empty: empty means every particle searches.
     liquid_cells: Vec<u64>,
     grid: CellGrid,
     /// Scratch of u32s: the sort's permutation (`sort_owned`), then the cells of the
@@ -2138,11 +2139,11 @@ impl Simulation {
             rho,
             area,
         };
-        // the cells whose 5 x 5 block holds liquid (marked by the grid's build without
-        // kernel correction, `evaluate`): a solid particle outside them has no liquid
-        // neighbour, and its sums stay empty without a search, as the walls' do (most of a
-        // thick plate; near-wall bubble bench: 1,609.5 -> 1,484.7 M instructions over 5 steps)
-        let (marked, liquid_cells) = (!self.setup.numerics.kernel_correction, &self.liquid_cells);
+        // the cells whose 5 x 5 block holds liquid (`liquid_cells`; none where the build
+        // does not mark them): a solid particle outside them has no liquid neighbour, and
+        // its sums stay empty without a search, as the walls' do (most of a thick plate;
+        // near-wall bubble bench: 1,609.5 -> 1,484.7 M instructions over 5 steps)
+        let liquid_cells = &self.liquid_cells;
         self.p_ext[..n]
             .par_iter_mut()
             .enumerate()
@@ -2153,7 +2154,7 @@ impl Simulation {
                 }
                 // (the particle, a solid one, is no liquid neighbour of itself: its index
                 // passed as the one to skip changes no sum)
-                let sums = if !marked || grid.block_is_marked(liquid_cells, x[a]) {
+                let sums = if liquid_cells.is_empty() || grid.block_is_marked(liquid_cells, x[a]) {
                     boundary_sums(grid, &ke, fields, (a, x[a]), s2, false).0
                 } else {
                     WallSums::default()

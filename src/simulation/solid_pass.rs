@@ -16,7 +16,7 @@ use super::smallest_eigenvalue;
 use super::solid_setup::{Coupling, SolidNumerics};
 use crate::geometry::Geometry;
 use crate::kernel::KernelEval;
-use crate::lanes::{GroupMasks, F4, LANES, V4};
+use crate::lanes::{GroupMasks, F4, LANES, M4, V4};
 use crate::material::{deviatoric_stress_rate, SymTensor, VelocityGradient};
 use crate::neighbours::{CellGrid, NeighbourBuffer};
 use crate::particles::Kind;
@@ -121,14 +121,14 @@ impl SolidPairs<'_> {
     #[inline(always)]
     fn add_liquid_pair(
         &self,
-        a: usize,
+        (a, sa_state): (usize, &SolidA),
         b: usize,
         xab: DVec2,
         r2: f64,
         sums: &mut SolidSums,
         acc_contact: &mut DVec2,
     ) {
-        let (va, ra, sa) = (self.v[a], self.rho[a], self.sigma[a]);
+        let (va, ra, sa) = (sa_state.v, sa_state.rho, sa_state.sigma);
         if r2 < self.contact.range * self.contact.range {
             let (m_a, m_b) = (self.mass[a], self.mass[b]);
             *acc_contact += contact_pair(xab, r2, m_a, m_b, &self.contact).0;
@@ -156,7 +156,8 @@ impl SolidPairs<'_> {
     }
 
     /// Acceleration, density rate, Jaumann stress rate and next renormalisation matrix of
-    /// solid particle a, from its solid neighbours only (physics::solid for the equations).
+    /// solid particle a, from its solid and liquid neighbours (physics::solid for the
+    /// equations), the pairs taken in the neighbours' visit order.
     pub(super) fn rates(&self, a: usize, room: &mut NeighbourBuffer) -> SolidRates {
         let (xa, va, ra) = (self.x[a], self.v[a], self.rho[a]);
         let (sa, ra_st, la) = (self.sigma[a], self.astress[a], self.lmat[a]);
@@ -184,26 +185,25 @@ impl SolidPairs<'_> {
                     let xb = V4::from_points(b.map(|j| self.x[j]));
                     let xab = V4::splat(xa) - xb;
                     let r2 = xab.dot(xab);
-                    // the solid pairs' terms, four at once where any lane holds one
-                    let solid = (0..LANES).any(|l| in_batch.0 & (1 << l) != 0 && kb[l].is_solid());
-                    let terms = solid.then(|| {
-                        // min(|r_a|, |r_b|) < band, a's half of the test made once
+                    // min(|r_a|, |r_b|) < band, a's half of the test made once
+                    let near_axis = || {
                         let rb = xb.x.abs().to_array();
-                        let near =
-                            rb.map(|r| a_near_axis || (self.axisymmetric && r < self.axis_band));
-                        fields.pair_terms(&pa_state, b, xab, r2, near)
-                    });
-                    let (xab, r2) = ([xab.x.to_array(), xab.y.to_array()], r2.to_array());
+                        rb.map(|r| a_near_axis || (self.axisymmetric && r < self.axis_band))
+                    };
                     // four solid b's of a's own kind (the common group inside a body): every
                     // lane a pair with no layer or release test to make
-                    if in_batch.0 == 0b1111 && kb.iter().all(|&k| k == Kind::Solid) && !own_layer {
-                        if let Some(t) = terms.as_ref() {
-                            for l in 0..LANES {
-                                t.add_lane(l, false, fields.artificial_stress, &mut sums);
-                            }
+                    if in_batch == M4::ALL && kb.iter().all(|&k| k == Kind::Solid) && !own_layer {
+                        let t = fields.pair_terms(&pa_state, b, xab, r2, near_axis());
+                        for l in 0..LANES {
+                            t.add_lane(l, false, fields.artificial_stress, &mut sums);
                         }
                         continue;
                     }
+                    // the solid pairs' terms, four at once where any lane holds one
+                    let solid = (0..LANES).any(|l| in_batch.0 & (1 << l) != 0 && kb[l].is_solid());
+                    let terms =
+                        solid.then(|| fields.pair_terms(&pa_state, b, xab, r2, near_axis()));
+                    let (xab, r2) = ([xab.x.to_array(), xab.y.to_array()], r2.to_array());
                     // the pairs added in visit order, lane by lane
                     for l in 0..LANES {
                         if in_batch.0 & (1 << l) == 0 || !kb[l].is_dynamic() {
@@ -212,7 +212,14 @@ impl SolidPairs<'_> {
                         let (b, kb, r2) = (b[l], kb[l], r2[l]);
                         let xab = DVec2::new(xab[0][l], xab[1][l]);
                         if kb == Kind::Fluid {
-                            self.add_liquid_pair(a, b, xab, r2, &mut sums, &mut acc_contact);
+                            self.add_liquid_pair(
+                                (a, &pa_state),
+                                b,
+                                xab,
+                                r2,
+                                &mut sums,
+                                &mut acc_contact,
+                            );
                             continue;
                         }
                         // released layer: no pair term at all; its traction is applied below
@@ -316,7 +323,7 @@ struct SolidA {
 
 /// Particle a's sums over its solid (and liquid) pairs.
 #[derive(Default)]
-#[cfg_attr(test, derive(Debug, PartialEq))]
+#[cfg_attr(test, derive(Debug))]
 struct SolidSums {
     /// sum_b V_b (sigma_a + sigma_b + R_a + R_b - q) . grad W, and its viscous part.
     force: DVec2,
