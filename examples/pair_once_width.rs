@@ -60,7 +60,8 @@ struct Fields {
     grid: CellGrid,
 }
 
-/// Deterministic numbers in [-0.5, 0.5).
+/// Deterministic numbers in [-0.5, 0.5): the generator and lattice of examples/pair_floor.rs
+/// (copied: examples share no module), so that both measure the same particles.
 fn jitter(seed: &mut u64) -> f64 {
     *seed = seed
         .wrapping_mul(6364136223846793005)
