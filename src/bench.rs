@@ -2,7 +2,7 @@
 //! built-in case; prints one JSON line. Speed is measured here, never by timed tests.
 
 use crate::case::{invalid, Case};
-use crate::simulation::Simulation;
+use crate::simulation::{SimError, Simulation};
 use std::time::Instant;
 
 const BUBBLE: &str = include_str!("../cases/bubble_collapse.toml");
@@ -78,13 +78,16 @@ pub fn run(
     // each step's own wall time too: on a shared host, where other work takes the core in
     // spells, the median step is the machine's speed and the total is what this run got
     let mut step_seconds = Vec::with_capacity(steps as usize);
-    let start = Instant::now();
-    for _ in 0..steps {
-        let t0 = Instant::now();
-        sim.step()?;
-        step_seconds.push(t0.elapsed().as_secs_f64());
-    }
-    let seconds = start.elapsed().as_secs_f64();
+    // the timed steps in one entry into the simulation's thread pool, as a run takes them
+    let seconds = sim.in_pool(|sim| {
+        let start = Instant::now();
+        for _ in 0..steps {
+            let t0 = Instant::now();
+            sim.step()?;
+            step_seconds.push(t0.elapsed().as_secs_f64());
+        }
+        Ok::<_, SimError>(start.elapsed().as_secs_f64())
+    })?;
     let fe = (sim.stats.force_evaluations - evals0) as f64 / steps as f64;
     let (fastest, median, slowest) = spread(&mut step_seconds);
     let profile: serde_json::Map<String, serde_json::Value> = sim

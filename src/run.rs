@@ -153,7 +153,7 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
 pub fn run_case_observed(
     case: &Case,
     opts: &RunOptions,
-    observer: &mut dyn FnMut(&Simulation) -> bool,
+    observer: &mut (dyn FnMut(&Simulation) -> bool + Send),
 ) -> Result<RunResult, RunError> {
     run_inner(case, opts, observer, None)
 }
@@ -312,7 +312,7 @@ fn write_checkpoint(
 fn run_inner(
     case: &Case,
     opts: &RunOptions,
-    observer: &mut dyn FnMut(&Simulation) -> bool,
+    observer: &mut (dyn FnMut(&Simulation) -> bool + Send),
     resumed: Option<Restart>,
 ) -> Result<RunResult, RunError> {
     let mut case = case.clone();
@@ -408,68 +408,73 @@ fn run_inner(
     let mut progress = Progress::new(opts.progress, end, case.output.status_every, stops_early);
     let start = Instant::now();
     let mut last_checkpoint = Instant::now();
-    while failure.is_none() && sim.t < end && sim.step < case.run.max_steps {
-        if let Err(e) = sim.step() {
-            failure = Some(e);
-            break;
-        }
-        if let Some(b) = obs.bubble.as_mut() {
-            b.sample(&sim);
-        }
-        obs.probes.sample(&sim);
-        if let Some(w) = obs.wall.as_mut() {
-            w.sample(&sim);
-        }
-        obs.energy.sample(&sim);
-        if let Some(c) = obs.collapse.as_mut() {
-            c.sample(&sim);
-        }
-        let stop = observer(&sim);
-        if case.output.snapshot_every > 0.0 && sim.t >= obs.next_snapshot {
-            if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
-                write_snapshot(&sim, dir, pvd)?;
+    // the steps and the observers between them in one entry into the simulation's thread
+    // pool (`Simulation::in_pool`): no hand-over to the pool and back at each step
+    sim.in_pool(|sim| {
+        while failure.is_none() && sim.t < end && sim.step < case.run.max_steps {
+            if let Err(e) = sim.step() {
+                failure = Some(e);
+                break;
             }
-            obs.next_snapshot += case.output.snapshot_every;
+            if let Some(b) = obs.bubble.as_mut() {
+                b.sample(sim);
+            }
+            obs.probes.sample(sim);
+            if let Some(w) = obs.wall.as_mut() {
+                w.sample(sim);
+            }
+            obs.energy.sample(sim);
+            if let Some(c) = obs.collapse.as_mut() {
+                c.sample(sim);
+            }
+            let stop = observer(sim);
+            if case.output.snapshot_every > 0.0 && sim.t >= obs.next_snapshot {
+                if let (Some(dir), Some(pvd)) = (&out, pvd.as_mut()) {
+                    write_snapshot(sim, dir, pvd)?;
+                }
+                obs.next_snapshot += case.output.snapshot_every;
+            }
+            progress.update(sim, obs.bubble.as_ref());
+            let signal = pending_signal();
+            let due = sim.t >= obs.next_checkpoint;
+            while obs.next_checkpoint <= sim.t {
+                obs.next_checkpoint += checkpoint_every;
+            }
+            let wall_due = case.output.checkpoint_wall > 0.0
+                && last_checkpoint.elapsed().as_secs_f64() >= case.output.checkpoint_wall;
+            let mut written = None;
+            if let (Some(dir), true) = (&out, due || wall_due || signal.is_some()) {
+                written = Some(write_checkpoint(
+                    dir,
+                    sim,
+                    &header,
+                    &obs,
+                    pvd.as_ref(),
+                    keep,
+                )?);
+                last_checkpoint = Instant::now();
+            }
+            if let Some(signal) = signal {
+                progress.finish(sim);
+                return Err(RunError::Interrupted {
+                    signal,
+                    step: sim.step,
+                    time: sim.t,
+                    checkpoint: written.map(|p| p.display().to_string()),
+                    dir: out.as_ref().map(|d| d.display().to_string()),
+                });
+            }
+            if stop || sim.pulses.as_ref().is_some_and(|p| p.finished()) {
+                break;
+            }
+            if case.run.stop == StopRule::FirstRebound
+                && obs.bubble.as_ref().is_some_and(|b| b.rebounded())
+            {
+                break;
+            }
         }
-        progress.update(&sim, obs.bubble.as_ref());
-        let signal = pending_signal();
-        let due = sim.t >= obs.next_checkpoint;
-        while obs.next_checkpoint <= sim.t {
-            obs.next_checkpoint += checkpoint_every;
-        }
-        let wall_due = case.output.checkpoint_wall > 0.0
-            && last_checkpoint.elapsed().as_secs_f64() >= case.output.checkpoint_wall;
-        let mut written = None;
-        if let (Some(dir), true) = (&out, due || wall_due || signal.is_some()) {
-            written = Some(write_checkpoint(
-                dir,
-                &sim,
-                &header,
-                &obs,
-                pvd.as_ref(),
-                keep,
-            )?);
-            last_checkpoint = Instant::now();
-        }
-        if let Some(signal) = signal {
-            progress.finish(&sim);
-            return Err(RunError::Interrupted {
-                signal,
-                step: sim.step,
-                time: sim.t,
-                checkpoint: written.map(|p| p.display().to_string()),
-                dir: out.as_ref().map(|d| d.display().to_string()),
-            });
-        }
-        if stop || sim.pulses.as_ref().is_some_and(|p| p.finished()) {
-            break;
-        }
-        if case.run.stop == StopRule::FirstRebound
-            && obs.bubble.as_ref().is_some_and(|b| b.rebounded())
-        {
-            break;
-        }
-    }
+        Ok::<_, RunError>(())
+    })?;
     let wall_seconds = start.elapsed().as_secs_f64();
     progress.finish(&sim);
     let mut summary = Summary::new(case.name.clone());

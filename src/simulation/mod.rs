@@ -49,8 +49,8 @@ use crate::lanes::{F4, LANES};
 use crate::material::{DamageModel, SymTensor};
 use crate::neighbours::{CellGrid, NeighbourBuffer};
 use crate::particles::{
-    compact, opt_slot, par_opt_chunks_mut, permute, reserve_total, HaloMap, Kind, Particles,
-    PermuteScratch,
+    chunks_per_task, compact, opt_slot, par_opt_chunks_mut, permute, reserve_total, HaloMap, Kind,
+    Particles, PermuteScratch,
 };
 use crate::physics::continuity::{exp_of_small, exp_of_small4};
 use crate::physics::diffusion::{renormalisation_matrix, sym_apply};
@@ -738,11 +738,24 @@ impl Simulation {
         ]
     }
 
+    /// Runs `f` in this simulation's thread pool. Within `in_pool` the pool is out of the
+    /// simulation and `f` runs at once, on the pool's thread that called it.
     fn with_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
-        let pool = self.pool.take().expect("pool present");
+        let Some(pool) = self.pool.take() else {
+            return f(self);
+        };
         let r = pool.install(|| f(self));
         self.pool = Some(pool);
         r
+    }
+
+    /// Runs `f` with this simulation inside its thread pool, so that the steps `f` takes
+    /// (`step`) start on a thread of the pool. Each `step` called from outside hands the
+    /// step to the pool and its end back, waking a sleeping thread each way: about 35 us
+    /// per wake-up on the development machine (a KVM guest), 2-3 % of a two-thread
+    /// dam-break step. A driver that takes many steps runs its loop in here.
+    pub fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+        self.with_pool(f)
     }
 
     /// Kernel support radius 2h, m.
@@ -814,6 +827,7 @@ impl Simulation {
             .zip(rho_eval[..n].par_chunks_mut(C))
             .zip(par_opt_chunks_mut(stress_eval, n, C))
             .enumerate()
+            .with_max_len(chunks_per_task())
             .map(
                 |(k, ((((((xc, vc), rhoc), mut stc), vec), rec), mut sec))| {
                     let (mut refl, mut sum) = (0u64, [0.0; 5]);
@@ -1017,6 +1031,7 @@ impl Simulation {
             .zip(par_opt_chunks_mut(&mut self.parts.damage, n, C))
             .zip(par_opt_chunks_mut(&mut self.parts.failing, n, C))
             .enumerate()
+            .with_max_len(chunks_per_task())
             .map(
                 |(k, (((((vc, rhoc), mut stc), mut epc), mut dmgc), mut failc))| {
                     let mut sum = StepSummary::default();
@@ -2031,6 +2046,7 @@ impl Simulation {
             .zip(self.next_grad[..nb].par_chunks_mut(C))
             .zip(ids.par_chunks(C))
             .zip(par_opt_chunks_mut(&mut self.boundary_l, nb, C))
+            .with_max_len(chunks_per_task())
             .for_each(|(((bp, bv), ids), mut lm)| {
                 for (j, ((bp, bv), &a)) in bp.iter_mut().zip(bv).zip(ids).enumerate() {
                     let a = a as usize;
@@ -2088,6 +2104,7 @@ impl Simulation {
             .zip(self.v_eval[..n].par_chunks_mut(C))
             .zip(par_opt_chunks_mut(lmat, n, C))
             .enumerate()
+            .with_max_len(chunks_per_task())
             .for_each(|(k, ((((p, rho), c), v), mut lm))| {
                 let (lo, hi) = (k * C, k * C + p.len());
                 let first = ids.partition_point(|&a| (a as usize) < lo);
@@ -2512,6 +2529,7 @@ impl Simulation {
             .zip(self.lambda[..n].par_chunks_mut(C))
             .zip(par_opt_chunks_mut(&mut self.shift_grad, n, C))
             .enumerate()
+            .with_max_len(chunks_per_task())
             .map(|(k, chunks)| {
                 let (
                     (
@@ -2761,6 +2779,7 @@ impl<'a> EquationOfState<'a> {
             .zip(par_opt_chunks_mut(out.sigma, n, C))
             .zip(par_opt_chunks_mut(out.astress, n, C))
             .enumerate()
+            .with_max_len(chunks_per_task())
             .map(|(k, ((((p, c), area), mut sig), mut ast))| {
                 let r = k * C..k * C + p.len();
                 let (rho, kind) = (&self.rho[r.clone()], &self.parts.kind[r.clone()]);
