@@ -459,6 +459,8 @@ pub struct Simulation {
     solid_buffers: bool,
     /// Halo entries of the last evaluation (the capacity to reserve for the next one).
     halo_hint: usize,
+    /// One bit per owned particle, set where it has halo images (`build_halo`).
+    halo_marks: Vec<u64>,
     /// The indenter layer has been removed after its release.
     layer_removed: bool,
     /// Specimen particles: acceleration due to the indenter layer at the last driving
@@ -560,6 +562,7 @@ impl Simulation {
             h,
             solid_buffers,
             halo_hint: 0,
+            halo_marks: Vec::new(),
             // the buffers the halo extends are made below, with room for it
             v_eval: Vec::new(),
             rho_eval: Vec::new(),
@@ -735,6 +738,7 @@ impl Simulation {
             ("perm", b(&self.perm)),
             ("grid", self.grid.heap_bytes()),
             ("liquid_cells", b(&self.liquid_cells)),
+            ("halo_marks", b(&self.halo_marks)),
         ]
     }
 
@@ -1815,46 +1819,35 @@ impl Simulation {
             return;
         }
         self.parts.reserve_halo(self.halo_hint);
-        for i in 0..n {
-            let x = self.parts.x[i];
-            let mirrors: &[bool] = if geom.needs_axis_ghost(x, s) {
-                &[false, true]
-            } else {
-                &[false]
-            };
-            let shifts = |d: usize| -> [Option<f64>; 2] {
-                match self.setup.periodic[d] {
-                    Some((lo, hi)) if x[d] < lo + s => [Some(0.0), Some(hi - lo)],
-                    Some((lo, hi)) if x[d] >= hi - s => [Some(0.0), Some(lo - hi)],
-                    _ => [Some(0.0), None],
+        // the particles with images marked in parallel, one bit each, then their images
+        // appended in particle order: the same halo as one sequential pass over all of
+        // them, whose tests (a bubble case's 32 k particles for its ~1.5 k images) were 4 %
+        // of a two-thread step, run on one thread
+        let (periodic, slip) = (self.setup.periodic, self.setup.slip_plane_x);
+        let maps = |x: DVec2, f: &mut dyn FnMut(HaloMap)| {
+            halo_maps(geom, periodic, slip, s, x, f);
+        };
+        let x = &self.parts.x[..n];
+        self.halo_marks.resize(n.div_ceil(64), 0);
+        self.halo_marks
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(16)
+            .for_each(|(w, bits)| {
+                *bits = 0;
+                for (b, &xi) in x[64 * w..(64 * w + 64).min(n)].iter().enumerate() {
+                    let mut any = false;
+                    maps(xi, &mut |_| any = true);
+                    *bits |= u64::from(any) << b;
                 }
-            };
-            let (sx, sy) = (shifts(0), shifts(1));
-            for &mirror in mirrors {
-                for ox in sx.iter().flatten() {
-                    for oy in sy.iter().flatten() {
-                        if !mirror && *ox == 0.0 && *oy == 0.0 {
-                            continue;
-                        }
-                        let map = HaloMap {
-                            mirror,
-                            shift: DVec2::new(*ox, *oy),
-                        };
-                        self.parts.push_halo(i, map);
-                    }
-                }
-            }
-            // free-slip symmetry plane x = X: the image (2X - x, y), v_x and sigma_xy odd
-            if let Some(xp) = self.setup.slip_plane_x {
-                if x.x > xp - s {
-                    self.parts.push_halo(
-                        i,
-                        HaloMap {
-                            mirror: true,
-                            shift: DVec2::new(2.0 * xp, 0.0),
-                        },
-                    );
-                }
+            });
+        for w in 0..self.halo_marks.len() {
+            let mut bits = self.halo_marks[w];
+            while bits != 0 {
+                let i = 64 * w + bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let xi = self.parts.x[i];
+                maps(xi, &mut |map| self.parts.push_halo(i, map));
             }
         }
     }
@@ -2039,13 +2032,15 @@ impl Simulation {
             area,
         };
         // their pressures and velocities (and matrices) in order of `ids`, in
-        // next_lmat[..nb][0] and next_grad[..nb] (scratch until the force pass)
-        const C: usize = LEDGER_CHUNK;
+        // next_lmat[..nb][0] and next_grad[..nb] (scratch until the force pass), in tasks
+        // of 64 (no sum runs over them): the costly ones (the walls beside the liquid, the
+        // wavemaker's shell) are a few hundred among thousands, together in the order
+        const B: usize = 64;
         self.next_lmat[..nb]
-            .par_chunks_mut(C)
-            .zip(self.next_grad[..nb].par_chunks_mut(C))
-            .zip(ids.par_chunks(C))
-            .zip(par_opt_chunks_mut(&mut self.boundary_l, nb, C))
+            .par_chunks_mut(B)
+            .zip(self.next_grad[..nb].par_chunks_mut(B))
+            .zip(ids.par_chunks(B))
+            .zip(par_opt_chunks_mut(&mut self.boundary_l, nb, B))
             .with_max_len(chunks_per_task())
             .for_each(|(((bp, bv), ids), mut lm)| {
                 for (j, ((bp, bv), &a)) in bp.iter_mut().zip(bv).zip(ids).enumerate() {
@@ -2093,6 +2088,7 @@ impl Simulation {
         self.extrapolate_solid_pressure();
         // written to the boundary particles, in chunks of particles: chunk [lo, hi) takes
         // the entries of `ids` in it (found by bisection)
+        const C: usize = LEDGER_CHUNK;
         let p_min = self.setup.p_min;
         let (kind, ids, l) = (&self.parts.kind, &self.perm, &self.boundary_l);
         let (bp, bv) = (&self.next_lmat, &self.next_grad);
@@ -3065,6 +3061,54 @@ fn add_entries<const N: usize>(a: [f64; N], b: [f64; N]) -> [f64; N] {
 /// Sum of ledger entries in order (sequential: deterministic).
 fn sum_entries<const N: usize>(it: impl Iterator<Item = [f64; N]>) -> [f64; N] {
     it.fold([0.0; N], add_entries)
+}
+
+/// Calls `f` with each halo image of a particle at x, in the order the halo holds them:
+/// its periodic images (x, then y; with the axis mirror the mirrored ones too, after the
+/// plain ones) and the free-slip plane's image (`Simulation::build_halo`).
+fn halo_maps(
+    geom: Geometry,
+    periodic: [Option<(f64, f64)>; 2],
+    slip_plane_x: Option<f64>,
+    s: f64,
+    x: DVec2,
+    f: &mut dyn FnMut(HaloMap),
+) {
+    let mirrors: &[bool] = if geom.needs_axis_ghost(x, s) {
+        &[false, true]
+    } else {
+        &[false]
+    };
+    let shifts = |d: usize| -> [Option<f64>; 2] {
+        match periodic[d] {
+            Some((lo, hi)) if x[d] < lo + s => [Some(0.0), Some(hi - lo)],
+            Some((lo, hi)) if x[d] >= hi - s => [Some(0.0), Some(lo - hi)],
+            _ => [Some(0.0), None],
+        }
+    };
+    let (sx, sy) = (shifts(0), shifts(1));
+    for &mirror in mirrors {
+        for ox in sx.iter().flatten() {
+            for oy in sy.iter().flatten() {
+                if !mirror && *ox == 0.0 && *oy == 0.0 {
+                    continue;
+                }
+                f(HaloMap {
+                    mirror,
+                    shift: DVec2::new(*ox, *oy),
+                });
+            }
+        }
+    }
+    // free-slip symmetry plane x = X: the image (2X - x, y), v_x and sigma_xy odd
+    if let Some(xp) = slip_plane_x {
+        if x.x > xp - s {
+            f(HaloMap {
+                mirror: true,
+                shift: DVec2::new(2.0 * xp, 0.0),
+            });
+        }
+    }
 }
 
 /// Bounding box of a set of positions.
