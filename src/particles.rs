@@ -374,14 +374,17 @@ pub fn par_opt_chunks_mut<T: Send>(
     }
 }
 
-/// The most chunks one task of a parallel loop over chunks of particles takes
+/// The most chunks one task of a costly parallel loop over chunks of particles takes
 /// (`with_max_len`): one on several threads, no limit on one. Rayon's adaptive splitting
 /// otherwise cuts a loop on two threads into four blocks of chunks and splits a block
 /// further only when another thread steals it, so the thread that starts a block costlier
-/// than the rest (liquid beside a block of walls, which skip most of the work) ends the loop
-/// alone. Scheduling only: every chunk is the same work whatever task runs it, and the
-/// results are the same bits. On one thread the splitting is rayon's own (the finer one cost
-/// 4 % of a dam-break step there, for nothing).
+/// than the rest (liquid beside a block of walls, which skip most of the work), or that the
+/// host slows, ends the loop alone. For the force pass and the walls' pressures, whose
+/// chunks take tens of microseconds; the cheap loops (kicks, equation of state, tens of
+/// chunks a microsecond each) keep rayon's splitting, which a task per chunk made slower.
+/// Scheduling only: every chunk is the same work whatever task runs it, and the results are
+/// the same bits. On one thread the splitting is rayon's own (a task per chunk cost 4 % of
+/// a dam-break step there, for nothing).
 pub fn chunks_per_task() -> usize {
     if rayon::current_num_threads() > 1 {
         1

@@ -831,7 +831,6 @@ impl Simulation {
             .zip(rho_eval[..n].par_chunks_mut(C))
             .zip(par_opt_chunks_mut(stress_eval, n, C))
             .enumerate()
-            .with_max_len(chunks_per_task())
             .map(
                 |(k, ((((((xc, vc), rhoc), mut stc), vec), rec), mut sec))| {
                     let (mut refl, mut sum) = (0u64, [0.0; 5]);
@@ -1035,7 +1034,6 @@ impl Simulation {
             .zip(par_opt_chunks_mut(&mut self.parts.damage, n, C))
             .zip(par_opt_chunks_mut(&mut self.parts.failing, n, C))
             .enumerate()
-            .with_max_len(chunks_per_task())
             .map(
                 |(k, (((((vc, rhoc), mut stc), mut epc), mut dmgc), mut failc))| {
                     let mut sum = StepSummary::default();
@@ -2032,10 +2030,10 @@ impl Simulation {
             area,
         };
         // their pressures and velocities (and matrices) in order of `ids`, in
-        // next_lmat[..nb][0] and next_grad[..nb] (scratch until the force pass), in tasks
-        // of 64 (no sum runs over them): the costly ones (the walls beside the liquid, the
-        // wavemaker's shell) are a few hundred among thousands, together in the order
-        const B: usize = 64;
+        // next_lmat[..nb][0] and next_grad[..nb] (scratch until the force pass), each chunk
+        // its own task: the costly ones (the walls beside the liquid, the wavemaker's shell)
+        // are a few hundred among thousands, together in the order
+        const B: usize = LEDGER_CHUNK;
         self.next_lmat[..nb]
             .par_chunks_mut(B)
             .zip(self.next_grad[..nb].par_chunks_mut(B))
@@ -2100,7 +2098,6 @@ impl Simulation {
             .zip(self.v_eval[..n].par_chunks_mut(C))
             .zip(par_opt_chunks_mut(lmat, n, C))
             .enumerate()
-            .with_max_len(chunks_per_task())
             .for_each(|(k, ((((p, rho), c), v), mut lm))| {
                 let (lo, hi) = (k * C, k * C + p.len());
                 let first = ids.partition_point(|&a| (a as usize) < lo);
@@ -2775,7 +2772,6 @@ impl<'a> EquationOfState<'a> {
             .zip(par_opt_chunks_mut(out.sigma, n, C))
             .zip(par_opt_chunks_mut(out.astress, n, C))
             .enumerate()
-            .with_max_len(chunks_per_task())
             .map(|(k, ((((p, c), area), mut sig), mut ast))| {
                 let r = k * C..k * C + p.len();
                 let (rho, kind) = (&self.rho[r.clone()], &self.parts.kind[r.clone()]);
