@@ -22,6 +22,35 @@ pub fn peak_rss_bytes() -> u64 {
         .map_or(0, |kb| kb * 1024)
 }
 
+/// The processor the bench ran on, from /proc/cpuinfo (Linux; "unknown" elsewhere): its
+/// model name, family and model, and the widest vector extension it has (which the native
+/// build of `.cargo/config.toml` uses), so that
+/// rates measured on different machines (a shared development host changes between
+/// sessions) are not compared as one.
+pub fn cpu_description() -> String {
+    let Ok(info) = std::fs::read_to_string("/proc/cpuinfo") else {
+        return "unknown".into();
+    };
+    let field = |key: &str| {
+        info.lines()
+            .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
+            .and_then(|l| l.split_once(':'))
+            .map_or("?", |(_, v)| v.trim())
+    };
+    let flags: Vec<&str> = field("flags").split_whitespace().collect();
+    let vector = ["avx512f", "avx2", "sse2"]
+        .into_iter()
+        .find(|f| flags.contains(f))
+        .unwrap_or("none");
+    format!(
+        "{} (family {}, model {}; {vector}; {} logical CPUs)",
+        field("model name"),
+        field("cpu family"),
+        field("model"),
+        info.lines().filter(|l| l.starts_with("processor")).count()
+    )
+}
+
 /// The case behind a benchmark name.
 pub fn bench_case(name: &str) -> anyhow::Result<Case> {
     let case = match name {
@@ -120,6 +149,7 @@ pub fn run(
         "buffer_bytes_per_particle": buffers as f64 / n as f64,
         "buffer_bytes_per_particle_by_buffer": by_buffer,
         "profile_seconds": profile,
+        "cpu": cpu_description(),
     });
     Ok(line.to_string())
 }
@@ -140,6 +170,19 @@ fn spread(v: &mut [f64]) -> (f64, f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::spread;
+
+    /// The processor is named with its family, vector extension and CPU count (on Linux,
+    /// where /proc/cpuinfo exists).
+    #[test]
+    fn cpu_is_described() {
+        let d = super::cpu_description();
+        if std::path::Path::new("/proc/cpuinfo").exists() {
+            assert!(d.contains("family") && d.contains("logical CPUs"), "{d}");
+            assert!(!d.contains("; 0 logical CPUs"), "{d}");
+        } else {
+            assert_eq!(d, "unknown");
+        }
+    }
 
     /// The spread of odd and even counts, in any order.
     #[test]
