@@ -1,19 +1,26 @@
 #!/bin/bash
-# Parallel efficiency of the dam-break bench on a shared machine: for each binary in turn, a
-# one-thread and a two-thread run, N rounds; efficiency = t1 / (2 t2) from the minima (and
-# from the medians) of each set.
+# Single-thread rate and parallel efficiency of the dam-break bench on a shared machine: for
+# each binary in turn, a one-thread and a two-thread run, N rounds. Reports, per binary:
+#  - the one-thread rates (M particle updates/s: min, quartiles, max) and how many runs reach
+#    issue 2's 4 M;
+#  - the efficiency t1 / (2 t2) from the minima and from the medians of each set, and per
+#    round (the two runs of a round are seconds apart, so they see much the same host load),
+#    with how many rounds reach issue 2's 85 %;
+#  - the minimum of each stage of the bench's profile, for one and for two threads.
+# The raw JSON lines are kept in the file named by KEEP (if set).
 #
-# usage: scripts/bench-threads.sh ROUNDS BINARY [BINARY ...]
-#   e.g. scripts/bench-threads.sh 8 target/release/cavisph /tmp/cavisph-before
+# usage: [KEEP=file] scripts/bench-threads.sh ROUNDS BINARY [BINARY ...]
+#   e.g. scripts/bench-threads.sh 30 target/release/cavisph /tmp/cavisph-before
 set -euo pipefail
 rounds=$1
 shift
-out=$(mktemp)
-trap 'rm -f "$out"' EXIT
-for _ in $(seq "$rounds"); do
+out=${KEEP:-$(mktemp)}
+[ -n "${KEEP:-}" ] || trap 'rm -f "$out"' EXIT
+: >"$out"
+for r in $(seq "$rounds"); do
   for bin in "$@"; do
     for t in 1 2; do
-      echo "$bin $t $("$bin" bench --case dam-break --threads "$t" --steps 100 | tail -1)" >>"$out"
+      echo "$bin $r $t $("$bin" bench --case dam-break --threads "$t" --steps 100 | tail -1)" >>"$out"
     done
   done
 done
@@ -21,12 +28,33 @@ python3 - "$out" <<'PY'
 import json, statistics, sys
 runs = {}
 for line in open(sys.argv[1]):
-    b, t, js = line.split(" ", 2)
-    r = json.loads(js)
-    runs.setdefault(b, {}).setdefault(t, []).append(r["seconds"])
-for b, v in runs.items():
-    s1, s2 = min(v["1"]), min(v["2"])
-    m1, m2 = statistics.median(v["1"]), statistics.median(v["2"])
-    print(f"{b}: minima 1 thread {s1:.4f} s, 2 threads {s2:.4f} s, efficiency {100 * s1 / (2 * s2):.1f} %; "
-          f"medians {m1:.4f} / {m2:.4f} s, {100 * m1 / (2 * m2):.1f} %")
+    b, r, t, js = line.split(" ", 3)
+    runs.setdefault(b, []).append((int(r), int(t), json.loads(js)))
+def q(v, f):
+    v = sorted(v)
+    return v[int(f * (len(v) - 1))]
+for b, rs in runs.items():
+    one = [d for _, t, d in rs if t == 1]
+    two = [d for _, t, d in rs if t == 2]
+    print(f"{b} on {one[0].get('cpu', 'an unnamed processor')}:")
+    rate = [d["particle_updates_per_s"] / 1e6 for d in one]
+    print(f"  1 thread, M particle updates/s: min {min(rate):.2f}, q25 {q(rate, .25):.2f}, "
+          f"median {statistics.median(rate):.2f}, q75 {q(rate, .75):.2f}, max {max(rate):.2f}; "
+          f">= 4 in {sum(x >= 4 for x in rate)} of {len(rate)} runs")
+    s1 = [d["seconds"] for d in one]
+    s2 = [d["seconds"] for d in two]
+    per_round = []
+    for r in sorted({r for r, _, _ in rs}):
+        a = [d["seconds"] for rr, t, d in rs if rr == r and t == 1]
+        c = [d["seconds"] for rr, t, d in rs if rr == r and t == 2]
+        if a and c:
+            per_round.append(100 * a[0] / (2 * c[0]))
+    print(f"  2-thread efficiency: at the minima {100 * min(s1) / (2 * min(s2)):.1f} %, at the medians "
+          f"{100 * statistics.median(s1) / (2 * statistics.median(s2)):.1f} %; per round median "
+          f"{statistics.median(per_round):.1f} % (q25 {q(per_round, .25):.1f}, q75 {q(per_round, .75):.1f}), "
+          f">= 85 % in {sum(x >= 85 for x in per_round)} of {len(per_round)} rounds")
+    for label, ds in (("1 thread", one), ("2 threads", two)):
+        stages = {k: min(d["profile_seconds"][k] for d in ds) for k in ds[0]["profile_seconds"]}
+        print(f"  stage minima, {label} (s): " + ", ".join(
+            f"{k} {v:.4f}" for k, v in stages.items() if v > 0))
 PY
