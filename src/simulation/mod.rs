@@ -2008,11 +2008,17 @@ impl Simulation {
         );
         // the owned boundary particles in order (a scan of the kinds): the pass runs over
         // them alone, not over every particle with a branch on its kind (a dam break's
-        // liquid is 71 % of its particles)
+        // liquid is 71 % of its particles); written without a branch, each index stored
+        // and the end moved on by one where it is a boundary particle's (a filtered
+        // extend, branching on a mixed order of kinds, took 30 us of a 2 ms dam-break step)
         let ids = &mut self.perm;
-        ids.clear();
-        ids.extend((0..n as u32).filter(|&a| kind[a as usize].is_boundary()));
-        let nb = ids.len();
+        ids.resize(n, 0);
+        let mut nb = 0;
+        for (a, k) in kind[..n].iter().enumerate() {
+            ids[nb] = a as u32;
+            nb += usize::from(k.is_boundary());
+        }
+        ids.truncate(nb);
         if with_l {
             self.boundary_l.resize(nb, [1.0, 0.0, 1.0]);
         }
