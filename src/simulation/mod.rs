@@ -2036,10 +2036,12 @@ impl Simulation {
             area,
         };
         // their pressures and velocities (and matrices) in order of `ids`, in
-        // next_lmat[..nb][0] and next_grad[..nb] (scratch until the force pass), each chunk
-        // its own task: the costly ones (the walls beside the liquid, the wavemaker's shell)
-        // are a few hundred among thousands, together in the order
-        const B: usize = LEDGER_CHUNK;
+        // next_lmat[..nb][0] and next_grad[..nb] (scratch until the force pass), in chunks
+        // of 64 (no sum runs over them), each its own task: the costly ones (the walls
+        // beside the liquid, the wavemaker's shell) are a few hundred among thousands,
+        // together in the order (bubble bench, two threads: 0.0246 -> 0.0225 s per 50 steps
+        // against chunks of 256; the dam-break's the same)
+        const B: usize = 64;
         self.next_lmat[..nb]
             .par_chunks_mut(B)
             .zip(self.next_grad[..nb].par_chunks_mut(B))
