@@ -405,6 +405,13 @@ pub struct PermuteScratch {
     visited: Vec<bool>,
 }
 
+impl PermuteScratch {
+    /// Heap bytes of the flags.
+    pub fn heap_bytes(&self) -> usize {
+        self.visited.capacity()
+    }
+}
+
 /// Applies `perm` in place to the first perm.len() entries of `data` (new index i takes old
 /// index perm[i]) by following its cycles; `scratch` holds the visited flags, so nothing is
 /// allocated after the first call.

@@ -500,6 +500,8 @@ pub struct Simulation {
     /// count, so neither the cells nor the list take memory of their own).
     perm: Vec<u32>,
     scratch: PermuteScratch,
+    /// The visited flags of the second half of the sort's permutations (`sort_owned`).
+    scratch_b: PermuteScratch,
     pool: Option<rayon::ThreadPool>,
     dt_floor: f64,
     dt_cause: &'static str,
@@ -609,6 +611,7 @@ impl Simulation {
             grid: CellGrid::default(),
             perm: Vec::new(),
             scratch: PermuteScratch::default(),
+            scratch_b: PermuteScratch::default(),
             pool: Some(pool),
             dt_floor: 0.0,
             dt_cause: restart::DT_ACOUSTIC,
@@ -736,6 +739,10 @@ impl Simulation {
             ("next_grad", b(&self.next_grad)),
             ("boundary_l", b(&self.boundary_l)),
             ("perm", b(&self.perm)),
+            (
+                "permute_flags",
+                self.scratch.heap_bytes() + self.scratch_b.heap_bytes(),
+            ),
             ("grid", self.grid.heap_bytes()),
             ("liquid_cells", b(&self.liquid_cells)),
             ("halo_marks", b(&self.halo_marks)),
@@ -1780,27 +1787,36 @@ impl Simulation {
         let n = self.parts.n_owned;
         let mut perm = std::mem::take(&mut self.perm);
         self.grid.sort_permutation(&self.parts.x[..n], &mut perm);
-        self.parts.permute_owned(&perm, &mut self.scratch);
-        let sc = &mut self.scratch;
-        permute(&mut self.v_eval, &perm, sc);
-        permute(&mut self.acc, &perm, sc);
-        permute(&mut self.xsph_dv, &perm, sc);
-        permute(&mut self.alpha, &perm, sc);
-        permute(&mut self.divv, &perm, sc);
-        permute(&mut self.grad_rho, &perm, sc);
-        permute(&mut self.lmat, &perm, sc);
-        permute(&mut self.lambda, &perm, sc);
-        permute(&mut self.shift_grad, &perm, sc);
-        if !self.grad_v.is_empty() {
-            permute(&mut self.grad_v, &perm, sc);
-        }
-        permute(&mut self.rho_eval, &perm, sc);
-        permute(&mut self.drho, &perm, sc);
-        permute(&mut self.p, &perm, sc);
-        permute(&mut self.stress_eval, &perm, sc);
-        permute(&mut self.dstress, &perm, sc);
-        permute(&mut self.layer_acc, &perm, sc);
-        permute(&mut self.snormal, &perm, sc);
+        let p = &perm[..];
+        // the buffers in two groups of about equal bytes, one per side of a join, each with
+        // its own visited flags (each permutation is sequential, cycle by cycle)
+        let (sa, sb) = (&mut self.scratch, &mut self.scratch_b);
+        rayon::join(
+            || {
+                self.parts.permute_owned(p, sa);
+                permute(&mut self.v_eval, p, sa);
+                permute(&mut self.acc, p, sa);
+                permute(&mut self.xsph_dv, p, sa);
+                permute(&mut self.alpha, p, sa);
+                permute(&mut self.divv, p, sa);
+            },
+            || {
+                permute(&mut self.grad_rho, p, sb);
+                permute(&mut self.lmat, p, sb);
+                permute(&mut self.lambda, p, sb);
+                permute(&mut self.shift_grad, p, sb);
+                if !self.grad_v.is_empty() {
+                    permute(&mut self.grad_v, p, sb);
+                }
+                permute(&mut self.rho_eval, p, sb);
+                permute(&mut self.drho, p, sb);
+                permute(&mut self.p, p, sb);
+                permute(&mut self.stress_eval, p, sb);
+                permute(&mut self.dstress, p, sb);
+                permute(&mut self.layer_acc, p, sb);
+                permute(&mut self.snormal, p, sb);
+            },
+        );
         self.perm = perm;
     }
 
