@@ -149,7 +149,8 @@ pub fn run_case(case: &Case, opts: &RunOptions) -> Result<RunResult, RunError> {
 }
 
 /// Runs a case like `run_case`, calling `observer` after every step (validations sample
-/// there); the run ends early when it returns true.
+/// there); the run ends early when it returns true. The observer is `Send`: the steps and
+/// it run on a thread of the simulation's pool (`Simulation::in_pool`).
 pub fn run_case_observed(
     case: &Case,
     opts: &RunOptions,

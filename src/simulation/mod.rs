@@ -762,9 +762,10 @@ impl Simulation {
 
     /// Runs `f` with this simulation inside its thread pool, so that the steps `f` takes
     /// (`step`) start on a thread of the pool. Each `step` called from outside hands the
-    /// step to the pool and its end back, waking a sleeping thread each way: about 35 us
-    /// per wake-up on the development machine (a KVM guest), 2-3 % of a two-thread
-    /// dam-break step. A driver that takes many steps runs its loop in here.
+    /// step to the pool and its end back, and where the threads sleep between steps (a
+    /// run's observers and output sit there) each hand-over wakes one: 30-40 us per
+    /// wake-up on the development machine (a KVM guest), 3 % of a two-thread dam-break
+    /// step for two. A driver that takes many steps runs its loop in here.
     pub fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
         self.with_pool(f)
     }
