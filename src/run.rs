@@ -600,6 +600,8 @@ pub fn fill_run_metrics(
     summary.set("t_end", sim.t);
     summary.set("wall_seconds", wall);
     summary.set("threads", sim.setup.threads as f64);
+    // the machine the wall time is of (the development host changes between sessions)
+    summary.set_value("cpu", crate::bench::cpu_description());
     summary.set("dx", sim.setup.dx);
     summary.set("h", sim.h);
     summary.set("pressure_clippings", sim.stats.pressure_clippings as f64);
