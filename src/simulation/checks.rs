@@ -495,7 +495,7 @@ mod step_tests {
         for _ in 0..40 {
             sim.step().unwrap();
             let (dt, cause) = (sim.dt, sim.dt_cause);
-            let scanned = sim.with_pool(|s| s.stable_dt());
+            let scanned = sim.in_pool(|s| s.stable_dt());
             assert_eq!(dt.to_bits(), scanned.to_bits(), "dt {dt} against {scanned}");
             assert_eq!(cause, sim.dt_cause);
             sim.check_state().unwrap();

@@ -542,7 +542,7 @@ impl Simulation {
     /// Checks the current state as every step does (finite fields, density band, domain,
     /// no liquid inside the solid), naming the first offender.
     pub fn check_state(&mut self) -> Result<(), SimError> {
-        self.with_pool(|s| s.check_finite())
+        self.in_pool(|s| s.check_finite())
     }
 
     /// Like `new`, without the check (a run checks itself so that it can write a diagnosis).
@@ -633,13 +633,13 @@ impl Simulation {
             }
         }
         // twice: the second evaluation uses the renormalisation data of the first
-        sim.with_pool(|s| {
+        sim.in_pool(|s| {
             s.evaluate();
             s.evaluate()
         });
         sim.stats.force_evaluations = 1;
         sim.energy.start(sim.power_sum);
-        sim.dt = sim.with_pool(|s| s.stable_dt());
+        sim.dt = sim.in_pool(|s| s.stable_dt());
         sim.dt_floor = 1e-4 * sim.dt;
         sim.liquid_mass0 = (0..sim.parts.n_owned)
             .filter(|&i| sim.parts.kind[i] == Kind::Fluid)
@@ -749,25 +749,21 @@ impl Simulation {
         ]
     }
 
-    /// Runs `f` in this simulation's thread pool. Within `in_pool` the pool is out of the
-    /// simulation and `f` runs at once, on the pool's thread that called it.
-    fn with_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
+    /// Runs `f` with this simulation inside its thread pool, so that the parallel loops of
+    /// `f` (the steps it takes, `step`) run on the pool's threads. Nested, `f` runs at once:
+    /// within a call the pool is out of the simulation, and the caller is one of its
+    /// threads. Each `step` called from outside hands the step to the pool and its end
+    /// back, and where the threads sleep between steps (a run's observers and output sit
+    /// there) each hand-over wakes one: 30-40 us per wake-up on the development machine (a
+    /// KVM guest), 3 % of a two-thread dam-break step for two. A driver that takes many
+    /// steps runs its loop in here.
+    pub fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
         let Some(pool) = self.pool.take() else {
             return f(self);
         };
         let r = pool.install(|| f(self));
         self.pool = Some(pool);
         r
-    }
-
-    /// Runs `f` with this simulation inside its thread pool, so that the steps `f` takes
-    /// (`step`) start on a thread of the pool. Each `step` called from outside hands the
-    /// step to the pool and its end back, and where the threads sleep between steps (a
-    /// run's observers and output sit there) each hand-over wakes one: 30-40 us per
-    /// wake-up on the development machine (a KVM guest), 3 % of a two-thread dam-break
-    /// step for two. A driver that takes many steps runs its loop in here.
-    pub fn in_pool<R: Send>(&mut self, f: impl FnOnce(&mut Self) -> R + Send) -> R {
-        self.with_pool(f)
     }
 
     /// Kernel support radius 2h, m.
@@ -778,7 +774,7 @@ impl Simulation {
 
     /// Advances one time step.
     pub fn step(&mut self) -> Result<(), SimError> {
-        self.with_pool(|s| s.step_in_pool())
+        self.in_pool(|s| s.step_in_pool())
     }
 
     /// The step, inside this simulation's thread pool (every parallel loop is a gather over
