@@ -610,6 +610,12 @@ impl M4 {
         M4(imp::equal_mask_u32(a, v))
     }
 
+    /// Whether lane l is set.
+    #[inline(always)]
+    pub fn has(self, l: usize) -> bool {
+        self.0 & (1 << l) != 0
+    }
+
     /// The number of lanes set.
     #[inline(always)]
     pub fn count(self) -> usize {
@@ -823,6 +829,10 @@ mod tests {
         let m = M4::from_flags([true, true, false, false]).and_not(M4::from_flags([true; 4]));
         assert_eq!(nan.select(m).to_array(), [0.0; 4]);
         let m = M4::from_flags([false, true, true, false]);
+        assert_eq!(
+            std::array::from_fn(|l| m.has(l)),
+            [false, true, true, false]
+        );
         assert_eq!(nan.select(m).to_array()[1], 1.0);
         assert!(nan.select(m).to_array()[2].is_nan());
     }

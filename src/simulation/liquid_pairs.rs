@@ -322,7 +322,7 @@ impl LiquidPairs<'_> {
             let solid = valid.and(kinds.solid);
             if solid != M4(0) {
                 for (l, &b) in b.iter().enumerate() {
-                    if solid.0 & (1 << l) != 0 {
+                    if solid.has(l) {
                         s.add_solid_pair(&self.solid_pair(a, b));
                     }
                 }

@@ -219,13 +219,13 @@ impl SolidPairs<'_> {
                         continue;
                     }
                     // the solid pairs' terms, four at once where any lane holds one
-                    let solid = (0..LANES).any(|l| in_batch.0 & (1 << l) != 0 && kb[l].is_solid());
+                    let solid = (0..LANES).any(|l| in_batch.has(l) && kb[l].is_solid());
                     let terms =
                         solid.then(|| fields.pair_terms(&pa_state, b, xab, r2, near_axis()));
                     let (xab, r2) = ([xab.x.to_array(), xab.y.to_array()], r2.to_array());
                     // the pairs added in visit order, lane by lane
                     for l in 0..LANES {
-                        if in_batch.0 & (1 << l) == 0 || !kb[l].is_dynamic() {
+                        if !in_batch.has(l) || !kb[l].is_dynamic() {
                             continue;
                         }
                         let (b, kb, r2) = (b[l], kb[l], r2[l]);
@@ -460,7 +460,7 @@ impl SolidFields<'_> {
         let (alpha, beta) = if near_axis == M4::NONE {
             (F4::splat(self.alpha.0), F4::splat(self.alpha.1))
         } else {
-            let near: [bool; LANES] = std::array::from_fn(|l| near_axis.0 & (1 << l) != 0);
+            let near: [bool; LANES] = std::array::from_fn(|l| near_axis.has(l));
             let coef = |k: fn((f64, f64)) -> f64| {
                 F4::new(near.map(|near| k(if near { self.axis_alpha } else { self.alpha })))
             };
