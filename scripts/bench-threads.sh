@@ -31,8 +31,10 @@ for line in open(sys.argv[1]):
     b, r, t, js = line.split(" ", 3)
     runs.setdefault(b, []).append((int(r), int(t), json.loads(js)))
 def q(v, f):
-    v = sorted(v)
-    return v[int(f * (len(v) - 1))]
+    # quartile f (0.25 or 0.75), interpolated as statistics.quantiles does (inclusive)
+    if len(v) < 2:
+        return v[0]
+    return statistics.quantiles(v, n=4, method="inclusive")[round(4 * f) - 1]
 for b, rs in runs.items():
     one = [d for _, t, d in rs if t == 1]
     two = [d for _, t, d in rs if t == 2]
