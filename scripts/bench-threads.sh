@@ -6,10 +6,15 @@
 #  - the efficiency t1 / (2 t2) from the minima and from the medians of each set, and per
 #    round (the two runs of a round are seconds apart, so they see much the same host load),
 #    with how many rounds reach issue 2's 85 %;
-#  - the minimum of each stage of the bench's profile, for one and for two threads.
+#  - the minimum of each stage of the bench's profile, for one and for two threads;
+#  - with PAIR=1, the host's own ceiling: each round also runs two one-thread benches of the
+#    first binary at once, as two processes that share nothing, and reports per round
+#    t1 / mean(pair) (the two cores' throughput against one core alone: what a job with no
+#    synchronisation and perfect balance would reach) and t1 / max(pair) (both jobs done),
+#    t1 being that binary's one-thread run of the round.
 # The raw JSON lines are kept in the file named by KEEP (if set).
 #
-# usage: [KEEP=file] scripts/bench-threads.sh ROUNDS BINARY [BINARY ...]
+# usage: [KEEP=file] [PAIR=1] scripts/bench-threads.sh ROUNDS BINARY [BINARY ...]
 #   e.g. scripts/bench-threads.sh 30 target/release/cavisph /tmp/cavisph-before
 set -euo pipefail
 rounds=$1
@@ -23,12 +28,24 @@ for r in $(seq "$rounds"); do
       echo "$bin $r $t $("$bin" bench --case dam-break --threads "$t" --steps 100 | tail -1)" >>"$out"
     done
   done
+  if [ "${PAIR:-0}" = 1 ]; then
+    pa=$(mktemp) pb=$(mktemp)
+    "$1" bench --case dam-break --threads 1 --steps 100 | tail -1 >"$pa" &
+    "$1" bench --case dam-break --threads 1 --steps 100 | tail -1 >"$pb" &
+    wait
+    echo "$1 $r pa $(cat "$pa")" >>"$out"
+    echo "$1 $r pb $(cat "$pb")" >>"$out"
+    rm -f "$pa" "$pb"
+  fi
 done
 python3 - "$out" <<'PY'
 import json, statistics, sys
-runs = {}
+runs, pairs = {}, {}
 for line in open(sys.argv[1]):
     b, r, t, js = line.split(" ", 3)
+    if t in ("pa", "pb"):
+        pairs.setdefault(b, {}).setdefault(int(r), []).append(json.loads(js)["seconds"])
+        continue
     runs.setdefault(b, []).append((int(r), int(t), json.loads(js)))
 def q(v, f):
     # quartile f (0.25 or 0.75), interpolated as statistics.quantiles does (inclusive)
@@ -59,4 +76,12 @@ for b, rs in runs.items():
         stages = {k: min(d["profile_seconds"][k] for d in ds) for k in ds[0]["profile_seconds"]}
         print(f"  stage minima, {label} (s): " + ", ".join(
             f"{k} {v:.4f}" for k, v in stages.items() if v > 0))
+    if b in pairs:
+        alone = {r: d["seconds"] for r, t, d in rs if t == 1}
+        mean = [100 * alone[r] / statistics.mean(p) for r, p in pairs[b].items() if len(p) == 2]
+        worst = [100 * alone[r] / max(p) for r, p in pairs[b].items() if len(p) == 2]
+        for label, v in (("t1 / mean(pair)", mean), ("t1 / max(pair)", worst)):
+            print(f"  host ceiling, two one-thread processes at once, {label}: per round median "
+                  f"{statistics.median(v):.1f} % (q25 {q(v, .25):.1f}, q75 {q(v, .75):.1f}), "
+                  f">= 85 % in {sum(x >= 85 for x in v)} of {len(v)} rounds")
 PY
