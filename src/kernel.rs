@@ -3,7 +3,7 @@
 //! Both kernels have support radius 2h. The gradient is returned as a scalar factor F with
 //! grad_a W(x_a - x_b) = F(|x_ab|) x_ab, so a pair computes it once and every term reads it.
 
-use crate::lanes::F4;
+use crate::lanes::{Lane, Scalar};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -176,20 +176,22 @@ impl KernelEval {
     /// through `w_and_f`). Each lane equals `w_and_f(sqrt(r2))` bitwise, the cut-off at
     /// q = 2 included.
     #[inline(always)]
-    pub fn w_and_f_lanes(&self, r2: F4) -> (F4, F4) {
+    pub fn w_and_f_lanes<L: Lane>(&self, r2: L) -> (L, L)
+    where
+        f64: Scalar<L>,
+    {
         match self.kernel {
             Kernel::WendlandC2 => self.wendland_lanes(r2),
-            Kernel::CubicSpline => {
-                let r = r2.sqrt().to_array();
-                let wf = r.map(|r| self.w_and_f(r));
-                (F4::new(wf.map(|p| p.0)), F4::new(wf.map(|p| p.1)))
-            }
+            Kernel::CubicSpline => r2.sqrt().map_pairs(|r| self.w_and_f(r)),
         }
     }
 
     /// `w_and_f_lanes` of the Wendland C2 kernel (for a `KernelEval` of that kernel).
     #[inline(always)]
-    pub fn wendland_lanes(&self, r2: F4) -> (F4, F4) {
+    pub fn wendland_lanes<L: Lane>(&self, r2: L) -> (L, L)
+    where
+        f64: Scalar<L>,
+    {
         debug_assert_eq!(self.kernel, Kernel::WendlandC2);
         let q = r2.sqrt() * self.inv_h;
         let s = 1.0 - 0.5 * q;

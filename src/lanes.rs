@@ -1,5 +1,6 @@
 //! Four-lane f64 arithmetic for the pair loops: `F4` holds one quantity of four pairs and
-//! every operation acts lane by lane.
+//! every operation acts lane by lane (`wide::F8`: eight lanes, for the liquid pair terms
+//! on CPUs with AVX-512; `Lane`: what code generic over the two widths may use).
 //!
 //! Where the build targets AVX2 (the repository's `.cargo/config.toml` builds for the native
 //! CPU), `F4` is one 256-bit register and each operation one AVX instruction; elsewhere it
@@ -10,6 +11,8 @@
 //! sub, mul, div and sqrt are exactly rounded, and Rust fuses nothing.
 
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
+
+pub mod wide;
 
 /// The number of lanes.
 pub const LANES: usize = 4;
@@ -31,7 +34,7 @@ mod imp {
     use std::arch::x86_64::*;
 
     #[derive(Clone, Copy, Debug)]
-    pub struct Raw(__m256d);
+    pub struct Raw(pub(super) __m256d);
 
     #[inline(always)]
     pub fn splat(x: f64) -> Raw {
@@ -706,20 +709,49 @@ impl Neg for F4 {
     }
 }
 
-/// A 2-vector of lanes (x and y of four pairs).
+/// A 2-vector of lanes (x and y of four pairs in a `V4`, of eight in a `wide::V8`).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct V4 {
-    pub x: F4,
-    pub y: F4,
+pub struct V<L> {
+    pub x: L,
+    pub y: L,
+}
+
+/// A 2-vector of four lanes.
+pub type V4 = V<F4>;
+
+impl<L: Lane> V<L> {
+    /// (x, y).
+    #[inline(always)]
+    pub fn new(x: L, y: L) -> V<L> {
+        V { x, y }
+    }
+
+    /// The same 2-vector in every lane.
+    #[inline(always)]
+    pub fn splat(v: glam::DVec2) -> V<L> {
+        V::new(L::splat(v.x), L::splat(v.y))
+    }
+
+    /// x . o, as glam's `dot` (x x' + y y').
+    #[inline(always)]
+    pub fn dot(self, o: V<L>) -> L {
+        self.x * o.x + self.y * o.y
+    }
+
+    /// Both components times s (glam's `v * s`).
+    #[inline(always)]
+    pub fn scale(self, s: L) -> V<L> {
+        V::new(self.x * s, self.y * s)
+    }
+
+    /// The symmetric matrix (xx, xy, yy) applied to it, as physics::diffusion::sym_apply.
+    #[inline(always)]
+    pub fn sym_apply(self, l: [L; 3]) -> V<L> {
+        V::new(l[0] * self.x + l[1] * self.y, l[1] * self.x + l[2] * self.y)
+    }
 }
 
 impl V4 {
-    /// (x, y).
-    #[inline(always)]
-    pub fn new(x: F4, y: F4) -> V4 {
-        V4 { x, y }
-    }
-
     /// The 2-vectors of four lanes (lane l = p[l]).
     #[inline(always)]
     pub fn from_points(p: [glam::DVec2; LANES]) -> V4 {
@@ -727,34 +759,10 @@ impl V4 {
         V4::new(F4(x), F4(y))
     }
 
-    /// The same 2-vector in every lane.
-    #[inline(always)]
-    pub fn splat(v: glam::DVec2) -> V4 {
-        V4::new(F4::splat(v.x), F4::splat(v.y))
-    }
-
-    /// x . o, as glam's `dot` (x x' + y y').
-    #[inline(always)]
-    pub fn dot(self, o: V4) -> F4 {
-        self.x * o.x + self.y * o.y
-    }
-
-    /// Both components times s (glam's `v * s`).
-    #[inline(always)]
-    pub fn scale(self, s: F4) -> V4 {
-        V4::new(self.x * s, self.y * s)
-    }
-
     /// Both components where `m` holds, +0 elsewhere.
     #[inline(always)]
     pub fn select(self, m: M4) -> V4 {
         V4::new(self.x.select(m), self.y.select(m))
-    }
-
-    /// The symmetric matrix (xx, xy, yy) applied to it, as physics::diffusion::sym_apply.
-    #[inline(always)]
-    pub fn sym_apply(self, l: [F4; 3]) -> V4 {
-        V4::new(l[0] * self.x + l[1] * self.y, l[1] * self.x + l[2] * self.y)
     }
 
     /// The lane sums of both components, lanes in order.
@@ -764,33 +772,99 @@ impl V4 {
     }
 }
 
-impl Add for V4 {
-    type Output = V4;
+impl<L: Lane> Add for V<L> {
+    type Output = V<L>;
     #[inline(always)]
-    fn add(self, o: V4) -> V4 {
-        V4::new(self.x + o.x, self.y + o.y)
+    fn add(self, o: V<L>) -> V<L> {
+        V::new(self.x + o.x, self.y + o.y)
     }
 }
 
-impl Sub for V4 {
-    type Output = V4;
+impl<L: Lane> Sub for V<L> {
+    type Output = V<L>;
     #[inline(always)]
-    fn sub(self, o: V4) -> V4 {
-        V4::new(self.x - o.x, self.y - o.y)
+    fn sub(self, o: V<L>) -> V<L> {
+        V::new(self.x - o.x, self.y - o.y)
     }
 }
 
-impl AddAssign for V4 {
+impl<L: Lane> AddAssign for V<L> {
     #[inline(always)]
-    fn add_assign(&mut self, o: V4) {
+    fn add_assign(&mut self, o: V<L>) {
         *self = *self + o;
     }
 }
 
-impl SubAssign for V4 {
+impl<L: Lane> SubAssign for V<L> {
     #[inline(always)]
-    fn sub_assign(&mut self, o: V4) {
+    fn sub_assign(&mut self, o: V<L>) {
         *self = *self - o;
+    }
+}
+
+/// What the pair terms need of a lane type, four lanes (`F4`) or eight (`wide::F8`): the
+/// lane-wise IEEE operations, each lane's result bitwise the scalar operation's, so that a
+/// term computed in either width is, lane for lane, the same number. Generic code also
+/// needs `f64: Scalar<L>` (a scalar on the left of an operation).
+pub trait Lane:
+    Copy
+    + Default
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + Add<f64, Output = Self>
+    + Sub<f64, Output = Self>
+    + Mul<f64, Output = Self>
+    + Div<f64, Output = Self>
+    + AddAssign
+    + SubAssign
+{
+    /// The same value in every lane.
+    fn splat(x: f64) -> Self;
+    /// Lane-wise f64::min with a value that is not NaN (`F4::min_with`).
+    fn min_with(self, o: f64) -> Self;
+    /// Lane-wise |x|.
+    fn abs(self) -> Self;
+    /// Lane-wise square root.
+    fn sqrt(self) -> Self;
+    /// `then` where `self` < `bound`, +0 elsewhere and where `self` is NaN.
+    fn where_less(self, bound: f64, then: Self) -> Self;
+    /// (f(x).0, f(x).1) lane by lane, in scalar code (the cubic spline's branches).
+    fn map_pairs(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self);
+}
+
+/// A scalar on the left of a lane operation (`2.0 * x`, `1.0 - x`).
+pub trait Scalar<L>: Add<L, Output = L> + Sub<L, Output = L> + Mul<L, Output = L> {}
+
+impl<L> Scalar<L> for f64 where f64: Add<L, Output = L> + Sub<L, Output = L> + Mul<L, Output = L> {}
+
+impl Lane for F4 {
+    #[inline(always)]
+    fn splat(x: f64) -> F4 {
+        F4::splat(x)
+    }
+    #[inline(always)]
+    fn min_with(self, o: f64) -> F4 {
+        F4::min_with(self, o)
+    }
+    #[inline(always)]
+    fn abs(self) -> F4 {
+        F4::abs(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> F4 {
+        F4::sqrt(self)
+    }
+    #[inline(always)]
+    fn where_less(self, bound: f64, then: F4) -> F4 {
+        F4::where_less(self, bound, then)
+    }
+    #[inline(always)]
+    fn map_pairs(self, f: impl Fn(f64) -> (f64, f64)) -> (F4, F4) {
+        let p = self.to_array().map(f);
+        (F4::new(p.map(|p| p.0)), F4::new(p.map(|p| p.1)))
     }
 }
 

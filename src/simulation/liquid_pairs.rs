@@ -14,11 +14,21 @@
 //! other forms were measured slower than the scalar loop and dropped: lanes of plain
 //! four-element arrays (the compiler kept them scalar) and lanes whose sums stayed in the
 //! scalar visit order (the per-pair adds cost what the lanes saved).
+//!
+//! Where the build has AVX-512 (`lanes::wide::WIDE`), the terms are computed eight pairs at
+//! a time (`F8`, one 512-bit register per quantity: `liquid_lanes` is generic over the lane
+//! type) and added to the four-lane sums as two groups of four, lanes 0-3 then 4-7: the
+//! same numbers added in the same order, so the same bits as the four-lane loop (tested:
+//! `eight_lanes_equal_two_groups_of_four`). Measured on a Zen 5 with steps of either
+//! width interleaved in one run (so that both see the same host load): -2.5 % of a
+//! dam-break step on one thread, -4 % on two, -4.5 % of a bubble step. Less than the
+//! halved arithmetic would give: the eight b's fields are still gathered one by one.
 
 use super::solid_setup::Coupling;
 use crate::geometry::Geometry;
 use crate::kernel::{Kernel, KernelEval};
-use crate::lanes::{GroupMasks, F4, LANES, M4, V4};
+use crate::lanes::wide::{F8, V8, WIDE};
+use crate::lanes::{GroupMasks, Lane, Scalar, F4, LANES, M4, V, V4};
 use crate::material::SymTensor;
 use crate::particles::Kind;
 use crate::physics::continuity::velocity_divergence_pair;
@@ -303,28 +313,76 @@ impl LiquidPairs<'_> {
         // (`CellGrid::for_each_neighbour_batch`), computed and masked out
         debug_assert!(len <= crate::neighbours::NEIGHBOUR_BATCH);
         let mut in_batch = GroupMasks::new(len);
-        for chunk in nb.chunks_exact(LANES) {
-            let b: [usize; LANES] = std::array::from_fn(|l| chunk[l] as usize);
-            let kinds = KindLanes::of(b.map(|b| fields.kind[b]));
-            let valid = in_batch.next_group();
-            let liquid = valid.and_not(kinds.solid);
-            let mask = LaneMask {
-                liquid,
-                boundary: liquid.and(kinds.boundary),
-                interior: liquid.and_not(kinds.boundary),
-                fluid: liquid.and(kinds.fluid),
-            };
-            lane_sums.add(
-                &self.liquid_lanes(a, &fields.gather(b, on.corrected), on),
-                &mask,
-                on,
-            );
-            let solid = valid.and(kinds.solid);
-            if solid != M4(0) {
-                for (l, &b) in b.iter().enumerate() {
-                    if solid.has(l) {
-                        s.add_solid_pair(&self.solid_pair(a, b));
-                    }
+        let mut rest = nb;
+        while !rest.is_empty() {
+            // eight pairs at once where the build has AVX-512 and eight indices remain (a
+            // batch's padded length is a multiple of four), each half then added as a
+            // group of four: the same sums, in the same order, as two groups of four
+            if WIDE && rest.len() >= 2 * LANES {
+                let (group, tail) = rest.split_at(2 * LANES);
+                let lo: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
+                let hi: [usize; LANES] = std::array::from_fn(|l| group[LANES + l] as usize);
+                let d = Lanes::join(
+                    fields.gather(lo, on.corrected),
+                    fields.gather(hi, on.corrected),
+                );
+                let (t_lo, t_hi) = self.liquid_lanes::<F8>(a, &d, on).halves();
+                let kinds_lo = KindLanes::of(lo.map(|b| fields.kind[b]));
+                let kinds_hi = KindLanes::of(hi.map(|b| fields.kind[b]));
+                self.add_group(
+                    a,
+                    (lo, &kinds_lo, in_batch.next_group()),
+                    &t_lo,
+                    on,
+                    lane_sums,
+                    s,
+                );
+                self.add_group(
+                    a,
+                    (hi, &kinds_hi, in_batch.next_group()),
+                    &t_hi,
+                    on,
+                    lane_sums,
+                    s,
+                );
+                rest = tail;
+            } else {
+                let (group, tail) = rest.split_at(LANES);
+                let b: [usize; LANES] = std::array::from_fn(|l| group[l] as usize);
+                let kinds = KindLanes::of(b.map(|b| fields.kind[b]));
+                let t = self.liquid_lanes::<F4>(a, &fields.gather(b, on.corrected), on);
+                self.add_group(a, (b, &kinds, in_batch.next_group()), &t, on, lane_sums, s);
+                rest = tail;
+            }
+        }
+    }
+
+    /// Adds one group of four pairs (a, b): the liquid ones' terms `t` to the lane sums,
+    /// by the kinds of the b's and the lanes `valid` in the batch, then the solid ones'
+    /// terms computed on their own, in lane order.
+    #[inline(always)]
+    fn add_group(
+        &self,
+        a: &LiquidA,
+        (b, kinds, valid): ([usize; LANES], &KindLanes, M4),
+        t: &LaneTerms<F4>,
+        on: Switches,
+        lane_sums: &mut LaneSums,
+        s: &mut LiquidSums,
+    ) {
+        let liquid = valid.and_not(kinds.solid);
+        let mask = LaneMask {
+            liquid,
+            boundary: liquid.and(kinds.boundary),
+            interior: liquid.and_not(kinds.boundary),
+            fluid: liquid.and(kinds.fluid),
+        };
+        lane_sums.add(t, &mask, on);
+        let solid = valid.and(kinds.solid);
+        if solid != M4(0) {
+            for (l, &b) in b.iter().enumerate() {
+                if solid.has(l) {
+                    s.add_solid_pair(&self.solid_pair(a, b));
                 }
             }
         }
@@ -407,7 +465,7 @@ impl PairFields<'_> {
 
     /// What the liquid pairs with the four particles b read of them.
     #[inline(always)]
-    fn gather(&self, b: [usize; LANES], corrected: bool) -> Lanes {
+    fn gather(&self, b: [usize; LANES], corrected: bool) -> Lanes<F4> {
         macro_rules! lanes {
             ($f:expr) => {{
                 let f = $f;
@@ -449,9 +507,12 @@ impl LiquidPairs<'_> {
     /// (physics::diffusion::antuono_psi_dot_x through Geometry::flux_weight). The test
     /// `lanes_equal_the_scalar_pair_terms` holds each lane to the scalar functions.
     #[inline(always)]
-    fn liquid_lanes(&self, a: &LiquidA, d: &Lanes, on: Switches) -> LaneTerms {
+    fn liquid_lanes<L: Lane>(&self, a: &LiquidA, d: &Lanes<L>, on: Switches) -> LaneTerms<L>
+    where
+        f64: Scalar<L>,
+    {
         let axisymmetric = on.axisymmetric;
-        let xab = V4::splat(a.x) - d.xb;
+        let xab = V::<L>::splat(a.x) - d.xb;
         let r2 = xab.dot(xab);
         let (wk, f) = if on.wendland {
             self.ke.wendland_lanes(r2)
@@ -459,7 +520,7 @@ impl LiquidPairs<'_> {
             self.ke.w_and_f_lanes(r2)
         };
         let gw = xab.scale(f * self.g_scale);
-        let vab = V4::splat(a.v) - d.vb;
+        let vab = V::<L>::splat(a.v) - d.vb;
         // Monaghan's viscous pressure rho_bar (-alpha c_bar mu + beta mu^2)
         let mu = self.h * vab.dot(xab).min_with(0.0) / (r2 + self.eta2);
         let (c_bar, rho_bar) = (0.5 * (a.c + d.c), 0.5 * (a.rho + d.rho));
@@ -468,9 +529,9 @@ impl LiquidPairs<'_> {
         let wb = if on.ring {
             d.xb.x * a.inv_w
         } else {
-            F4::splat(1.0)
+            L::splat(1.0)
         };
-        let la = a.lmat.map(F4::splat);
+        let la = a.lmat.map(L::splat);
         let force = if on.corrected && on.symmetric {
             gw.sym_apply(la).scale(d.area * a.p)
                 + gw.sym_apply(d.lmat).scale(d.area * d.p * wb)
@@ -499,7 +560,7 @@ impl LiquidPairs<'_> {
                 -d.area * (vab.x * gwc.x),
             )
         } else {
-            (F4::default(), F4::default())
+            (L::default(), L::default())
         };
         // renormalisation data for the next evaluation: moments, density gradient
         let fv = f * d.area;
@@ -510,21 +571,21 @@ impl LiquidPairs<'_> {
             let q2 = qw * qw;
             xab.scale(fv * (1.0 + 0.2 * q2 * q2))
         } else {
-            V4::default()
+            V::default()
         };
         let smooth = if on.xsph {
             vab.scale(d.area * wk)
         } else {
-            V4::default()
+            V::default()
         };
         // density diffusion (Antuono et al. 2010) through the mean ring: psi . x_ab =
         // -2 (rho_b - rho_a) - (g_a + g_b) . x_ab, flux weight (|r_a| + |r_b|) / (2 |r_a|)
         let fw = if axisymmetric {
             0.5 * (1.0 + d.xb.x.abs() * a.inv_r_abs)
         } else {
-            F4::splat(1.0)
+            L::splat(1.0)
         };
-        let psi = -2.0 * (d.rho - a.rho) - (V4::splat(a.grad) + d.grad).dot(xab);
+        let psi = -2.0 * (d.rho - a.rho) - (V::<L>::splat(a.grad) + d.grad).dot(xab);
         let diff = d.area * fw * f * psi;
         LaneTerms {
             force,
@@ -541,33 +602,85 @@ impl LiquidPairs<'_> {
     }
 }
 
-/// What the liquid pairs with four particles b read of them: position, velocity, area,
-/// pressure, density, sound speed, viscosity coefficient, density gradient and (with
-/// `kernel_correction`) L_b.
-struct Lanes {
-    xb: V4,
-    vb: V4,
-    area: F4,
-    p: F4,
-    rho: F4,
-    c: F4,
-    alpha: F4,
-    grad: V4,
-    lmat: [F4; 3],
+/// What the liquid pairs with four (`F4`) or eight (`F8`) particles b read of them:
+/// position, velocity, area, pressure, density, sound speed, viscosity coefficient,
+/// density gradient and (with `kernel_correction`) L_b.
+struct Lanes<L> {
+    xb: V<L>,
+    vb: V<L>,
+    area: L,
+    p: L,
+    rho: L,
+    c: L,
+    alpha: L,
+    grad: V<L>,
+    lmat: [L; 3],
 }
 
-/// The terms of four liquid pairs (`liquid_lanes`).
-struct LaneTerms {
-    force: V4,
-    visc: V4,
-    div: F4,
-    hf: F4,
-    dvr: F4,
-    m: [F4; 3],
-    gr: V4,
-    shift: V4,
-    smooth: V4,
-    diff: F4,
+impl Lanes<F8> {
+    /// Eight particles' fields: lanes 0-3 those of `lo`, 4-7 those of `hi`.
+    #[inline(always)]
+    fn join(lo: Lanes<F4>, hi: Lanes<F4>) -> Lanes<F8> {
+        let j = F8::join;
+        Lanes {
+            xb: V8::join(lo.xb, hi.xb),
+            vb: V8::join(lo.vb, hi.vb),
+            area: j(lo.area, hi.area),
+            p: j(lo.p, hi.p),
+            rho: j(lo.rho, hi.rho),
+            c: j(lo.c, hi.c),
+            alpha: j(lo.alpha, hi.alpha),
+            grad: V8::join(lo.grad, hi.grad),
+            lmat: [0, 1, 2].map(|k| j(lo.lmat[k], hi.lmat[k])),
+        }
+    }
+}
+
+/// The terms of four (`F4`) or eight (`F8`) liquid pairs (`liquid_lanes`).
+struct LaneTerms<L> {
+    force: V<L>,
+    visc: V<L>,
+    div: L,
+    hf: L,
+    dvr: L,
+    m: [L; 3],
+    gr: V<L>,
+    shift: V<L>,
+    smooth: V<L>,
+    diff: L,
+}
+
+impl LaneTerms<F8> {
+    /// The terms of pairs 0-3 and of pairs 4-7, as two groups of four.
+    #[inline(always)]
+    fn halves(&self) -> (LaneTerms<F4>, LaneTerms<F4>) {
+        let (f, v, g) = (self.force.halves(), self.visc.halves(), self.gr.halves());
+        let (sh, sm) = (self.shift.halves(), self.smooth.halves());
+        let (div, hf, dvr, diff) = (
+            self.div.halves(),
+            self.hf.halves(),
+            self.dvr.halves(),
+            self.diff.halves(),
+        );
+        let m = self.m.map(F8::halves);
+        let half = |h: usize| {
+            let pick = |p: (F4, F4)| if h == 0 { p.0 } else { p.1 };
+            let pick_v = |p: (V4, V4)| if h == 0 { p.0 } else { p.1 };
+            LaneTerms {
+                force: pick_v(f),
+                visc: pick_v(v),
+                div: pick(div),
+                hf: pick(hf),
+                dvr: pick(dvr),
+                m: m.map(pick),
+                gr: pick_v(g),
+                shift: pick_v(sh),
+                smooth: pick_v(sm),
+                diff: pick(diff),
+            }
+        };
+        (half(0), half(1))
+    }
 }
 
 /// The forms of the liquid pair terms compiled on their own (`LiquidPairs::form`), each
@@ -717,7 +830,7 @@ impl LaneSums {
     /// four, the hoop sums, shifting and XSPH when they are off) are not added: adding +0
     /// would not change a sum that starts at +0.
     #[inline(always)]
-    fn add(&mut self, t: &LaneTerms, k: &LaneMask, on: Switches) {
+    fn add(&mut self, t: &LaneTerms<F4>, k: &LaneMask, on: Switches) {
         if k.fluid == M4(0b1111) {
             self.add_picked::<true>(t, k, on)
         } else {
@@ -730,7 +843,7 @@ impl LaneSums {
     /// (bitwise), so the terms are added without the selects (the common chunk, inside
     /// the liquid).
     #[inline(always)]
-    fn add_picked<const ALL_FLUID: bool>(&mut self, t: &LaneTerms, k: &LaneMask, on: Switches) {
+    fn add_picked<const ALL_FLUID: bool>(&mut self, t: &LaneTerms<F4>, k: &LaneMask, on: Switches) {
         let pick = |x: F4, m: M4| if ALL_FLUID { x } else { x.select(m) };
         let pick_v = |x: V4, m: M4| if ALL_FLUID { x } else { x.select(m) };
         self.force += pick_v(t.force, k.liquid);
@@ -1023,7 +1136,7 @@ mod tests {
         ]
     }
 
-    fn lane_terms(t: &LaneTerms, l: usize) -> [f64; 17] {
+    fn lane_terms(t: &LaneTerms<F4>, l: usize) -> [f64; 17] {
         let g = |f: F4| f.to_array()[l];
         [
             g(t.force.x),
@@ -1110,7 +1223,12 @@ mod tests {
     }
 
     /// `liquid_lanes` in the form `form`, with its switches.
-    fn lanes_in_form(lp: &LiquidPairs, a: &LiquidA, b: [usize; LANES], form: Form) -> LaneTerms {
+    fn lanes_in_form(
+        lp: &LiquidPairs,
+        a: &LiquidA,
+        b: [usize; LANES],
+        form: Form,
+    ) -> LaneTerms<F4> {
         let on = match form {
             Form::General => lp.switches::<{ Form::General as u8 }>(),
             Form::Planar => lp.switches::<{ Form::Planar as u8 }>(),
@@ -1153,6 +1271,45 @@ mod tests {
             }
         }
         assert!(taken.iter().all(|&n| n > 0), "forms taken: {taken:?}");
+    }
+
+    /// The eight-lane terms (`liquid_lanes::<F8>`, the pair loop's where the build has
+    /// AVX-512; two `F4` halves elsewhere) are, half for half, bitwise the four-lane terms
+    /// of the same four pairs, in every geometry, kernel, combination of switches and form,
+    /// so that the eight-lane groups of `add_batch` add the numbers of two groups of four.
+    #[test]
+    fn eight_lanes_equal_two_groups_of_four() {
+        let mut seed = 29u64;
+        for (geom, kernel) in geometries_and_kernels() {
+            for (flags, form) in (0..256u32).flat_map(|f| [(f, false), (f, true)]) {
+                let s = scene(&mut seed);
+                let lp = pairs(&s, geom, kernel, flags);
+                let a = particle_a(&s, geom);
+                let form = if form { lp.form() } else { Form::General };
+                let on = match form {
+                    Form::General => lp.switches::<{ Form::General as u8 }>(),
+                    Form::Planar => lp.switches::<{ Form::Planar as u8 }>(),
+                    Form::AxisymmetricFlux => lp.switches::<{ Form::AxisymmetricFlux as u8 }>(),
+                };
+                let (lo, hi) = ([1, 2, 3, 4], [5, 6, 7, 3]);
+                let f = lp.b.cut(on.corrected);
+                let d = Lanes::join(f.gather(lo, on.corrected), f.gather(hi, on.corrected));
+                let (w_lo, w_hi) = lp.liquid_lanes::<F8>(&a, &d, on).halves();
+                for (wide, b) in [(w_lo, lo), (w_hi, hi)] {
+                    let four = lanes_in_form(&lp, &a, b, form);
+                    for l in 0..LANES {
+                        let (got, want) = (lane_terms(&wide, l), lane_terms(&four, l));
+                        for k in 0..17 {
+                            assert_eq!(
+                                got[k].to_bits(),
+                                want[k].to_bits(),
+                                "{geom:?} {kernel:?} flags {flags:#b} {form:?} b {b:?} lane {l} term {k}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// The kind masks built four at once are the lane-by-lane tests of `Kind`, for all
