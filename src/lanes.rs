@@ -12,8 +12,6 @@
 
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
-pub mod wide;
-
 /// The number of lanes.
 pub const LANES: usize = 4;
 
@@ -663,51 +661,58 @@ impl GroupMasks {
     }
 }
 
-macro_rules! lane_op {
-    ($tr:ident, $f:ident, $tra:ident, $fa:ident) => {
-        impl $tr for F4 {
-            type Output = F4;
+/// The lane-wise operators of a lane type `$t` (a tuple struct of its `imp::Raw`): with a
+/// lane type, with a scalar on either side (splatted), and in place. For `F4` here and
+/// `wide::F8`.
+macro_rules! lane_ops {
+    ($t:ident) => {
+        lane_ops!($t, Add, add, AddAssign, add_assign);
+        lane_ops!($t, Sub, sub, SubAssign, sub_assign);
+        lane_ops!($t, Mul, mul, MulAssign, mul_assign);
+        lane_ops!($t, Div, div, DivAssign, div_assign);
+        impl Neg for $t {
+            type Output = $t;
             #[inline(always)]
-            fn $f(self, o: F4) -> F4 {
-                F4(imp::$f(self.0, o.0))
+            fn neg(self) -> $t {
+                // (-1) x is exact and gives -0 for +0, as -x does (0 - x would give +0)
+                self * -1.0
             }
         }
-        impl $tr<f64> for F4 {
-            type Output = F4;
+    };
+    ($t:ident, $tr:ident, $f:ident, $tra:ident, $fa:ident) => {
+        impl $tr for $t {
+            type Output = $t;
             #[inline(always)]
-            fn $f(self, o: f64) -> F4 {
-                F4(imp::$f(self.0, imp::splat(o)))
+            fn $f(self, o: $t) -> $t {
+                $t(imp::$f(self.0, o.0))
             }
         }
-        impl $tr<F4> for f64 {
-            type Output = F4;
+        impl $tr<f64> for $t {
+            type Output = $t;
             #[inline(always)]
-            fn $f(self, o: F4) -> F4 {
-                F4(imp::$f(imp::splat(self), o.0))
+            fn $f(self, o: f64) -> $t {
+                $t(imp::$f(self.0, imp::splat(o)))
             }
         }
-        impl $tra for F4 {
+        impl $tr<$t> for f64 {
+            type Output = $t;
             #[inline(always)]
-            fn $fa(&mut self, o: F4) {
+            fn $f(self, o: $t) -> $t {
+                $t(imp::$f(imp::splat(self), o.0))
+            }
+        }
+        impl $tra for $t {
+            #[inline(always)]
+            fn $fa(&mut self, o: $t) {
                 *self = $tr::$f(*self, o);
             }
         }
     };
 }
 
-lane_op!(Add, add, AddAssign, add_assign);
-lane_op!(Sub, sub, SubAssign, sub_assign);
-lane_op!(Mul, mul, MulAssign, mul_assign);
-lane_op!(Div, div, DivAssign, div_assign);
+lane_ops!(F4);
 
-impl Neg for F4 {
-    type Output = F4;
-    #[inline(always)]
-    fn neg(self) -> F4 {
-        // (-1) x is exact and gives -0 for +0, as -x does (0 - x would give +0)
-        self * -1.0
-    }
-}
+pub mod wide;
 
 /// A 2-vector of lanes (x and y of four pairs in a `V4`, of eight in a `wide::V8`).
 #[derive(Clone, Copy, Debug, Default)]

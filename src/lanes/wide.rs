@@ -247,51 +247,7 @@ impl Lane for F8 {
     }
 }
 
-macro_rules! wide_op {
-    ($tr:ident, $f:ident, $tra:ident, $fa:ident) => {
-        impl $tr for F8 {
-            type Output = F8;
-            #[inline(always)]
-            fn $f(self, o: F8) -> F8 {
-                F8(imp::$f(self.0, o.0))
-            }
-        }
-        impl $tr<f64> for F8 {
-            type Output = F8;
-            #[inline(always)]
-            fn $f(self, o: f64) -> F8 {
-                F8(imp::$f(self.0, imp::splat(o)))
-            }
-        }
-        impl $tr<F8> for f64 {
-            type Output = F8;
-            #[inline(always)]
-            fn $f(self, o: F8) -> F8 {
-                F8(imp::$f(imp::splat(self), o.0))
-            }
-        }
-        impl $tra for F8 {
-            #[inline(always)]
-            fn $fa(&mut self, o: F8) {
-                *self = $tr::$f(*self, o);
-            }
-        }
-    };
-}
-
-wide_op!(Add, add, AddAssign, add_assign);
-wide_op!(Sub, sub, SubAssign, sub_assign);
-wide_op!(Mul, mul, MulAssign, mul_assign);
-wide_op!(Div, div, DivAssign, div_assign);
-
-impl Neg for F8 {
-    type Output = F8;
-    #[inline(always)]
-    fn neg(self) -> F8 {
-        // (-1) x, as F4's negation: exact, and -0 for +0
-        self * -1.0
-    }
-}
+lane_ops!(F8);
 
 #[cfg(test)]
 mod tests {
