@@ -154,6 +154,88 @@ pub fn run(
     Ok(line.to_string())
 }
 
+/// `bench --interleave`: one simulation whose steps alternate between a one-thread pool
+/// and a pool of `threads`, `steps` of each, step 2k on one thread and 2k + 1 on
+/// `threads`; returns the JSON line. Both kinds of step then see the same host: on a
+/// shared machine, whose speed changes in spells of seconds, two runs made one after the
+/// other measure the host's spells as much as the code, while the steps of a pair are
+/// milliseconds apart. Each step is timed from inside its pool after all of the pool's
+/// threads have run (`Simulation::timed_step`), as in a run, whose steps follow each other
+/// in one pool. The parallel efficiency t1 / (threads t_threads) is given from the two
+/// kinds' total and median step times and per pair of consecutive steps (quartiles).
+/// Caveat: each pool's threads find part of the particles' data in the other pool's
+/// caches (the steps' work moves between cores), which a run on one pool does not; the
+/// work of two consecutive steps differs a little (a step that sorts the particles, dt).
+pub fn run_interleaved(
+    name: &str,
+    resolution: Option<&str>,
+    threads: usize,
+    steps: u64,
+) -> anyhow::Result<String> {
+    if steps == 0 {
+        return Err(invalid("--steps", 0, "must be >= 1").into());
+    }
+    let threads = crate::run::thread_count(threads);
+    if threads < 2 {
+        return Err(invalid(
+            "--threads",
+            threads,
+            "--interleave compares one thread with --threads >= 2",
+        )
+        .into());
+    }
+    let case = bench_case(name)?;
+    let built = case.build(resolution, threads)?;
+    let mut sim = Simulation::new(built.setup, built.particles)?;
+    let mut other = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("thread pool");
+    // warm-up: five steps on each pool
+    for _ in 0..5 {
+        sim.step()?;
+        sim.swap_pool(&mut other);
+        sim.step()?;
+        sim.swap_pool(&mut other);
+    }
+    let n = sim.parts.n_owned;
+    let evals0 = sim.stats.force_evaluations;
+    // the simulation holds the pool of `threads`: swapped for the one-thread pool for the
+    // even steps
+    let (mut one, mut many) = (Vec::new(), Vec::new());
+    for _ in 0..steps {
+        sim.swap_pool(&mut other);
+        one.push(sim.timed_step()?);
+        sim.swap_pool(&mut other);
+        many.push(sim.timed_step()?);
+    }
+    let fe = (sim.stats.force_evaluations - evals0) as f64 / (2 * steps) as f64;
+    let t = threads as f64;
+    let mut pairs: Vec<f64> = one.iter().zip(&many).map(|(a, b)| a / (t * b)).collect();
+    let (s1, sn) = (one.iter().sum::<f64>(), many.iter().sum::<f64>());
+    let ((_, m1, _), (_, mn, _)) = (spread(&mut one), spread(&mut many));
+    pairs.sort_by(f64::total_cmp);
+    let quartile = |f: f64| pairs[((pairs.len() - 1) as f64 * f).round() as usize];
+    let rate = |s: f64| n as f64 * steps as f64 * fe / s;
+    let line = serde_json::json!({
+        "case": name,
+        "particles": n,
+        "steps_each": steps,
+        "threads": [1, threads],
+        "force_evaluations_per_step": fe,
+        "seconds": [s1, sn],
+        "particle_updates_per_s": [rate(s1), rate(sn)],
+        "median_step_seconds": [m1, mn],
+        "efficiency": {
+            "totals": s1 / (t * sn),
+            "median_steps": m1 / (t * mn),
+            "pairs": {"q25": quartile(0.25), "median": quartile(0.5), "q75": quartile(0.75)},
+        },
+        "cpu": cpu_description(),
+    });
+    Ok(line.to_string())
+}
+
 /// The smallest, the median (the mean of the two middle values for an even count) and the
 /// largest of a non-empty set of values (sorted in place).
 fn spread(v: &mut [f64]) -> (f64, f64, f64) {

@@ -73,6 +73,10 @@ enum Command {
         /// Timed steps.
         #[arg(long, default_value_t = 100)]
         steps: u64,
+        /// Alternate the steps of one run between one thread and --threads (>= 2), --steps
+        /// of each, and report the parallel efficiency from steps milliseconds apart.
+        #[arg(long)]
+        interleave: bool,
     },
 }
 
@@ -467,8 +471,13 @@ fn dispatch(cli: Cli) -> Result<u8> {
             resolution,
             threads,
             steps,
+            interleave,
         } => {
-            let line = cavisph::bench::run(&case, resolution.as_deref(), threads, steps)?;
+            let line = if interleave {
+                cavisph::bench::run_interleaved(&case, resolution.as_deref(), threads, steps)?
+            } else {
+                cavisph::bench::run(&case, resolution.as_deref(), threads, steps)?
+            };
             println!("{line}");
             Ok(0)
         }

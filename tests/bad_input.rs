@@ -89,9 +89,10 @@ fn bubble_outside_the_liquid_is_rejected() {
 fn bad_command_line_values_are_input_errors() {
     let out = tmpdir("cli-values").join("out");
     let out = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 8] = [
         (&["bench", "--case", "nope"], "--case"),
         (&["bench", "--steps", "0"], "--steps"),
+        (&["bench", "--interleave", "--threads", "1"], "--threads"),
         // a negative number after its flag reaches the range check
         (
             &[

@@ -533,22 +533,32 @@ fn momentum_is_conserved_in_a_periodic_box() {
     assert!(err < 1e-12, "momentum drift {err} of sum m|v|");
 }
 
-/// One and two threads give bitwise identical states.
+/// One and two threads give bitwise identical states; so do steps taken in turn on a
+/// one-thread and a two-thread pool (`bench --interleave`: `swap_pool`, `timed_step`).
 #[test]
 fn results_are_bitwise_independent_of_thread_count() {
     let mut a = random_box(1);
     let mut b = random_box(2);
+    let mut c = random_box(2);
+    let mut other = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     for _ in 0..200 {
         a.step().unwrap();
         b.step().unwrap();
+        c.swap_pool(&mut other);
+        assert!(c.timed_step().unwrap() > 0.0);
     }
-    assert_eq!(a.t.to_bits(), b.t.to_bits());
-    for i in 0..a.parts.n_owned {
-        assert_eq!(a.parts.id[i], b.parts.id[i]);
-        assert_eq!(a.parts.x[i].x.to_bits(), b.parts.x[i].x.to_bits());
-        assert_eq!(a.parts.x[i].y.to_bits(), b.parts.x[i].y.to_bits());
-        assert_eq!(a.parts.v[i].x.to_bits(), b.parts.v[i].x.to_bits());
-        assert_eq!(a.parts.rho[i].to_bits(), b.parts.rho[i].to_bits());
+    for b in [&b, &c] {
+        assert_eq!(a.t.to_bits(), b.t.to_bits());
+        for i in 0..a.parts.n_owned {
+            assert_eq!(a.parts.id[i], b.parts.id[i]);
+            assert_eq!(a.parts.x[i].x.to_bits(), b.parts.x[i].x.to_bits());
+            assert_eq!(a.parts.x[i].y.to_bits(), b.parts.x[i].y.to_bits());
+            assert_eq!(a.parts.v[i].x.to_bits(), b.parts.v[i].x.to_bits());
+            assert_eq!(a.parts.rho[i].to_bits(), b.parts.rho[i].to_bits());
+        }
     }
 }
 

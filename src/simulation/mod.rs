@@ -749,6 +749,30 @@ impl Simulation {
         ]
     }
 
+    /// Exchanges this simulation's thread pool with `pool` (`bench --interleave` takes
+    /// steps on two pools in turn). The state is the same bits for any thread count, so
+    /// the steps' results do not change; only their speed.
+    pub fn swap_pool(&mut self, pool: &mut rayon::ThreadPool) {
+        std::mem::swap(
+            self.pool
+                .as_mut()
+                .expect("not inside the simulation's pool"),
+            pool,
+        );
+    }
+
+    /// One step timed from inside the thread pool after every pool thread has run (a
+    /// `rayon::broadcast`), so that the time holds no wake-up of a thread that slept
+    /// (`bench --interleave`, where each pool idles while the other steps).
+    pub fn timed_step(&mut self) -> Result<f64, SimError> {
+        self.in_pool(|s| {
+            rayon::broadcast(|_| ());
+            let t0 = std::time::Instant::now();
+            s.step_in_pool()?;
+            Ok(t0.elapsed().as_secs_f64())
+        })
+    }
+
     /// Runs `f` with this simulation inside its thread pool, so that the parallel loops of
     /// `f` (the steps it takes, `step`) run on the pool's threads. Nested, `f` runs at once:
     /// within a call the pool is out of the simulation, and the caller is one of its
