@@ -203,12 +203,33 @@ pub fn run_interleaved(
     // the simulation holds the pool of `threads`: swapped for the one-thread pool for the
     // even steps
     let (mut one, mut many) = (Vec::new(), Vec::new());
+    // each kind's stage times (the step's profile, summed over the steps of that kind)
+    let mut stages = [Vec::new(), Vec::new()];
+    let mut book = |sim: &mut Simulation, k: usize| {
+        let st: Vec<(&'static str, f64)> = sim.clock.stages().collect();
+        if stages[k].is_empty() {
+            stages[k] = st;
+        } else {
+            for (acc, (_, v)) in stages[k].iter_mut().zip(st) {
+                acc.1 += v;
+            }
+        }
+        sim.clock.reset();
+    };
+    sim.clock.reset();
     for _ in 0..steps {
         sim.swap_pool(&mut other);
         one.push(sim.timed_step()?);
+        book(&mut sim, 0);
         sim.swap_pool(&mut other);
         many.push(sim.timed_step()?);
+        book(&mut sim, 1);
     }
+    let profile = stages.map(|st| {
+        st.into_iter()
+            .map(|(k, v)| (k.to_string(), v.into()))
+            .collect::<serde_json::Map<String, serde_json::Value>>()
+    });
     let fe = (sim.stats.force_evaluations - evals0) as f64 / (2 * steps) as f64;
     let t = threads as f64;
     let mut pairs: Vec<f64> = one.iter().zip(&many).map(|(a, b)| a / (t * b)).collect();
@@ -231,6 +252,7 @@ pub fn run_interleaved(
             "median_steps": m1 / (t * mn),
             "pairs": {"q25": quartile(0.25), "median": quartile(0.5), "q75": quartile(0.75)},
         },
+        "profile_seconds": profile,
         "cpu": cpu_description(),
     });
     Ok(line.to_string())
