@@ -84,6 +84,21 @@ pub fn bench_case(name: &str) -> anyhow::Result<Case> {
     Ok(case)
 }
 
+/// The simulation of bench case `name` at `resolution` on `threads` threads, for a bench of
+/// `steps` steps (at least one: `--steps 0` is bad input).
+fn bench_simulation(
+    name: &str,
+    resolution: Option<&str>,
+    threads: usize,
+    steps: u64,
+) -> anyhow::Result<Simulation> {
+    if steps == 0 {
+        return Err(invalid("--steps", 0, "must be >= 1").into());
+    }
+    let built = bench_case(name)?.build(resolution, threads)?;
+    Ok(Simulation::new(built.setup, built.particles)?)
+}
+
 /// Runs `steps` timed steps after 5 warm-up steps; returns the JSON line.
 pub fn run(
     name: &str,
@@ -91,13 +106,8 @@ pub fn run(
     threads: usize,
     steps: u64,
 ) -> anyhow::Result<String> {
-    if steps == 0 {
-        return Err(invalid("--steps", 0, "must be >= 1").into());
-    }
-    let case = bench_case(name)?;
     let threads = crate::run::thread_count(threads);
-    let built = case.build(resolution, threads)?;
-    let mut sim = Simulation::new(built.setup, built.particles)?;
+    let mut sim = bench_simulation(name, resolution, threads, steps)?;
     for _ in 0..5 {
         sim.step()?;
     }
@@ -172,9 +182,6 @@ pub fn run_interleaved(
     threads: usize,
     steps: u64,
 ) -> anyhow::Result<String> {
-    if steps == 0 {
-        return Err(invalid("--steps", 0, "must be >= 1").into());
-    }
     let threads = crate::run::thread_count(threads);
     if threads < 2 {
         return Err(invalid(
@@ -184,9 +191,7 @@ pub fn run_interleaved(
         )
         .into());
     }
-    let case = bench_case(name)?;
-    let built = case.build(resolution, threads)?;
-    let mut sim = Simulation::new(built.setup, built.particles)?;
+    let mut sim = bench_simulation(name, resolution, threads, steps)?;
     let mut other = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
