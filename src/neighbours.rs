@@ -280,6 +280,18 @@ impl CellGrid {
         &mut self,
         x: &[DVec2],
         cell: impl Fn(usize, DVec2) -> usize,
+        counted: impl FnMut(usize, usize),
+    ) {
+        // sequential: the pool's other threads kept awake for the loops after it
+        crate::particles::with_threads_spinning(|| self.count_and_scatter(x, cell, counted));
+    }
+
+    /// `build_with`'s counting sort (sequential).
+    #[inline(always)]
+    fn count_and_scatter(
+        &mut self,
+        x: &[DVec2],
+        cell: impl Fn(usize, DVec2) -> usize,
         mut counted: impl FnMut(usize, usize),
     ) {
         let nc = self.n_cells();

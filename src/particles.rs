@@ -393,6 +393,41 @@ pub fn chunks_per_task() -> usize {
     }
 }
 
+/// Runs the sequential `work` with the pool's other threads spinning until it returns, so
+/// that they are awake for the parallel loop after it. Rayon puts a thread to sleep a few
+/// microseconds after it runs out of work, and waking it takes 35-40 us on a KVM guest
+/// (measured on the development machine: two 20 us tasks joined after 50 us or more of
+/// sequential work took 54-60 us, after 20 us or less 22 us), so a loop that follows 50 us
+/// of sequential work (the grid's counting sort, the boundary particles' list) starts on
+/// one thread. For the step's sequential parts of tens of microseconds; the spinning
+/// threads take no work (the parallel loops are untouched) and the results are the same
+/// bits. A spinner that reaches the calling thread itself ends at once, so `work` may call
+/// into the pool; on one thread, or outside a pool, `work` simply runs.
+pub fn with_threads_spinning<R>(work: impl FnOnce() -> R) -> R {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let threads = rayon::current_num_threads();
+    let caller = rayon::current_thread_index();
+    if threads < 2 || caller.is_none() {
+        return work();
+    }
+    let done = AtomicBool::new(false);
+    rayon::in_place_scope(|scope| {
+        for _ in 1..threads {
+            scope.spawn(|_| {
+                if rayon::current_thread_index() == caller {
+                    return;
+                }
+                while !done.load(Ordering::Acquire) {
+                    std::hint::spin_loop();
+                }
+            });
+        }
+        let r = work();
+        done.store(true, Ordering::Release);
+        r
+    })
+}
+
 /// Entry j of an optional chunk (`par_opt_chunks_mut`).
 #[inline(always)]
 pub fn opt_slot<'a, T>(chunk: &'a mut Option<&mut [T]>, j: usize) -> Option<&'a mut T> {

@@ -2065,13 +2065,17 @@ impl Simulation {
         // and the end moved on by one where it is a boundary particle's (a filtered
         // extend, branching on a mixed order of kinds, took 30 us of a 2 ms dam-break step)
         let ids = &mut self.perm;
-        ids.resize(n, 0);
-        let mut nb = 0;
-        for (a, k) in kind[..n].iter().enumerate() {
-            ids[nb] = a as u32;
-            nb += usize::from(k.is_boundary());
-        }
-        ids.truncate(nb);
+        // sequential: the pool's other threads kept awake for the loop after it
+        let nb = crate::particles::with_threads_spinning(|| {
+            ids.resize(n, 0);
+            let mut nb = 0;
+            for (a, k) in kind[..n].iter().enumerate() {
+                ids[nb] = a as u32;
+                nb += usize::from(k.is_boundary());
+            }
+            ids.truncate(nb);
+            nb
+        });
         if with_l {
             self.boundary_l.resize(nb, [1.0, 0.0, 1.0]);
         }
