@@ -482,6 +482,34 @@ pub fn permute<T: Copy>(data: &mut [T], perm: &[u32], scratch: &mut PermuteScrat
 mod tests {
     use super::*;
 
+    /// `with_threads_spinning` returns its work's value on one, two and four threads and
+    /// outside any pool, also when the work itself runs parallel loops in the pool (a
+    /// spinner that its own thread takes ends at once: no deadlock) and when it is called
+    /// from inside a parallel loop (spinners on busy threads), and the spinners end with
+    /// the work (the call returns).
+    #[test]
+    fn spinning_threads_leave_the_work_and_its_result_alone() {
+        let sum = |n: u64| (0..n).into_par_iter().map(|i| i * i).sum::<u64>();
+        let expected = sum(10_000);
+        assert_eq!(with_threads_spinning(|| sum(10_000)), expected);
+        for threads in [1, 2, 4] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                assert_eq!(with_threads_spinning(|| 6 * 7), 42);
+                assert_eq!(with_threads_spinning(|| sum(10_000)), expected);
+                let inner: Vec<u64> = (0..16u64)
+                    .into_par_iter()
+                    .map(|k| with_threads_spinning(|| sum(100 + k)))
+                    .collect();
+                let direct: Vec<u64> = (0..16u64).map(|k| sum(100 + k)).collect();
+                assert_eq!(inner, direct);
+            });
+        }
+    }
+
     #[test]
     fn in_place_permutation_gathers() {
         let perm = [3u32, 0, 4, 1, 2, 5];
