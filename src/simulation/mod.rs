@@ -516,14 +516,7 @@ pub struct Simulation {
     /// Liquid-solid penalty contact potential sum_pairs mu phi(r) at the last evaluation
     /// (physics::solid::contact_potential), J: state energy of the budget.
     contact_energy: f64,
-    /// The first kick's chunk results: axis reflections, energy increments (J) and the
-    /// bounding box of the chunk's drifted positions.
-    kick_chunks: Vec<(u64, [f64; 5], (DVec2, DVec2))>,
-    /// The owned particles' bounding box after the step's drift, found by the drift's own
-    /// chunks (`None` until a drift; taken by the next evaluation's grid): a sequential pass
-    /// over the positions less, which on two threads read the other thread's freshly
-    /// drifted positions from its cache.
-    drift_bounds: Option<(DVec2, DVec2)>,
+    kick_chunks: Vec<(u64, [f64; 5])>,
     energy: EnergyLedger,
     /// The cell grid indexes the current particles (false after a compaction until the next
     /// evaluation).
@@ -628,7 +621,6 @@ impl Simulation {
             force_chunks: Vec::new(),
             contact_energy: 0.0,
             kick_chunks: Vec::new(),
-            drift_bounds: None,
             energy: EnergyLedger::default(),
             frozen: false,
             pulses: None,
@@ -1037,17 +1029,12 @@ impl Simulation {
                             }
                         }
                     }
-                    (refl, sum, bounds(xc))
+                    (refl, sum)
                 },
             )
             .collect_into_vec(&mut self.kick_chunks);
         let reflections: u64 = self.kick_chunks.iter().map(|c| c.0).sum();
         let mut increments = sum_entries(self.kick_chunks.iter().map(|c| c.1));
-        // min and max are exact: the chunks' boxes joined give `bounds` of all the positions
-        self.drift_bounds = Some(self.kick_chunks.iter().fold(
-            (DVec2::splat(f64::MAX), DVec2::splat(f64::MIN)),
-            |(lo, hi), c| (lo.min(c.2 .0), hi.max(c.2 .1)),
-        ));
         self.stats.axis_reflections += reflections;
         let u_face = self.wavemaker_mean_u();
         if let Some(wm) = self.setup.wavemaker.as_mut() {
@@ -1806,10 +1793,7 @@ impl Simulation {
     fn sort_owned_if_needed(&mut self, always: bool) {
         let n = self.parts.n_owned;
         let s = self.support();
-        let (lo, hi) = self
-            .drift_bounds
-            .take()
-            .unwrap_or_else(|| bounds(&self.parts.x[..n]));
+        let (lo, hi) = bounds(&self.parts.x[..n]);
         self.grid
             .set_bounds(lo - DVec2::splat(s), hi + DVec2::splat(s), s);
         let breaks = self.grid.cell_order_breaks(&self.parts.x[..n]);
@@ -3173,32 +3157,10 @@ fn halo_maps(
 }
 
 /// Bounding box of a set of positions.
-/// The bounding box (lower-left, upper-right corners) of positions `x`; (f64::MAX, f64::MIN)
-/// for none. By comparisons in four independent pairs of running extremes (a fold with
-/// `f64::min`, one dependent chain, took 4 ns per position inside the drift's loop, +110 us
-/// of a 0.1 ms dam-break drift). A NaN coordinate is skipped, as `f64::min` skips it (the
-/// fold with glam's `DVec2::min` made a NaN box of it, order-dependently); the run's checks
-/// then stop at the NaN with its diagnosis.
 pub fn bounds(x: &[DVec2]) -> (DVec2, DVec2) {
-    let mut lo = [DVec2::splat(f64::MAX); 4];
-    let mut hi = [DVec2::splat(f64::MIN); 4];
-    let groups = x.chunks_exact(4);
-    let rest = groups.remainder();
-    let widen = |lo: &mut DVec2, hi: &mut DVec2, p: DVec2| {
-        *lo = DVec2::select(p.cmplt(*lo), p, *lo);
-        *hi = DVec2::select(p.cmpgt(*hi), p, *hi);
-    };
-    for g in groups {
-        for l in 0..4 {
-            widen(&mut lo[l], &mut hi[l], g[l]);
-        }
-    }
-    for &p in rest {
-        widen(&mut lo[0], &mut hi[0], p);
-    }
-    (
-        lo[0].min(lo[1]).min(lo[2].min(lo[3])),
-        hi[0].max(hi[1]).max(hi[2].max(hi[3])),
+    x.iter().fold(
+        (DVec2::splat(f64::MAX), DVec2::splat(f64::MIN)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
     )
 }
 
@@ -3336,56 +3298,6 @@ mod memory_tests {
                     "{name}: capacity {cap} > halo room {room} (n = {n})"
                 );
             }
-        }
-    }
-}
-
-#[cfg(test)]
-mod bounds_tests {
-    use super::bounds;
-    use glam::DVec2;
-
-    /// The box of a one-chain fold with `f64::min` and `f64::max` per coordinate (which
-    /// skip a NaN; glam's `DVec2::min`, which the fold of `bounds` used before it compared
-    /// in four lanes, returns a NaN argument on its right).
-    fn folded(x: &[DVec2]) -> (DVec2, DVec2) {
-        x.iter().fold(
-            (DVec2::splat(f64::MAX), DVec2::splat(f64::MIN)),
-            |(lo, hi), &p| {
-                (
-                    DVec2::new(lo.x.min(p.x), lo.y.min(p.y)),
-                    DVec2::new(hi.x.max(p.x), hi.y.max(p.y)),
-                )
-            },
-        )
-    }
-
-    /// `bounds` equals the fold on random sets of every length from 0 to 40 (each
-    /// remainder of the groups of four), with the extremes in any lane, with NaN
-    /// coordinates among them (skipped by both), and joined over chunks as the drift joins
-    /// its chunks' boxes.
-    #[test]
-    fn bounds_equal_the_fold_of_min_and_max() {
-        let mut state = 7u64;
-        for n in 0..=40 {
-            let mut x: Vec<DVec2> = (0..n)
-                .map(|_| {
-                    let u = crate::random::unit(&mut state) - 0.5;
-                    let v = crate::random::unit(&mut state) - 0.5;
-                    DVec2::new(u * 1e-3, v * 1e4)
-                })
-                .collect();
-            assert_eq!(bounds(&x), folded(&x), "n = {n}");
-            if n > 2 {
-                x[n / 2].x = f64::NAN;
-                x[n - 1].y = f64::NAN;
-                assert_eq!(bounds(&x), folded(&x), "n = {n} with NaN");
-            }
-            let joined = x.chunks(7).map(bounds).fold(
-                (DVec2::splat(f64::MAX), DVec2::splat(f64::MIN)),
-                |(lo, hi), (l, h)| (lo.min(l), hi.max(h)),
-            );
-            assert_eq!(joined, folded(&x), "n = {n} in chunks");
         }
     }
 }
