@@ -286,8 +286,10 @@ impl CellGrid {
         crate::particles::with_threads_spinning(|| self.count_and_scatter(x, cell, counted));
     }
 
-    /// `build_with`'s counting sort (sequential).
-    #[inline(always)]
+    /// `build_with`'s counting sort (sequential). Out of line: inlined into the spinner's
+    /// closure it took 13 % more instructions (the grid's fields reloaded through the
+    /// closure at every position).
+    #[inline(never)]
     fn count_and_scatter(
         &mut self,
         x: &[DVec2],

@@ -402,7 +402,10 @@ pub fn chunks_per_task() -> usize {
 /// one thread. For the step's sequential parts of tens of microseconds; the spinning
 /// threads take no work (the parallel loops are untouched) and the results are the same
 /// bits. A spinner that reaches the calling thread itself ends at once, so `work` may call
-/// into the pool; on one thread, or outside a pool, `work` simply runs.
+/// into the pool; on one thread, or outside a pool, `work` simply runs. A loop inlined into
+/// `work` reads the fields it captured through the closure (the wrapped counting sort took
+/// 13 % more instructions so): wrap a call of a function that takes them as arguments.
+#[inline(always)]
 pub fn with_threads_spinning<R>(work: impl FnOnce() -> R) -> R {
     use std::sync::atomic::{AtomicBool, Ordering};
     let threads = rayon::current_num_threads();

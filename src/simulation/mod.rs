@@ -2045,21 +2045,11 @@ impl Simulation {
         );
         // the owned boundary particles in order (a scan of the kinds): the pass runs over
         // them alone, not over every particle with a branch on its kind (a dam break's
-        // liquid is 71 % of its particles); written without a branch, each index stored
-        // and the end moved on by one where it is a boundary particle's (a filtered
-        // extend, branching on a mixed order of kinds, took 30 us of a 2 ms dam-break step)
+        // liquid is 71 % of its particles; `list_boundary_particles`)
         let ids = &mut self.perm;
         // sequential: the pool's other threads kept awake for the loop after it
-        let nb = crate::particles::with_threads_spinning(|| {
-            ids.resize(n, 0);
-            let mut nb = 0;
-            for (a, k) in kind[..n].iter().enumerate() {
-                ids[nb] = a as u32;
-                nb += usize::from(k.is_boundary());
-            }
-            ids.truncate(nb);
-            nb
-        });
+        let nb =
+            crate::particles::with_threads_spinning(|| list_boundary_particles(&kind[..n], ids));
         if with_l {
             self.boundary_l.resize(nb, [1.0, 0.0, 1.0]);
         }
@@ -3157,6 +3147,23 @@ fn halo_maps(
 }
 
 /// Bounding box of a set of positions.
+/// The indices of the boundary particles among `kind`, in order, into `ids` (resized to
+/// their count, which it returns): written without a branch, each index stored and the end
+/// moved on by one where it is a boundary particle's (a filtered extend, branching on a
+/// mixed order of kinds, took 30 us of a 2 ms dam-break step). Out of line: inlined into
+/// the spinner's closure (`boundary_pass`) it took three times the instructions.
+#[inline(never)]
+fn list_boundary_particles(kind: &[Kind], ids: &mut Vec<u32>) -> usize {
+    ids.resize(kind.len(), 0);
+    let mut nb = 0;
+    for (a, k) in kind.iter().enumerate() {
+        ids[nb] = a as u32;
+        nb += usize::from(k.is_boundary());
+    }
+    ids.truncate(nb);
+    nb
+}
+
 pub fn bounds(x: &[DVec2]) -> (DVec2, DVec2) {
     x.iter().fold(
         (DVec2::splat(f64::MAX), DVec2::splat(f64::MIN)),
