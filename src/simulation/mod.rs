@@ -3146,12 +3146,12 @@ fn halo_maps(
     }
 }
 
-/// Bounding box of a set of positions.
 /// The indices of the boundary particles among `kind`, in order, into `ids` (resized to
 /// their count, which it returns): written without a branch, each index stored and the end
 /// moved on by one where it is a boundary particle's (a filtered extend, branching on a
-/// mixed order of kinds, took 30 us of a 2 ms dam-break step). Out of line: inlined into
-/// the spinner's closure (`boundary_pass`) it took three times the instructions.
+/// mixed order of kinds, took 30 us of a 2 ms dam-break step). Called inside the spinner
+/// (`boundary_pass`); out of line, as the grid's counting sort (whose loops, inlined into
+/// the spinner's closure, took 13 % more instructions; this one's took the same).
 #[inline(never)]
 fn list_boundary_particles(kind: &[Kind], ids: &mut Vec<u32>) -> usize {
     ids.resize(kind.len(), 0);
@@ -3164,6 +3164,7 @@ fn list_boundary_particles(kind: &[Kind], ids: &mut Vec<u32>) -> usize {
     nb
 }
 
+/// Bounding box of a set of positions.
 pub fn bounds(x: &[DVec2]) -> (DVec2, DVec2) {
     x.iter().fold(
         (DVec2::splat(f64::MAX), DVec2::splat(f64::MIN)),
