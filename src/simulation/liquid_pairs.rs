@@ -1229,12 +1229,17 @@ mod tests {
         b: [usize; LANES],
         form: Form,
     ) -> LaneTerms<F4> {
-        let on = match form {
+        let on = switches_in(lp, form);
+        lp.liquid_lanes(a, &lp.b.cut(on.corrected).gather(b, on.corrected), on)
+    }
+
+    /// The switches of form `form` (`LiquidPairs::switches`).
+    fn switches_in(lp: &LiquidPairs, form: Form) -> Switches {
+        match form {
             Form::General => lp.switches::<{ Form::General as u8 }>(),
             Form::Planar => lp.switches::<{ Form::Planar as u8 }>(),
             Form::AxisymmetricFlux => lp.switches::<{ Form::AxisymmetricFlux as u8 }>(),
-        };
-        lp.liquid_lanes(a, &lp.b.cut(on.corrected).gather(b, on.corrected), on)
+        }
     }
 
     /// Every lane of `liquid_lanes` is bitwise the pair's terms from the scalar functions
@@ -1286,11 +1291,7 @@ mod tests {
                 let lp = pairs(&s, geom, kernel, flags);
                 let a = particle_a(&s, geom);
                 let form = if form { lp.form() } else { Form::General };
-                let on = match form {
-                    Form::General => lp.switches::<{ Form::General as u8 }>(),
-                    Form::Planar => lp.switches::<{ Form::Planar as u8 }>(),
-                    Form::AxisymmetricFlux => lp.switches::<{ Form::AxisymmetricFlux as u8 }>(),
-                };
+                let on = switches_in(&lp, form);
                 let (lo, hi) = ([1, 2, 3, 4], [5, 6, 7, 3]);
                 let f = lp.b.cut(on.corrected);
                 let d = Lanes::join(f.gather(lo, on.corrected), f.gather(hi, on.corrected));
