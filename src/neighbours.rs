@@ -187,7 +187,7 @@ impl CellGrid {
     pub fn build_marking(
         &mut self,
         x: &[DVec2],
-        mark: impl Fn(usize) -> bool,
+        mark: impl Fn(usize) -> bool + Sync,
         marks: &mut Vec<u64>,
         cells: &mut Vec<u32>,
     ) {
@@ -279,8 +279,8 @@ impl CellGrid {
     fn build_with(
         &mut self,
         x: &[DVec2],
-        cell: impl Fn(usize, DVec2) -> usize,
-        counted: impl FnMut(usize, usize),
+        cell: impl Fn(usize, DVec2) -> usize + Send,
+        counted: impl FnMut(usize, usize) + Send,
     ) {
         // sequential: the pool's other threads kept awake for the loops after it
         crate::particles::with_threads_spinning(|| self.count_and_scatter(x, cell, counted));

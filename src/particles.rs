@@ -397,38 +397,52 @@ pub fn chunks_per_task() -> usize {
 /// that they are awake for the parallel loop after it. Rayon puts a thread to sleep a few
 /// microseconds after it runs out of work, and waking it takes 35-40 us on a KVM guest
 /// (measured on the development machine: two 20 us tasks joined after 50 us or more of
-/// sequential work took 54-60 us, after 20 us or less 22 us), so a loop that follows 50 us
-/// of sequential work (the grid's counting sort, the boundary particles' list) starts on
-/// one thread. For the step's sequential parts of tens of microseconds; the spinning
-/// threads take no work (the parallel loops are untouched) and the results are the same
-/// bits. A spinner that reaches the calling thread itself ends at once, so `work` may call
-/// into the pool; on one thread, or outside a pool, `work` simply runs. A loop inlined into
-/// `work` reads the fields it captured through the closure (the wrapped counting sort took
-/// 13 % more instructions so): wrap a call of a function that takes them as arguments.
+/// sequential work took 57-63 us, medians, after 20 us or less 22 us), so a loop that
+/// follows 50 us of sequential work (the grid's counting sort, the boundary particles'
+/// list) starts on one thread. For the step's sequential parts of tens of microseconds; the
+/// spinning threads take no work (the parallel loops are untouched) and the results are the
+/// same bits. The spinners are the second halves of nested `rayon::join`s, whose jobs live
+/// on the stack (a scope's spawned jobs are boxed: an allocation per step). A thief takes
+/// a thread's oldest job first, which is a spinner, so `work` may call into the pool: the
+/// calling thread takes a spinner back only once `work` has returned (and one that runs
+/// on the calling thread ends at once, whatever the order). On one thread, or outside a
+/// pool, `work` simply runs. A loop inlined into `work` reads the fields it captured through the closure
+/// (the wrapped counting sort took 13 % more instructions so): wrap a call of a function
+/// that takes them as arguments.
 #[inline(always)]
-pub fn with_threads_spinning<R>(work: impl FnOnce() -> R) -> R {
-    use std::sync::atomic::{AtomicBool, Ordering};
+pub fn with_threads_spinning<R: Send>(work: impl FnOnce() -> R + Send) -> R {
+    use std::sync::atomic::AtomicBool;
     let threads = rayon::current_num_threads();
     let caller = rayon::current_thread_index();
     if threads < 2 || caller.is_none() {
         return work();
     }
     let done = AtomicBool::new(false);
-    rayon::in_place_scope(|scope| {
-        for _ in 1..threads {
-            scope.spawn(|_| {
-                if rayon::current_thread_index() == caller {
-                    return;
-                }
-                while !done.load(Ordering::Acquire) {
-                    std::hint::spin_loop();
-                }
-            });
-        }
+    with_spinners(threads - 1, work, &done, caller)
+}
+
+/// `work` with `k` spinners (`with_threads_spinning`): each a `rayon::join`'s second half,
+/// spinning until `done`, which `work`'s side sets when it returns.
+fn with_spinners<R: Send>(
+    k: usize,
+    work: impl FnOnce() -> R + Send,
+    done: &std::sync::atomic::AtomicBool,
+    caller: Option<usize>,
+) -> R {
+    use std::sync::atomic::Ordering;
+    if k == 0 {
         let r = work();
         done.store(true, Ordering::Release);
-        r
-    })
+        return r;
+    }
+    let spin = || {
+        if rayon::current_thread_index() != caller {
+            while !done.load(Ordering::Acquire) {
+                std::hint::spin_loop();
+            }
+        }
+    };
+    rayon::join(|| with_spinners(k - 1, work, done, caller), spin).0
 }
 
 /// Entry j of an optional chunk (`par_opt_chunks_mut`).
@@ -486,10 +500,10 @@ mod tests {
     use super::*;
 
     /// `with_threads_spinning` returns its work's value on one, two and four threads and
-    /// outside any pool, also when the work itself runs parallel loops in the pool (a
-    /// spinner that its own thread takes ends at once: no deadlock) and when it is called
-    /// from inside a parallel loop (spinners on busy threads), and the spinners end with
-    /// the work (the call returns).
+    /// outside any pool, also when the work itself runs parallel loops in the pool and
+    /// when it is called from inside a parallel loop (spinners on busy threads), and the
+    /// spinners end with the work (the call returns; a spinner that never saw `done`
+    /// would hang the test).
     #[test]
     fn spinning_threads_leave_the_work_and_its_result_alone() {
         let sum = |n: u64| (0..n).into_par_iter().map(|i| i * i).sum::<u64>();
