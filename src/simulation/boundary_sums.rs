@@ -63,8 +63,8 @@ fn for_each_neighbour_kernel<const ALL: bool>(
             // the filter's squared distances, (x - x_b).length_squared() in each lane
             let (w, fac) = ke.w_and_f_lanes(F4::distances2(x, &pos));
             let (w, fac) = (w.to_array(), fac.to_array());
-            for l in (0..LANES).filter(|l| passed.0 & (1 << l) != 0) {
-                pair(b[l], x - pos[l], w[l], fac[l], liquid.0 & (1 << l) != 0);
+            for l in (0..LANES).filter(|&l| passed.has(l)) {
+                pair(b[l], x - pos[l], w[l], fac[l], liquid.has(l));
             }
         }
     });

@@ -195,7 +195,7 @@ pub(super) fn second_kick_liquid4(
     if tests.spray {
         let surface = F4::new(*lambda).less_mask(F4::splat(FREE_SURFACE_LAMBDA));
         if surface.0 != 0 {
-            for l in (0..LANES).filter(|l| surface.0 & (1 << l) != 0) {
+            for l in (0..LANES).filter(|&l| surface.has(l)) {
                 sum.spray += u32::from(tests.is_spray(&state(l), lambda[l], FREE_SURFACE_LAMBDA));
             }
         }
