@@ -6,6 +6,7 @@
 #  - the efficiency t1 / (2 t2) from the minima and from the medians of each set, and per
 #    round (the two runs of a round are seconds apart, so they see much the same host load),
 #    with how many rounds reach issue 2's 85 %;
+#  - whether the set's medians (one-thread rate, per-round efficiency) meet both bars;
 #  - the minimum of each stage of the bench's profile, for one and for two threads;
 #  - with PAIR=1, the host's own ceiling: each round also runs two one-thread benches of the
 #    first binary at once, as two processes that share nothing, and reports per round
@@ -72,6 +73,12 @@ for b, rs in runs.items():
           f"{100 * statistics.median(s1) / (2 * statistics.median(s2)):.1f} %; per round median "
           f"{statistics.median(per_round):.1f} % (q25 {q(per_round, .25):.1f}, q75 {q(per_round, .75):.1f}), "
           f">= 85 % in {sum(x >= 85 for x in per_round)} of {len(per_round)} rounds")
+    # issue 2's acceptance, as the project reads it since session 18: both bars met by one
+    # set's medians (one-thread rate over the runs, efficiency over the rounds)
+    m1, m2 = statistics.median(rate), statistics.median(per_round)
+    verdict = lambda ok: "met" if ok else "missed"
+    print(f"  issue 2's bars as this set's medians: one thread {m1:.2f} M/s (>= 4: "
+          f"{verdict(m1 >= 4)}), two threads {m2:.1f} % per round (>= 85 %: {verdict(m2 >= 85)})")
     for label, ds in (("1 thread", one), ("2 threads", two)):
         stages = {k: min(d["profile_seconds"][k] for d in ds) for k in ds[0]["profile_seconds"]}
         print(f"  stage minima, {label} (s): " + ", ".join(
