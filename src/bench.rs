@@ -129,11 +129,7 @@ pub fn run(
     })?;
     let fe = (sim.stats.force_evaluations - evals0) as f64 / steps as f64;
     let (fastest, median, slowest) = spread(&mut step_seconds);
-    let profile: serde_json::Map<String, serde_json::Value> = sim
-        .clock
-        .stages()
-        .map(|(k, v)| (k.to_string(), v.into()))
-        .collect();
+    let profile = stage_seconds(sim.clock.stages());
     // resident memory: the process's peak, and the per-particle buffers' share of it
     let peak = peak_rss_bytes();
     let by_buffer = sim.buffer_bytes();
@@ -230,11 +226,7 @@ pub fn run_interleaved(
         many.push(sim.timed_step()?);
         book(&mut sim, 1);
     }
-    let profile = stages.map(|st| {
-        st.into_iter()
-            .map(|(k, v)| (k.to_string(), v.into()))
-            .collect::<serde_json::Map<String, serde_json::Value>>()
-    });
+    let profile = stages.map(|st| stage_seconds(st.into_iter()));
     let fe = (sim.stats.force_evaluations - evals0) as f64 / (2 * steps) as f64;
     let t = threads as f64;
     let mut pairs: Vec<f64> = one.iter().zip(&many).map(|(a, b)| a / (t * b)).collect();
@@ -261,6 +253,13 @@ pub fn run_interleaved(
         "cpu": cpu_description(),
     });
     Ok(line.to_string())
+}
+
+/// The step's profile as a JSON object: each stage's name and its seconds.
+fn stage_seconds<'a>(
+    stages: impl Iterator<Item = (&'a str, f64)>,
+) -> serde_json::Map<String, serde_json::Value> {
+    stages.map(|(k, v)| (k.to_string(), v.into())).collect()
 }
 
 /// The smallest, the median (the mean of the two middle values for an even count) and the

@@ -406,9 +406,9 @@ pub fn chunks_per_task() -> usize {
 /// a thread's oldest job first, which is a spinner, so `work` may call into the pool: the
 /// calling thread takes a spinner back only once `work` has returned (and one that runs
 /// on the calling thread ends at once, whatever the order). On one thread, or outside a
-/// pool, `work` simply runs. A loop inlined into `work` reads the fields it captured through the closure
-/// (the wrapped counting sort took 13 % more instructions so): wrap a call of a function
-/// that takes them as arguments.
+/// pool, `work` simply runs. A loop inlined into `work` reads the fields it captured
+/// through the closure (the wrapped counting sort took 13 % more instructions so): wrap a
+/// call of a function that takes them as arguments.
 #[inline(always)]
 pub fn with_threads_spinning<R: Send>(work: impl FnOnce() -> R + Send) -> R {
     use std::sync::atomic::AtomicBool;
